@@ -1,0 +1,46 @@
+//! Pipelines compiled into the binary, so that `glint` runs with no files at hand. Their text is
+//! the files under `pipelines/`.
+
+/// A built-in pipeline.
+#[derive(Debug)]
+pub struct Builtin {
+    /// Name, the file's stem.
+    pub name: &'static str,
+    /// The RON text.
+    pub text: &'static str,
+}
+
+/// Every built-in pipeline.
+pub const BUILTINS: &[Builtin] = &[
+    Builtin {
+        name: "fig2_cosn",
+        text: include_str!("../pipelines/fig2_cosn.ron"),
+    },
+    Builtin {
+        name: "fig5_exp2",
+        text: include_str!("../pipelines/fig5_exp2.ron"),
+    },
+];
+
+/// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.
+pub const DEFAULT: &str = "fig2_cosn";
+
+/// The built-in named `name`, with or without its `.ron` extension and folder.
+pub fn find(name: &str) -> Option<&'static Builtin> {
+    let stem = std::path::Path::new(name).file_stem()?.to_str()?;
+    BUILTINS.iter().find(|b| b.name == stem)
+}
+
+/// How errors name a built-in's text.
+pub fn display_name(builtin: &Builtin) -> String {
+    format!("<built-in>/{}.ron", builtin.name)
+}
+
+/// The built-ins' names, for messages.
+pub fn names() -> String {
+    BUILTINS
+        .iter()
+        .map(|b| b.name)
+        .collect::<Vec<_>>()
+        .join(", ")
+}

@@ -1,0 +1,81 @@
+//! The `glint` command line: argument parsing and one module per subcommand. Tables go to
+//! stdout, `--json` prints one JSON object on stdout and nothing else, errors and progress go to
+//! stderr.
+
+mod check;
+mod sim;
+
+use crate::error::Result;
+use clap::{Parser, Subcommand};
+
+/// glint: a cycle-level register-transfer simulator of the cos^n shading datapath.
+#[derive(Debug, Parser)]
+#[command(name = "glint", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate a pipeline clock by clock; write results (CSV) and a waveform (VCD).
+    Sim(sim::SimArgs),
+    /// Validate a pipeline and list its elaborated components.
+    Check(check::CheckArgs),
+    /// List the built-in pipelines.
+    List(check::ListArgs),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Sim(args) => sim::run(args),
+        Command::Check(args) => check::run(args),
+        Command::List(args) => check::list(args),
+    }
+}
+
+/// Prints a JSON value as the single object on stdout.
+fn print_json(value: &serde_json::Value) {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(value).expect("JSON values serialise")
+    );
+}
+
+/// Formats rows as a left-aligned text table with a header row.
+fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut widths: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for row in rows {
+        for (w, cell) in widths.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let line = |cells: Vec<&str>| {
+        let mut s = String::new();
+        for (i, (cell, w)) in cells.iter().zip(&widths).enumerate() {
+            if i + 1 == cells.len() {
+                s.push_str(cell);
+            } else {
+                s.push_str(&format!("{cell:<w$}  "));
+            }
+        }
+        s.trim_end().to_string() + "\n"
+    };
+    let mut out = line(header.to_vec());
+    out.push_str(&line(
+        widths
+            .iter()
+            .map(|&w| "-".repeat(w))
+            .collect::<Vec<_>>()
+            .iter()
+            .map(String::as_str)
+            .collect(),
+    ));
+    for row in rows {
+        out.push_str(&line(row.iter().map(String::as_str).collect()));
+    }
+    out
+}

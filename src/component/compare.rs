@@ -1,0 +1,159 @@
+//! Comparator: compares the real values of two inputs of any formats, exactly.
+
+use super::{Describe, Env, Fault, Kind, Source};
+use crate::format::Format;
+use serde::Deserialize;
+
+/// A comparison.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+pub enum CmpOp {
+    /// a < b
+    Lt,
+    /// a <= b
+    Le,
+    /// a > b
+    Gt,
+    /// a >= b
+    Ge,
+    /// a == b
+    Eq,
+    /// a != b
+    Ne,
+}
+
+impl CmpOp {
+    /// The operator as written in Verilog.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            CmpOp::Lt => "<",
+            CmpOp::Le => "<=",
+            CmpOp::Gt => ">",
+            CmpOp::Ge => ">=",
+            CmpOp::Eq => "==",
+            CmpOp::Ne => "!=",
+        }
+    }
+}
+
+/// `Cmp(name, op, a, b)`: output `y` is 1 when `a op b` holds.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareDesc {
+    /// Component name.
+    pub name: String,
+    /// The comparison.
+    pub op: CmpOp,
+    /// Left operand.
+    pub a: String,
+    /// Right operand.
+    pub b: String,
+}
+
+/// An elaborated comparator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compare {
+    /// The comparison.
+    pub op: CmpOp,
+    /// Format of `a`.
+    pub a: Format,
+    /// Format of `b`.
+    pub b: Format,
+}
+
+impl Describe for CompareDesc {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn sources(&self) -> Vec<Source<'_>> {
+        vec![Source::field("a", &self.a), Source::field("b", &self.b)]
+    }
+
+    fn declared_format(&self) -> Option<Format> {
+        Some(Format::BIT)
+    }
+
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+        let (a, b) = (inputs[0], inputs[1]);
+        let frac = a.frac.max(b.frac);
+        let bits =
+            (a.width as i64 + (frac - a.frac) as i64).max(b.width as i64 + (frac - b.frac) as i64);
+        super::expect_intermediate(bits + 1, "alignment of a and b").map_err(|f| Fault {
+            field: Some("b"),
+            ..f
+        })?;
+        Ok(Kind::Cmp(Compare { op: self.op, a, b }))
+    }
+}
+
+impl Compare {
+    /// 1 when the comparison holds, else 0.
+    #[inline]
+    pub fn eval(&self, a: u64, b: u64) -> u64 {
+        let frac = self.a.frac.max(self.b.frac);
+        let a = self.a.int_of(a) << (frac - self.a.frac) as u32;
+        let b = self.b.int_of(b) << (frac - self.b.frac) as u32;
+        let holds = match self.op {
+            CmpOp::Lt => a < b,
+            CmpOp::Le => a <= b,
+            CmpOp::Gt => a > b,
+            CmpOp::Ge => a >= b,
+            CmpOp::Eq => a == b,
+            CmpOp::Ne => a != b,
+        };
+        holds as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::component::testing::*;
+
+    fn cmp(op: CmpOp, a: &str, b: &str) -> Kind {
+        let desc = CompareDesc {
+            name: "c".into(),
+            op,
+            a: "a".into(),
+            b: "b".into(),
+        };
+        build(&desc, &[a, b])
+    }
+
+    #[test]
+    fn every_operator_at_equal_and_adjacent_values() {
+        // s4.12: −0.5 is 0xF800, one LSB above is 0xF801.
+        let cases = [
+            (CmpOp::Lt, [0, 1, 0]),
+            (CmpOp::Le, [1, 1, 0]),
+            (CmpOp::Gt, [0, 0, 1]),
+            (CmpOp::Ge, [1, 0, 1]),
+            (CmpOp::Eq, [1, 0, 0]),
+            (CmpOp::Ne, [0, 1, 1]),
+        ];
+        for (op, want) in cases {
+            let c = cmp(op, "s4.12", "s4.12");
+            let got = [
+                eval(&c, &[0xF800, 0xF800]).0,
+                eval(&c, &[0xF800, 0xF801]).0,
+                eval(&c, &[0xF801, 0xF800]).0,
+            ];
+            assert_eq!(got, want, "{op:?}");
+        }
+    }
+
+    #[test]
+    fn compares_real_values_across_formats_and_signs() {
+        let c = cmp(CmpOp::Gt, "s4.12", "s2.2");
+        // −0.25 (s4.12 0xFC00) > −0.5 (s2.2 code −2 = 0b1110)
+        assert_eq!(eval(&c, &[0xFC00, 0b1110]).0, 1);
+        // −1.0 > −0.5 is false
+        assert_eq!(eval(&c, &[0xF000, 0b1110]).0, 0);
+        let u = cmp(CmpOp::Lt, "u0.16", "s1.0");
+        // 0.5 < 0 is false even though s1.0 code 1 means −1 and u0.16 code is large
+        assert_eq!(eval(&u, &[0x8000, 0]).0, 0);
+        assert_eq!(eval(&u, &[0x8000, 1]).0, 0); // 0.5 < −1 false
+        let e = cmp(CmpOp::Eq, "u1.15", "u2.2");
+        assert_eq!(eval(&e, &[0x8000, 0b0100]).0, 1); // 1.0 == 1.0
+    }
+}

@@ -1,0 +1,85 @@
+//! Constant: a fixed code, e.g. a comparator threshold or a coefficient.
+
+use super::{Describe, Env, Fault, Kind, Source};
+use crate::format::Format;
+use serde::Deserialize;
+
+/// `Const(name, format, value)`: the real `value` rounded to nearest in `format`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstDesc {
+    /// Component name.
+    pub name: String,
+    /// Output format.
+    pub format: Format,
+    /// The real value; it must lie in the format's range.
+    pub value: f64,
+}
+
+/// An elaborated constant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Const {
+    /// Output format.
+    pub format: Format,
+    /// Output code.
+    pub code: u64,
+}
+
+impl Describe for ConstDesc {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn sources(&self) -> Vec<Source<'_>> {
+        Vec::new()
+    }
+
+    fn declared_format(&self) -> Option<Format> {
+        Some(self.format)
+    }
+
+    fn elaborate(&self, _: &[Format], _: &Env) -> Result<Kind, Fault> {
+        let code = self.format.code_of_real(self.value, false).map_err(|e| {
+            Fault::field(
+                "value",
+                format!("value {} {e} ({})", self.value, self.format),
+            )
+        })?;
+        Ok(Kind::Const(Const {
+            format: self.format,
+            code,
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::component::testing::*;
+
+    fn desc(format: &str, value: f64) -> ConstDesc {
+        ConstDesc {
+            name: "k".into(),
+            format: fmt(format),
+            value,
+        }
+    }
+
+    #[test]
+    fn rounds_value_to_nearest_code() {
+        assert_eq!(eval(&build(&desc("s4.12", -0.5), &[]), &[]).0, 0xF800);
+        // 0.585 · 2^16 = 38338.56 → 38339.
+        assert_eq!(eval(&build(&desc("u0.16", 0.585), &[]), &[]).0, 38339);
+    }
+
+    #[test]
+    fn value_out_of_range_is_a_fault() {
+        let fault = try_build(&desc("u0.16", 1.0), &[]).unwrap_err();
+        assert_eq!(fault.field, Some("value"));
+        assert!(
+            fault.message.contains("outside the format's range"),
+            "{}",
+            fault.message
+        );
+    }
+}

@@ -1,0 +1,173 @@
+//! Multiplier: the exact product of two fixed-point inputs, rounded and fitted into its output
+//! format.
+
+use super::{expect_intermediate, Describe, Env, Fault, Kind, Source};
+use crate::format::{Fit, Format, Overflow, Round};
+use serde::Deserialize;
+
+/// `Mul(name, a, b, format, round, overflow)`: `y = a · b` in `format`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MulDesc {
+    /// Component name.
+    pub name: String,
+    /// First factor.
+    pub a: String,
+    /// Second factor.
+    pub b: String,
+    /// Output format.
+    pub format: Format,
+    /// How bits below the output's LSB are dropped.
+    pub round: Round,
+    /// What happens when the product does not fit.
+    pub overflow: Overflow,
+}
+
+/// An elaborated multiplier.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mul {
+    /// Format of `a`.
+    pub a: Format,
+    /// Format of `b`.
+    pub b: Format,
+    /// Output format.
+    pub out: Format,
+    /// Rounding of the product.
+    pub round: Round,
+    /// Overflow handling of the product.
+    pub overflow: Overflow,
+}
+
+impl Describe for MulDesc {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn sources(&self) -> Vec<Source<'_>> {
+        vec![Source::field("a", &self.a), Source::field("b", &self.b)]
+    }
+
+    fn declared_format(&self) -> Option<Format> {
+        Some(self.format)
+    }
+
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+        let (a, b) = (inputs[0], inputs[1]);
+        let product_bits = a.width as i64 + b.width as i64;
+        let shift_up = (self.format.frac - (a.frac + b.frac)).max(0) as i64;
+        expect_intermediate(product_bits + shift_up, "product")?;
+        Ok(Kind::Mul(Mul {
+            a,
+            b,
+            out: self.format,
+            round: self.round,
+            overflow: self.overflow,
+        }))
+    }
+}
+
+impl Mul {
+    /// The product's code and how it fitted.
+    #[inline]
+    pub fn eval(&self, a: u64, b: u64) -> (u64, Fit) {
+        let product = self.a.int_of(a) * self.b.int_of(b);
+        self.out.requantize(
+            product,
+            self.a.frac + self.b.frac,
+            self.round,
+            self.overflow,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::component::testing::*;
+
+    fn mul(a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Kind {
+        let desc = MulDesc {
+            name: "m".into(),
+            a: "a".into(),
+            b: "b".into(),
+            format: fmt(out),
+            round,
+            overflow,
+        };
+        build(&desc, &[a, b])
+    }
+
+    #[test]
+    fn rounds_the_exact_product() {
+        // 0.75 (u0.2 = 3) · 0.75 = 0.5625 = 9/16; in u0.2: truncate → 0.5 (2), half-up → 0.5 (2.25 → 2).
+        let t = mul("u0.2", "u0.2", "u0.2", Round::Truncate, Overflow::Wrap);
+        let h = mul("u0.2", "u0.2", "u0.2", Round::HalfUp, Overflow::Wrap);
+        assert_eq!(eval(&t, &[3, 3]), (2, Fit::Exact));
+        assert_eq!(eval(&h, &[3, 3]), (2, Fit::Exact));
+        // 0.75 · 0.5 = 0.375 = 1.5 LSB: truncate 1, half-up 2.
+        assert_eq!(eval(&t, &[3, 2]).0, 1);
+        assert_eq!(eval(&h, &[3, 2]).0, 2);
+    }
+
+    #[test]
+    fn signed_products_round_toward_minus_infinity_when_truncated() {
+        // −0.375 in s1.2 (3 bits) → −1.5 LSB: truncate → −2, half-up → −1.
+        let t = mul("s1.2", "u0.1", "s1.2", Round::Truncate, Overflow::Wrap);
+        let h = mul("s1.2", "u0.1", "s1.2", Round::HalfUp, Overflow::Wrap);
+        let minus_three_quarters = fmt("s1.2").code_of(-3);
+        assert_eq!(
+            eval(&t, &[minus_three_quarters, 1]).0,
+            fmt("s1.2").code_of(-2)
+        );
+        assert_eq!(
+            eval(&h, &[minus_three_quarters, 1]).0,
+            fmt("s1.2").code_of(-1)
+        );
+    }
+
+    #[test]
+    fn saturates_or_wraps() {
+        // n = 1000 (u10.0) · log2 = −0.5 (s4.12) = −500, far below s4.12's −8.
+        let s = mul(
+            "u10.0",
+            "s4.12",
+            "s4.12",
+            Round::Truncate,
+            Overflow::Saturate,
+        );
+        let w = mul("u10.0", "s4.12", "s4.12", Round::Truncate, Overflow::Wrap);
+        assert_eq!(eval(&s, &[1000, 0xF800]), (0x8000, Fit::Saturated));
+        let (code, fit) = eval(&w, &[1000, 0xF800]);
+        assert_eq!(fit, Fit::Wrapped);
+        assert_eq!(code, ((-500i64 * 4096) as u64) & 0xFFFF);
+        // The most negative times the most negative saturates high.
+        let m = mul("s1.3", "s1.3", "s1.3", Round::Truncate, Overflow::Saturate);
+        assert_eq!(eval(&m, &[0b1000, 0b1000]), (0b0111, Fit::Saturated));
+    }
+
+    #[test]
+    fn full_64_bit_operands() {
+        let m = mul(
+            "u64.0",
+            "u32.0",
+            "u64.0",
+            Round::Truncate,
+            Overflow::Saturate,
+        );
+        assert_eq!(eval(&m, &[u64::MAX, 2]), (u64::MAX, Fit::Saturated));
+        let desc = MulDesc {
+            name: "m".into(),
+            a: "a".into(),
+            b: "b".into(),
+            format: fmt("u64.0"),
+            round: Round::Truncate,
+            overflow: Overflow::Wrap,
+        };
+        let fault = try_build(&desc, &["u64.0", "u64.0"]).unwrap_err();
+        assert!(
+            fault.message.contains("128") || fault.message.contains("126"),
+            "{}",
+            fault.message
+        );
+    }
+}

@@ -1,0 +1,524 @@
+//! Fixed-point formats and the arithmetic every component shares.
+//!
+//! A signal's value is held as a raw code: its bit pattern in the low `width` bits of a `u64`,
+//! the bits above `width` zero. The format says how to read the code: unsigned or two's
+//! complement, and how many of its bits lie right of the binary point (`frac`). The real value
+//! is `code · 2^-frac`.
+//!
+//! Formats are written `u<I>.<F>` or `s<I>.<F>`: `I` integer bits (for `s`, counting the sign
+//! bit) and `F` fraction bits, width `I + F`. `I` may be negative when every value is below
+//! `2^I` in magnitude: `s-4.16` is 12 bits holding values in [−2^−5, 2^−5).
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+use std::str::FromStr;
+
+/// Widest signal glint holds.
+pub const MAX_WIDTH: u32 = 64;
+/// Largest fraction-bit count (and its negation the smallest).
+pub const MAX_FRAC: i32 = 64;
+
+/// A fixed-point format: signedness, width in bits and fraction bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Format {
+    /// Two's complement when true, unsigned otherwise.
+    pub signed: bool,
+    /// Number of bits, 1..=64.
+    pub width: u32,
+    /// Bits right of the binary point; may exceed `width` or be negative.
+    pub frac: i32,
+}
+
+/// How a result loses the bits below its format's LSB.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Round {
+    /// Drop the bits (two's complement: rounds toward −∞).
+    Truncate,
+    /// Add half an LSB, then drop the bits (ties round toward +∞).
+    HalfUp,
+}
+
+/// What a result does when it does not fit its format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Overflow {
+    /// Keep the low `width` bits.
+    Wrap,
+    /// Clamp to the nearest representable value.
+    Saturate,
+}
+
+/// What happened to a value when it was fitted into a format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Fit {
+    /// It fitted.
+    #[default]
+    Exact,
+    /// It was clamped to the format's range.
+    Saturated,
+    /// Its high bits were dropped.
+    Wrapped,
+    /// A select or address past the last entry read 0.
+    Unmapped,
+}
+
+impl Format {
+    /// A format, checked against glint's limits.
+    pub fn new(signed: bool, width: u32, frac: i32) -> Result<Format, String> {
+        if width == 0 || width > MAX_WIDTH {
+            return Err(format!("width {width} is outside 1..={MAX_WIDTH} bits"));
+        }
+        if frac.abs() > MAX_FRAC {
+            return Err(format!(
+                "{frac} fraction bits is outside -{MAX_FRAC}..={MAX_FRAC}"
+            ));
+        }
+        Ok(Format {
+            signed,
+            width,
+            frac,
+        })
+    }
+
+    /// An unsigned integer format of `width` bits.
+    pub fn uint(width: u32) -> Format {
+        Format {
+            signed: false,
+            width,
+            frac: 0,
+        }
+    }
+
+    /// The one-bit flag format `u1.0`.
+    pub const BIT: Format = Format {
+        signed: false,
+        width: 1,
+        frac: 0,
+    };
+
+    /// Integer bits `I` of the `u<I>.<F>` notation.
+    pub fn int_bits(self) -> i32 {
+        self.width as i32 - self.frac
+    }
+
+    /// Mask of the code's `width` low bits.
+    pub fn mask(self) -> u64 {
+        if self.width == 64 {
+            u64::MAX
+        } else {
+            (1u64 << self.width) - 1
+        }
+    }
+
+    /// Smallest integer the code can hold.
+    pub fn min_int(self) -> i128 {
+        if self.signed {
+            -(1i128 << (self.width - 1))
+        } else {
+            0
+        }
+    }
+
+    /// Largest integer the code can hold.
+    pub fn max_int(self) -> i128 {
+        if self.signed {
+            (1i128 << (self.width - 1)) - 1
+        } else {
+            (1i128 << self.width) - 1
+        }
+    }
+
+    /// The integer a code stands for (sign-extended when signed).
+    #[inline]
+    pub fn int_of(self, code: u64) -> i128 {
+        if self.signed {
+            let shift = 64 - self.width;
+            (((code << shift) as i64) >> shift) as i128
+        } else {
+            code as i128
+        }
+    }
+
+    /// The code of an integer already known to be in range.
+    #[inline]
+    pub fn code_of(self, int: i128) -> u64 {
+        (int as u64) & self.mask()
+    }
+
+    /// Fits an integer (in this format's scale) into the code space.
+    #[inline]
+    pub fn fit(self, int: i128, overflow: Overflow) -> (u64, Fit) {
+        if int < self.min_int() || int > self.max_int() {
+            match overflow {
+                Overflow::Saturate => {
+                    let clamped = int.clamp(self.min_int(), self.max_int());
+                    (self.code_of(clamped), Fit::Saturated)
+                }
+                Overflow::Wrap => (self.code_of(int), Fit::Wrapped),
+            }
+        } else {
+            (self.code_of(int), Fit::Exact)
+        }
+    }
+
+    /// Re-scales an integer with `from_frac` fraction bits into this format.
+    #[inline]
+    pub fn requantize(
+        self,
+        int: i128,
+        from_frac: i32,
+        round: Round,
+        overflow: Overflow,
+    ) -> (u64, Fit) {
+        self.fit(rescale(int, from_frac, self.frac, round), overflow)
+    }
+
+    /// Smallest real value.
+    pub fn min_real(self) -> f64 {
+        self.min_int() as f64 * pow2(-self.frac)
+    }
+
+    /// Largest real value.
+    pub fn max_real(self) -> f64 {
+        self.max_int() as f64 * pow2(-self.frac)
+    }
+
+    /// Value of one LSB.
+    pub fn lsb(self) -> f64 {
+        pow2(-self.frac)
+    }
+
+    /// The real value of a code (nearest `f64` when the code has more than 53 significant bits).
+    #[inline]
+    pub fn real_of(self, code: u64) -> f64 {
+        self.int_of(code) as f64 * pow2(-self.frac)
+    }
+
+    /// The code nearest to a real value (ties round up). Out of range is an error unless
+    /// `saturate`, which clamps; NaN is always an error.
+    pub fn code_of_real(self, value: f64, saturate: bool) -> Result<u64, RealError> {
+        if value.is_nan() {
+            return Err(RealError::NotANumber);
+        }
+        let scaled = value * pow2(self.frac);
+        let int = round_half_up(scaled);
+        let (lo, hi) = (self.min_int() as f64, self.max_int() as f64);
+        if int < lo || int > hi {
+            if saturate {
+                let clamped = if int < lo {
+                    self.min_int()
+                } else {
+                    self.max_int()
+                };
+                return Ok(self.code_of(clamped));
+            }
+            return Err(RealError::OutOfRange {
+                min: self.min_real(),
+                max: self.max_real(),
+            });
+        }
+        Ok(self.code_of(int as i128))
+    }
+
+    /// The exact decimal value of a code: a dyadic rational always ends, so nothing is rounded.
+    pub fn decimal_of(self, code: u64) -> String {
+        exact_decimal(self.int_of(code), self.frac)
+    }
+}
+
+/// Why a real value has no code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RealError {
+    /// The value is NaN.
+    NotANumber,
+    /// The value lies outside the format's range.
+    OutOfRange {
+        /// Smallest representable value.
+        min: f64,
+        /// Largest representable value.
+        max: f64,
+    },
+}
+
+impl fmt::Display for RealError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RealError::NotANumber => write!(f, "is not a number"),
+            RealError::OutOfRange { min, max } => {
+                write!(f, "is outside the format's range [{min}, {max}]")
+            }
+        }
+    }
+}
+
+/// `2^e` as an `f64`, exact for every exponent glint uses.
+#[inline]
+pub fn pow2(e: i32) -> f64 {
+    f64::powi(2.0, e)
+}
+
+/// Nearest integer, ties toward +∞, without the rounding error of `floor(x + 0.5)`.
+pub fn round_half_up(x: f64) -> f64 {
+    let floor = x.floor();
+    if x - floor >= 0.5 {
+        floor + 1.0
+    } else {
+        floor
+    }
+}
+
+/// Moves an integer from `from_frac` to `to_frac` fraction bits, rounding as asked.
+#[inline]
+pub fn rescale(int: i128, from_frac: i32, to_frac: i32, round: Round) -> i128 {
+    let shift = from_frac - to_frac;
+    if shift > 0 {
+        let shift = shift.min(127) as u32;
+        match round {
+            Round::Truncate => int >> shift,
+            Round::HalfUp => (int + (1i128 << (shift - 1))) >> shift,
+        }
+    } else {
+        int << (-shift) as u32
+    }
+}
+
+fn exact_decimal(int: i128, frac: i32) -> String {
+    if frac <= 0 {
+        return (int << (-frac) as u32).to_string();
+    }
+    let negative = int < 0;
+    let magnitude = int.unsigned_abs();
+    let frac = frac as u32;
+    let whole = if frac >= 128 { 0 } else { magnitude >> frac };
+    let mask = if frac >= 128 {
+        u128::MAX
+    } else {
+        (1u128 << frac) - 1
+    };
+    let mut rest = magnitude & mask;
+    let mut text = String::new();
+    if negative && magnitude != 0 {
+        text.push('-');
+    }
+    text.push_str(&whole.to_string());
+    if rest != 0 {
+        text.push('.');
+        // rest < 2^frac ≤ 2^64, so rest·10 fits in u128.
+        while rest != 0 {
+            rest *= 10;
+            text.push(char::from(b'0' + (rest >> frac) as u8));
+            rest &= mask;
+        }
+    }
+    text
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sign = if self.signed { 's' } else { 'u' };
+        write!(f, "{sign}{}.{}", self.int_bits(), self.frac)
+    }
+}
+
+impl FromStr for Format {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Format, String> {
+        let bad = || {
+            format!("`{text}` is not a format; write u<int>.<frac> or s<int>.<frac>, e.g. u1.15 or s4.12")
+        };
+        let signed = match text.chars().next() {
+            Some('u') => false,
+            Some('s') => true,
+            _ => return Err(bad()),
+        };
+        let (int, frac) = text[1..].split_once('.').ok_or_else(bad)?;
+        let int: i32 = int.parse().map_err(|_| bad())?;
+        let frac: i32 = frac.parse().map_err(|_| bad())?;
+        let width = int + frac;
+        if width < 1 || width > MAX_WIDTH as i32 {
+            return Err(format!(
+                "format `{text}` is {width} bits wide; widths must be 1..={MAX_WIDTH}"
+            ));
+        }
+        Format::new(signed, width as u32, frac).map_err(|e| format!("format `{text}`: {e}"))
+    }
+}
+
+impl Serialize for Format {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Format {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Format, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f(text: &str) -> Format {
+        text.parse().unwrap()
+    }
+
+    #[test]
+    fn parses_and_prints_formats() {
+        assert_eq!(
+            f("u1.15"),
+            Format {
+                signed: false,
+                width: 16,
+                frac: 15
+            }
+        );
+        assert_eq!(
+            f("s4.12"),
+            Format {
+                signed: true,
+                width: 16,
+                frac: 12
+            }
+        );
+        assert_eq!(
+            f("s-4.16"),
+            Format {
+                signed: true,
+                width: 12,
+                frac: 16
+            }
+        );
+        assert_eq!(f("u10.0").to_string(), "u10.0");
+        assert_eq!(f("s-4.16").to_string(), "s-4.16");
+        assert!("u65.0".parse::<Format>().unwrap_err().contains("65 bits"));
+        assert!("u0.0".parse::<Format>().is_err());
+        assert!("x1.2".parse::<Format>().is_err());
+        assert!("u1".parse::<Format>().is_err());
+    }
+
+    #[test]
+    fn ranges_of_signed_and_unsigned() {
+        assert_eq!(
+            (f("s4.12").min_int(), f("s4.12").max_int()),
+            (-32768, 32767)
+        );
+        assert_eq!(f("s4.12").min_real(), -8.0);
+        assert_eq!(f("u1.15").max_real(), 2.0 - 1.0 / 32768.0);
+        assert_eq!(f("u64.0").max_int(), u64::MAX as i128);
+        assert_eq!(f("s64.0").min_int(), i64::MIN as i128);
+    }
+
+    #[test]
+    fn sign_extension_of_codes() {
+        let s = f("s4.12");
+        assert_eq!(s.int_of(0xFFFF), -1);
+        assert_eq!(s.int_of(0x8000), -32768);
+        assert_eq!(s.code_of(-1), 0xFFFF);
+        assert_eq!(f("s64.0").int_of(u64::MAX), -1);
+        assert_eq!(f("u64.0").int_of(u64::MAX), u64::MAX as i128);
+    }
+
+    #[test]
+    fn real_to_code_rounds_to_nearest_ties_up() {
+        let u = f("u0.4");
+        assert_eq!(u.code_of_real(0.5, false), Ok(8));
+        assert_eq!(u.code_of_real(0.5 + 1.0 / 32.0, false), Ok(9)); // tie → up
+        assert_eq!(u.code_of_real(0.5 + 1.0 / 33.0, false), Ok(8));
+        let s = f("s1.3");
+        assert_eq!(s.code_of_real(-1.0 / 16.0, false), Ok(0)); // tie −0.5 LSB → 0
+        assert_eq!(s.code_of_real(-0.1875, false), Ok(s.code_of(-1))); // −1.5 LSB → −1
+    }
+
+    #[test]
+    fn real_out_of_range_is_an_error_unless_saturating() {
+        let u = f("u1.15");
+        assert!(matches!(
+            u.code_of_real(2.0, false),
+            Err(RealError::OutOfRange { .. })
+        ));
+        assert_eq!(u.code_of_real(2.0, true), Ok(0xFFFF));
+        assert_eq!(u.code_of_real(-0.1, true), Ok(0));
+        assert_eq!(u.code_of_real(f64::NAN, true), Err(RealError::NotANumber));
+        assert_eq!(u.code_of_real(f64::INFINITY, true), Ok(0xFFFF));
+        assert!(u.code_of_real(f64::NEG_INFINITY, false).is_err());
+    }
+
+    #[test]
+    fn requantize_rounds_and_overflows() {
+        let out = f("s2.2");
+        // 0.625 = 10/16 at 4 fraction bits → 2.5 LSBs of 2 fraction bits.
+        assert_eq!(
+            out.requantize(10, 4, Round::Truncate, Overflow::Wrap),
+            (2, Fit::Exact)
+        );
+        assert_eq!(
+            out.requantize(10, 4, Round::HalfUp, Overflow::Wrap),
+            (3, Fit::Exact)
+        );
+        // −0.625 → −2.5 LSBs: truncate floors to −3, half-up gives −2.
+        assert_eq!(
+            out.requantize(-10, 4, Round::Truncate, Overflow::Wrap).0,
+            out.code_of(-3)
+        );
+        assert_eq!(
+            out.requantize(-10, 4, Round::HalfUp, Overflow::Wrap).0,
+            out.code_of(-2)
+        );
+        // 2.0 does not fit s2.2 (max 1.75).
+        assert_eq!(
+            out.requantize(8, 2, Round::Truncate, Overflow::Saturate),
+            (7, Fit::Saturated)
+        );
+        assert_eq!(
+            out.requantize(8, 2, Round::Truncate, Overflow::Wrap),
+            (8, Fit::Wrapped)
+        );
+        assert_eq!(out.int_of(8), -8);
+        assert_eq!(
+            out.requantize(-9, 2, Round::Truncate, Overflow::Saturate),
+            (8, Fit::Saturated)
+        );
+        // Moving to more fraction bits shifts left.
+        assert_eq!(
+            f("s4.8").requantize(3, 2, Round::Truncate, Overflow::Wrap),
+            (192, Fit::Exact)
+        );
+    }
+
+    #[test]
+    fn exact_decimals() {
+        assert_eq!(f("u0.16").decimal_of(3), "0.0000457763671875");
+        assert_eq!(f("s4.12").decimal_of(0xF800), "-0.5");
+        assert_eq!(f("u1.15").decimal_of(0x8000), "1");
+        assert_eq!(f("u0.4").decimal_of(0), "0");
+        assert_eq!(f("u4.-2").decimal_of(3), "12");
+        assert_eq!(
+            f("u0.64").decimal_of(1),
+            "0.0000000000000000000542101086242752217003726400434970855712890625"
+        );
+    }
+
+    #[test]
+    fn exact_decimals_parse_back_with_the_fixed_crate() {
+        use fixed::types::I64F64;
+        let mut rng = crate::stimulus::SplitMix64::new(7);
+        for _ in 0..2000 {
+            let signed = rng.next_u64() & 1 == 1;
+            let width = 1 + (rng.next_u64() % 40) as u32;
+            let frac = (rng.next_u64() % 60) as i32 - 10;
+            let format = Format::new(signed, width, frac).unwrap();
+            let code = rng.next_u64() & format.mask();
+            let text = format.decimal_of(code);
+            let parsed: I64F64 = text.parse().unwrap();
+            let want = format.int_of(code) << (64 - frac);
+            assert_eq!(
+                parsed.to_bits(),
+                want,
+                "{format} code {code} printed {text}"
+            );
+        }
+    }
+}

@@ -1,0 +1,19 @@
+//! glint: a cycle-level register-transfer simulator of a fixed-point shading datapath.
+//!
+//! Data flows one way: RON text ([`netlist::describe`]) → validated, elaborated [`netlist::Netlist`]
+//! → [`sim`] → outputs ([`output`]: CSV, VCD). Components ([`component`]) hold the semantics
+//! every stage shares; [`format`] holds the fixed-point arithmetic they are built on.
+
+pub mod builtin;
+pub mod cli;
+pub mod component;
+pub mod error;
+pub mod format;
+pub mod metrics;
+pub mod netlist;
+pub mod output;
+pub mod reference;
+pub mod sim;
+pub mod stimulus;
+
+pub use error::{Error, Result};

@@ -1,0 +1,5 @@
+//! Everything glint writes: result tables, waveforms, and the atomic files they go through.
+
+pub mod atomic;
+pub mod csv;
+pub mod vcd;

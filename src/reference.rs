@@ -1,0 +1,96 @@
+//! Exact functions a pipeline approximates, evaluated in `f64` on the real inputs given (before
+//! any quantisation), so that errors include the input's own rounding.
+
+use serde::Deserialize;
+
+/// An exact function, as a pipeline file names it.
+#[derive(Clone, Debug, Deserialize)]
+pub enum ReferenceDesc {
+    /// `CosPow(cos: "cos", n: "n", out: "spec")`: out ≈ cos^n.
+    CosPow {
+        /// Input port holding the cosine.
+        cos: String,
+        /// Input port holding the exponent.
+        n: String,
+        /// Output port holding the result.
+        out: String,
+    },
+    /// `Exp2(x: "x", out: "y")`: out ≈ 2^x.
+    Exp2 {
+        /// Input port holding x.
+        x: String,
+        /// Output port holding the result.
+        out: String,
+    },
+}
+
+/// An exact function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    /// cos^n, with cos^0 = 1 (also for cos = 0).
+    CosPow,
+    /// 2^x.
+    Exp2,
+}
+
+impl Function {
+    /// The function at its arguments, in the order the description names them.
+    pub fn eval(self, args: &[f64]) -> f64 {
+        match self {
+            Function::CosPow => cos_pow(args[0], args[1]),
+            Function::Exp2 => args[0].exp2(),
+        }
+    }
+
+    /// How reports write it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Function::CosPow => "cos^n",
+            Function::Exp2 => "2^x",
+        }
+    }
+}
+
+impl ReferenceDesc {
+    /// The function, its argument ports in order, and its output port.
+    pub fn parts(&self) -> (Function, Vec<&str>, &str) {
+        match self {
+            ReferenceDesc::CosPow { cos, n, out } => (Function::CosPow, vec![cos, n], out),
+            ReferenceDesc::Exp2 { x, out } => (Function::Exp2, vec![x], out),
+        }
+    }
+}
+
+/// Exact cos^n in `f64`; cos^0 = 1 for every cosine.
+pub fn cos_pow(cos: f64, n: f64) -> f64 {
+    if n == 0.0 {
+        1.0
+    } else {
+        cos.powf(n)
+    }
+}
+
+/// A pipeline's reference bound to its ports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// The exact function.
+    pub function: Function,
+    /// Input port index of each argument.
+    pub args: Vec<usize>,
+    /// Output port index of the approximated result.
+    pub out: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_functions() {
+        assert_eq!(cos_pow(0.0, 0.0), 1.0);
+        assert_eq!(cos_pow(0.0, 3.0), 0.0);
+        assert_eq!(cos_pow(0.5, 2.0), 0.25);
+        assert_eq!(Function::Exp2.eval(&[-3.0]), 0.125);
+        assert_eq!(Function::CosPow.eval(&[1.0, 1000.0]), 1.0);
+    }
+}

@@ -1,0 +1,147 @@
+//! The cycle simulator. Each cycle: the inputs are applied, the combinational logic settles in
+//! levelised order, the outputs are observed, and on the clock edge every register takes its
+//! input at once.
+
+mod run;
+
+pub use run::{run, Outcome, ResultRow};
+
+use crate::component::{Ins, Kind};
+use crate::error::Result;
+use crate::format::Fit;
+use crate::netlist::{Netlist, NodeId, SignalId};
+
+/// Sees every settled cycle: waveform writers and recorders implement it.
+pub trait Trace {
+    /// Called once per cycle after the logic settles, with every signal's code.
+    fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()>;
+    /// Called once after the last cycle; `cycles` is the number simulated.
+    fn finish(&mut self, cycles: u64) -> Result<()>;
+}
+
+/// A trace that records nothing.
+pub struct NoTrace;
+
+impl Trace for NoTrace {
+    fn cycle(&mut self, _: u64, _: &[u64]) -> Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self, _: u64) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// How often each component had to saturate, wrap or read past its end.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FitCounts {
+    /// Results clamped to the format's range.
+    pub saturated: u64,
+    /// Results whose high bits were dropped.
+    pub wrapped: u64,
+    /// Selects or addresses past the last entry.
+    pub unmapped: u64,
+}
+
+/// The state of one simulated pipeline.
+pub struct Simulator<'n> {
+    netlist: &'n Netlist,
+    values: Vec<u64>,
+    next: Vec<u64>,
+    fits: Vec<FitCounts>,
+    cycle: u64,
+}
+
+impl<'n> Simulator<'n> {
+    /// A pipeline at power-on: registers at their reset values, inputs 0, logic settled.
+    pub fn new(netlist: &'n Netlist) -> Simulator<'n> {
+        let mut values = vec![0u64; netlist.signals.len()];
+        for &r in &netlist.registers {
+            let node = &netlist.nodes[r];
+            if let Kind::Reg(reg) = &node.kind {
+                values[node.output as usize] = reg.reset;
+            }
+        }
+        let mut sim = Simulator {
+            netlist,
+            values,
+            next: vec![0; netlist.registers.len()],
+            fits: vec![FitCounts::default(); netlist.nodes.len()],
+            cycle: 0,
+        };
+        sim.settle();
+        sim
+    }
+
+    /// Sets input port `port` (index into [`Netlist::inputs`]) to a code.
+    pub fn set_input(&mut self, port: usize, code: u64) {
+        let p = &self.netlist.inputs[port];
+        self.values[p.signal as usize] = code & p.format.mask();
+    }
+
+    /// Sets `in_valid`.
+    pub fn set_valid(&mut self, valid: bool) {
+        self.values[self.netlist.in_valid as usize] = valid as u64;
+    }
+
+    /// Evaluates the combinational logic in order.
+    pub fn settle(&mut self) {
+        for &n in &self.netlist.comb_order {
+            let node = &self.netlist.nodes[n];
+            let (code, fit) = node.kind.eval(Ins::new(&self.values, &node.inputs));
+            self.values[node.output as usize] = code;
+            if fit != Fit::Exact {
+                count(&mut self.fits[n], fit);
+            }
+        }
+    }
+
+    /// The rising clock edge: every enabled register takes its `d`.
+    pub fn clock(&mut self) {
+        for (slot, &r) in self.next.iter_mut().zip(&self.netlist.registers) {
+            let node = &self.netlist.nodes[r];
+            let Kind::Reg(reg) = &node.kind else {
+                unreachable!()
+            };
+            let enabled = !reg.has_enable || self.values[node.inputs[1] as usize] != 0;
+            let out = node.output as usize;
+            *slot = if enabled {
+                self.values[node.inputs[0] as usize]
+            } else {
+                self.values[out]
+            };
+        }
+        for (&value, &r) in self.next.iter().zip(&self.netlist.registers) {
+            self.values[self.netlist.nodes[r].output as usize] = value;
+        }
+        self.cycle += 1;
+    }
+
+    /// The code on a signal.
+    pub fn value(&self, signal: SignalId) -> u64 {
+        self.values[signal as usize]
+    }
+
+    /// Every signal's code.
+    pub fn values(&self) -> &[u64] {
+        &self.values
+    }
+
+    /// Cycles clocked so far.
+    pub fn cycle(&self) -> u64 {
+        self.cycle
+    }
+
+    /// Saturations, wraps and unmapped reads of each node so far.
+    pub fn fits(&self, node: NodeId) -> FitCounts {
+        self.fits[node]
+    }
+}
+
+fn count(counts: &mut FitCounts, fit: Fit) {
+    match fit {
+        Fit::Exact => {}
+        Fit::Saturated => counts.saturated += 1,
+        Fit::Wrapped => counts.wrapped += 1,
+        Fit::Unmapped => counts.unmapped += 1,
+    }
+}

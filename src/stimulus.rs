@@ -1,0 +1,273 @@
+//! Stimulus: the rows fed to a pipeline, one per clock, read from CSV or drawn at random.
+//!
+//! A stimulus CSV has a header naming every input port (any order) and optionally a `valid`
+//! column (1 or 0; a 0 row is a bubble: its values are applied with `in_valid` low). Every other
+//! line is one row of real numbers. `#` starts a comment line.
+
+use crate::error::{Error, Pos, Result};
+use crate::netlist::Netlist;
+
+/// One stimulus row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Input codes in [`Netlist::inputs`] order.
+    pub codes: Vec<u64>,
+    /// The real values as given (before rounding to codes), in the same order.
+    pub reals: Vec<f64>,
+    /// Whether `in_valid` is high for this row.
+    pub valid: bool,
+}
+
+/// The rows of a stimulus, in order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Stimulus {
+    /// The rows.
+    pub rows: Vec<Row>,
+    /// Rows whose values were clamped into their port's range.
+    pub clamped: usize,
+}
+
+impl Stimulus {
+    /// Number of valid rows.
+    pub fn valid_rows(&self) -> usize {
+        self.rows.iter().filter(|r| r.valid).count()
+    }
+}
+
+/// Converts one real value of input port `port` to its code, clamping (and saying so) when
+/// asked or when the port saturates; `Err` holds the reason.
+fn code_of(
+    netlist: &Netlist,
+    port: usize,
+    value: f64,
+    clamp: bool,
+) -> std::result::Result<(u64, bool), String> {
+    let p = &netlist.inputs[port];
+    if value.is_nan() {
+        return Err("is not a number".into());
+    }
+    let clamp = clamp || p.saturate;
+    let mut clamped = false;
+    let mut v = value;
+    if v < p.min || v > p.max {
+        if !clamp {
+            return Err(format!(
+                "{value} is outside the port's range [{}, {}] (--clamp clamps it)",
+                p.min, p.max
+            ));
+        }
+        v = v.clamp(p.min, p.max);
+        clamped = true;
+    }
+    let code = p
+        .format
+        .code_of_real(v, clamp)
+        .map_err(|e| format!("{value} {e}"))?;
+    // Rounding to nearest may step just past a range bound that is not a code itself.
+    let real = p.format.real_of(code);
+    if real < p.min || real > p.max {
+        let inside = if real < p.min { code + 1 } else { code - 1 };
+        return Ok((inside & p.format.mask(), clamped));
+    }
+    Ok((code, clamped))
+}
+
+/// Reads a stimulus CSV for `netlist`; `file` names it in errors. With `clamp`, values out of a
+/// port's range are clamped and counted instead of rejected.
+pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Result<Stimulus> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let Some((header_line, header)) = lines.next() else {
+        return Err(
+            Error::new("the stimulus is empty: it needs a header naming the inputs").in_file(file),
+        );
+    };
+    let at = |line: usize, column: usize| {
+        Some(Pos {
+            line: line + 1,
+            column,
+        })
+    };
+    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut port_of_column = Vec::new();
+    let mut valid_column = None;
+    for (c, name) in columns.iter().enumerate() {
+        let col = column_offset(header, c);
+        if *name == "valid" {
+            valid_column = Some(c);
+            port_of_column.push(None);
+        } else if let Some(p) = netlist.inputs.iter().position(|p| p.name == *name) {
+            if port_of_column.contains(&Some(p)) {
+                return Err(Error::new(format!("column `{name}` appears twice"))
+                    .in_file(file)
+                    .at(at(header_line, col)));
+            }
+            port_of_column.push(Some(p));
+        } else {
+            let names: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
+            return Err(Error::new(format!(
+                "unknown column `{name}`: `{}` has inputs {} (and an optional `valid` column)",
+                netlist.name,
+                names.join(", ")
+            ))
+            .in_file(file)
+            .at(at(header_line, col)));
+        }
+    }
+    if let Some(missing) = netlist
+        .inputs
+        .iter()
+        .enumerate()
+        .find(|(p, _)| !port_of_column.contains(&Some(*p)))
+    {
+        return Err(Error::new(format!(
+            "the header has no column for input `{}`",
+            missing.1.name
+        ))
+        .in_file(file)
+        .at(at(header_line, 1)));
+    }
+    let mut stimulus = Stimulus::default();
+    for (row_index, (line_no, line)) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let row_label = row_index + 1;
+        if fields.len() != columns.len() {
+            return Err(Error::new(format!(
+                "{} columns, the header has {}",
+                fields.len(),
+                columns.len()
+            ))
+            .in_file(file)
+            .at(at(line_no, 1))
+            .about(format!("row {row_label}")));
+        }
+        let mut codes = vec![0u64; netlist.inputs.len()];
+        let mut reals = vec![0f64; netlist.inputs.len()];
+        let mut valid = true;
+        let mut row_clamped = false;
+        for (c, field) in fields.iter().enumerate() {
+            let fail = |m: String| {
+                Error::new(m)
+                    .in_file(file)
+                    .at(at(line_no, column_offset(line, c)))
+                    .about(format!("row {row_label} column `{}`", columns[c]))
+            };
+            if Some(c) == valid_column {
+                valid = match *field {
+                    "1" => true,
+                    "0" => false,
+                    _ => return Err(fail(format!("`{field}` is not a valid bit (0 or 1)"))),
+                };
+                continue;
+            }
+            let value: f64 = field
+                .parse()
+                .map_err(|_| fail(format!("`{field}` is not a number")))?;
+            if value.is_infinite() {
+                return Err(fail(format!("`{field}` is infinite")));
+            }
+            let p = port_of_column[c].expect("input column");
+            let (code, clamped) = code_of(netlist, p, value, clamp).map_err(fail)?;
+            row_clamped |= clamped;
+            codes[p] = code;
+            reals[p] = value;
+        }
+        stimulus.clamped += row_clamped as usize;
+        stimulus.rows.push(Row {
+            codes,
+            reals,
+            valid,
+        });
+    }
+    Ok(stimulus)
+}
+
+/// Character column (from 1) where field `index` of a comma-separated line starts.
+fn column_offset(line: &str, index: usize) -> usize {
+    let mut column = 1;
+    for (i, field) in line.split(',').enumerate() {
+        if i == index {
+            return column + (field.len() - field.trim_start().len());
+        }
+        column += field.chars().count() + 1;
+    }
+    column
+}
+
+/// SplitMix64: a tiny, fixed pseudo-random generator, so that `--seed` gives the same rows on
+/// every machine and version.
+#[derive(Clone, Debug)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> SplitMix64 {
+        SplitMix64(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform real in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * crate::format::pow2(-53)
+    }
+}
+
+/// `rows` random valid rows: each input uniform over its port's range (integers uniform over
+/// the integers in range).
+pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
+    let mut rng = SplitMix64::new(seed);
+    let mut stimulus = Stimulus::default();
+    for _ in 0..rows {
+        let mut codes = Vec::with_capacity(netlist.inputs.len());
+        let mut reals = Vec::with_capacity(netlist.inputs.len());
+        for (p, port) in netlist.inputs.iter().enumerate() {
+            let u = rng.next_f64();
+            let value = if port.format.frac <= 0 {
+                let (lo, hi) = (port.min.ceil(), port.max.floor());
+                (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
+            } else {
+                port.min + u * (port.max - port.min)
+            };
+            let (code, _) =
+                code_of(netlist, p, value, true).expect("a value inside the range has a code");
+            codes.push(code);
+            reals.push(value);
+        }
+        stimulus.rows.push(Row {
+            codes,
+            reals,
+            valid: true,
+        });
+    }
+    stimulus
+}
+
+/// Rows from exact codes (for sweeps over the code space): reals are the codes' values.
+pub fn from_codes(netlist: &Netlist, rows: impl IntoIterator<Item = Vec<u64>>) -> Stimulus {
+    let rows = rows
+        .into_iter()
+        .map(|codes| {
+            let reals = codes
+                .iter()
+                .zip(&netlist.inputs)
+                .map(|(&c, p)| p.format.real_of(c))
+                .collect();
+            Row {
+                codes,
+                reals,
+                valid: true,
+            }
+        })
+        .collect();
+    Stimulus { rows, clamped: 0 }
+}
