@@ -1,10 +1,13 @@
-//! Constant: a fixed code, e.g. a comparator threshold or a coefficient.
+//! Constant: a fixed code, e.g. a comparator threshold or a coefficient. Its value is a number
+//! or a coefficient of a minimax fit ([`ConstValue`]).
 
+use super::const_value::ConstValue;
 use super::{Describe, Env, Fault, Kind, Source};
 use crate::format::Format;
 use serde::Deserialize;
 
-/// `Const(name, format, value)`: the real `value` rounded to nearest in `format`.
+/// `Const(name, format, value)`: the real `value` rounded to nearest in `format`; `value` is a
+/// number or `Fit(…)`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConstDesc {
@@ -13,7 +16,7 @@ pub struct ConstDesc {
     /// Output format.
     pub format: Format,
     /// The real value; it must lie in the format's range.
-    pub value: f64,
+    pub value: ConstValue,
 }
 
 /// An elaborated constant.
@@ -39,7 +42,11 @@ impl Describe for ConstDesc {
     }
 
     fn elaborate(&self, _: &[Format], _: &Env) -> Result<Kind, Fault> {
-        let code = self.format.code_of_real(self.value, false).map_err(|e| {
+        let value = self
+            .value
+            .resolve()
+            .map_err(|e| Fault::field("value", format!("{}: {e}", self.value)))?;
+        let code = self.format.code_of_real(value, false).map_err(|e| {
             Fault::field(
                 "value",
                 format!("value {} {e} ({})", self.value, self.format),
@@ -61,7 +68,7 @@ mod tests {
         ConstDesc {
             name: "k".into(),
             format: fmt(format),
-            value,
+            value: value.into(),
         }
     }
 

@@ -7,6 +7,7 @@
 pub mod add;
 pub mod compare;
 pub mod concat;
+pub mod const_value;
 pub mod constant;
 pub mod mul;
 pub mod mux;

@@ -1,5 +1,9 @@
 //! Exact functions a pipeline approximates, evaluated in `f64` on the real inputs given (before
-//! any quantisation), so that errors include the input's own rounding.
+//! any quantisation), so that errors include the input's own rounding; the approximations the
+//! paper compares ([`models`]); and the minimax fitter for 2^x ([`minimax`]).
+
+pub mod minimax;
+pub mod models;
 
 use serde::Deserialize;
 
