@@ -20,6 +20,30 @@ pub const BUILTINS: &[Builtin] = &[
         name: "fig5_exp2",
         text: include_str!("../pipelines/fig5_exp2.ron"),
     },
+    Builtin {
+        name: "fig2_cheb2",
+        text: include_str!("../pipelines/fig2_cheb2.ron"),
+    },
+    Builtin {
+        name: "fig2_rangered",
+        text: include_str!("../pipelines/fig2_rangered.ron"),
+    },
+    Builtin {
+        name: "fig2_onepct",
+        text: include_str!("../pipelines/fig2_onepct.ron"),
+    },
+    Builtin {
+        name: "exp2_cheb2",
+        text: include_str!("../pipelines/exp2_cheb2.ron"),
+    },
+    Builtin {
+        name: "exp2_rangered",
+        text: include_str!("../pipelines/exp2_rangered.ron"),
+    },
+    Builtin {
+        name: "exp2_cubic",
+        text: include_str!("../pipelines/exp2_cubic.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

@@ -4,6 +4,7 @@
 //! → [`sim`] → outputs ([`output`]: CSV, VCD). Components ([`component`]) hold the semantics
 //! every stage shares; [`format`] holds the fixed-point arithmetic they are built on.
 
+pub mod accuracy;
 pub mod builtin;
 pub mod cli;
 pub mod component;

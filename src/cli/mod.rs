@@ -2,6 +2,7 @@
 //! stdout, `--json` prints one JSON object on stdout and nothing else, errors and progress go to
 //! stderr.
 
+mod accuracy;
 mod check;
 mod sim;
 
@@ -26,6 +27,8 @@ pub enum Command {
     Check(check::CheckArgs),
     /// List the built-in pipelines.
     List(check::ListArgs),
+    /// Measure a pipeline's error over every input code; the paper's claims; plots.
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// Runs a parsed command line.
@@ -34,6 +37,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sim(args) => sim::run(args),
         Command::Check(args) => check::run(args),
         Command::List(args) => check::list(args),
+        Command::Accuracy(args) => accuracy::run(args),
     }
 }
 

@@ -1,0 +1,83 @@
+//! The simulation backend accuracy sweeps call: a function from batches of input codes to
+//! output codes. The reference simulator is one; a faster kernel can be another, as long as it
+//! is bit-exact.
+
+use crate::error::{Error, Result};
+use crate::netlist::Netlist;
+use crate::sim::Simulator;
+
+/// Evaluates a pipeline on rows of input codes, bit-exactly.
+pub trait Backend: Sync {
+    /// `codes` holds rows of `netlist.inputs.len()` input codes, row after row; the result holds
+    /// rows of `netlist.outputs.len()` output codes in the same order.
+    fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>>;
+}
+
+/// The reference cycle simulator: one row enters per clock with `in_valid`, results are taken
+/// in order as `out_valid` presents them (so the latency is whatever the netlist has).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SimBackend;
+
+impl Backend for SimBackend {
+    fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>> {
+        let inputs = netlist.inputs.len().max(1);
+        let rows = codes.len() / inputs;
+        let mut sim = Simulator::new(netlist);
+        let mut out = Vec::with_capacity(rows * netlist.outputs.len());
+        let drain_limit = rows + netlist.registers.len() + 1;
+        let mut delivered = 0;
+        let mut cycle = 0;
+        while delivered < rows {
+            if cycle < rows {
+                for (port, &code) in codes[cycle * inputs..][..netlist.inputs.len()]
+                    .iter()
+                    .enumerate()
+                {
+                    sim.set_input(port, code);
+                }
+                sim.set_valid(true);
+            } else {
+                sim.set_valid(false);
+            }
+            sim.settle();
+            if sim.value(netlist.out_valid) != 0 {
+                if delivered >= cycle.min(rows) + 1 {
+                    return Err(Error::new(format!(
+                        "out_valid is 1 at cycle {cycle} with no valid input waiting"
+                    ))
+                    .in_file(netlist.file.clone()));
+                }
+                out.extend(netlist.outputs.iter().map(|p| sim.value(p.signal)));
+                delivered += 1;
+            }
+            sim.clock();
+            cycle += 1;
+            if cycle > drain_limit {
+                return Err(Error::new(format!(
+                    "the pipeline delivered {delivered} results for {rows} valid inputs"
+                ))
+                .in_file(netlist.file.clone()));
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{run, NoTrace};
+    use crate::stimulus;
+
+    #[test]
+    fn agrees_with_the_stimulus_runner() {
+        let net = crate::netlist::load("fig2_cosn").unwrap();
+        let stim = stimulus::random(&net, 3000, 11);
+        let outcome = run(&net, &stim, &mut NoTrace, None).unwrap();
+        let codes: Vec<u64> = stim.rows.iter().flat_map(|r| r.codes.clone()).collect();
+        let got = SimBackend.eval(&net, &codes).unwrap();
+        let want: Vec<u64> = outcome.results.iter().map(|r| r.outputs[0]).collect();
+        assert_eq!(got, want);
+        assert!(SimBackend.eval(&net, &[]).unwrap().is_empty());
+    }
+}

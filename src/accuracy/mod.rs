@@ -1,0 +1,626 @@
+//! Accuracy of a pipeline against its exact function: every input code (or a dense grid where
+//! the code space is too large) is run bit-exactly through a [`Backend`], and the output is
+//! compared with the exact function of the real input, both at the code itself and at the edges
+//! of the interval of reals that round to it (code ± ½ LSB), so the input's own quantisation
+//! counts. Monotonicity is checked along both axes.
+//!
+//! A sweep has an inner axis (the cosine of `CosPow`, or x of `Exp2`) and, for `CosPow`, an outer
+//! axis (n). Each outer value is one slice of every inner code; slices are measured in parallel
+//! in fixed chunks and merged in order, so the report is the same whatever the thread count.
+
+pub mod backend;
+pub mod claims;
+pub mod plot;
+
+pub use backend::{Backend, SimBackend};
+
+use crate::error::{Error, Result};
+use crate::metrics::{HIGHLIGHT, VISIBLE};
+use crate::netlist::Netlist;
+use crate::reference::Function;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Most pipeline evaluations an exhaustive sweep may take; above it, a strided grid.
+pub const EXHAUSTIVE_LIMIT: u64 = 1 << 27;
+/// Outer values per parallel chunk.
+const CHUNK: usize = 16;
+/// Monotonicity violations kept for listing (all are counted).
+pub const VIOLATIONS_KEPT: usize = 10_000;
+/// Columns of the error heat map: log2(1 − cos) from −17 to 0, 8 per octave.
+pub const HEAT_BINS: usize = 136;
+/// Octaves of 1 − cos the heat map spans.
+pub const HEAT_OCTAVES: f64 = 17.0;
+/// Worst inputs listed.
+const WORST_LISTED: usize = 10;
+
+/// What to sweep.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// Measure only these outer values (n), instead of every code in the port's range.
+    pub outer: Option<Vec<f64>>,
+    /// Outer values whose whole slice is kept in the report (for plots).
+    pub keep: Vec<f64>,
+}
+
+/// The worst case of one error measure.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Worst {
+    /// The error.
+    pub error: f64,
+    /// The real inputs, in the pipeline's input order.
+    pub inputs: Vec<f64>,
+    /// Exact value there.
+    pub exact: f64,
+    /// The pipeline's output there.
+    pub approx: f64,
+}
+
+impl Worst {
+    fn offer(&mut self, error: f64, inputs: &[f64], exact: f64, approx: f64) {
+        if error > self.error {
+            *self = Worst {
+                error,
+                inputs: inputs.to_vec(),
+                exact,
+                approx,
+            };
+        }
+    }
+
+    fn merge(&mut self, other: &Worst) {
+        if other.error > self.error {
+            *self = other.clone();
+        }
+    }
+}
+
+/// Error statistics over a set of points.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Stats {
+    /// Points measured.
+    pub count: u64,
+    /// Points whose exact value is ≥ 0.75.
+    pub highlight_count: u64,
+    /// Largest relative error where the exact value is ≥ 0.75.
+    pub max_rel_highlight: Worst,
+    /// Largest relative error where the exact value is ≥ 1/16.
+    pub max_rel_visible: Worst,
+    /// Largest absolute error.
+    pub max_abs: Worst,
+    /// Sum of absolute errors (mean = sum / count).
+    sum_abs: f64,
+    /// Sum of relative errors in the highlight.
+    sum_rel_highlight: f64,
+}
+
+impl Stats {
+    fn add(&mut self, inputs: &[f64], exact: f64, approx: f64) {
+        let abs = (approx - exact).abs();
+        self.count += 1;
+        self.sum_abs += abs;
+        self.max_abs.offer(abs, inputs, exact, approx);
+        if exact >= VISIBLE {
+            self.max_rel_visible.offer(abs / exact, inputs, exact, approx);
+        }
+        if exact >= HIGHLIGHT {
+            self.highlight_count += 1;
+            self.sum_rel_highlight += abs / exact;
+            self.max_rel_highlight.offer(abs / exact, inputs, exact, approx);
+        }
+    }
+
+    fn merge(&mut self, other: &Stats) {
+        self.count += other.count;
+        self.highlight_count += other.highlight_count;
+        self.sum_abs += other.sum_abs;
+        self.sum_rel_highlight += other.sum_rel_highlight;
+        self.max_rel_highlight.merge(&other.max_rel_highlight);
+        self.max_rel_visible.merge(&other.max_rel_visible);
+        self.max_abs.merge(&other.max_abs);
+    }
+
+    /// Mean absolute error.
+    pub fn mean_abs(&self) -> f64 {
+        self.sum_abs / self.count.max(1) as f64
+    }
+
+    /// Mean relative error where the exact value is ≥ 0.75.
+    pub fn mean_rel_highlight(&self) -> f64 {
+        self.sum_rel_highlight / self.highlight_count.max(1) as f64
+    }
+}
+
+/// Two neighbouring inputs whose outputs move against the exact function.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// The input port along which the output should not have moved this way.
+    pub along: String,
+    /// The first input (real values at the codes, pipeline input order) and its output.
+    pub from: Vec<f64>,
+    /// The neighbouring input, one step up the axis.
+    pub to: Vec<f64>,
+    /// Output at `from`.
+    pub from_output: f64,
+    /// Output at `to`.
+    pub to_output: f64,
+}
+
+/// The worst highlight error of one slice (one n).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SliceWorst {
+    /// The outer value (n), or 0 for a sweep with one slice.
+    pub outer: f64,
+    /// Largest relative error there where the exact value is ≥ 0.75 (over reals).
+    pub max_rel_highlight: f64,
+    /// Largest relative error there where the exact value is ≥ 1/16 (over reals).
+    pub max_rel_visible: f64,
+    /// Where the highlight maximum is.
+    pub at: Vec<f64>,
+}
+
+/// One kept slice: the inner reals at each code and the pipeline's output there.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KeptSlice {
+    /// The outer value (n), or 0 for a sweep with one slice.
+    pub outer: f64,
+    /// Inner real at each code, increasing.
+    pub inner: Vec<f64>,
+    /// Output real at each code.
+    pub output: Vec<f64>,
+}
+
+/// Everything a sweep measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Pipeline name.
+    pub pipeline: String,
+    /// Where it came from.
+    pub file: String,
+    /// The exact function.
+    pub function: String,
+    /// Input port names, in the order `inputs` of every point are given.
+    pub input_names: Vec<String>,
+    /// How the input space was covered.
+    pub plan: String,
+    /// True when every code in range was measured.
+    pub exhaustive: bool,
+    /// Pipeline evaluations.
+    pub evaluations: u64,
+    /// Errors at the input codes' own values.
+    pub at_codes: Stats,
+    /// Errors over the reals: at each code and at code ± ½ LSB (what a real input sees).
+    pub over_reals: Stats,
+    /// Monotonicity violations found, all counted.
+    pub monotonic_violations: u64,
+    /// The first [`VIOLATIONS_KEPT`] violations.
+    pub violations: Vec<Violation>,
+    /// Each slice's worst (one per n), in outer order.
+    pub slices: Vec<SliceWorst>,
+    /// Heat map rows (one per slice): max relative error over reals where exact ≥ 1/16, per bin
+    /// of log2(1 − cos); `None` where no such point (CosPow only).
+    #[serde(skip)]
+    pub heat: Vec<Vec<Option<f32>>>,
+    /// Slices kept for plots.
+    #[serde(skip)]
+    pub kept: Vec<KeptSlice>,
+}
+
+impl Report {
+    /// The slices with the largest highlight errors, largest first (ties in outer order).
+    pub fn worst_slices(&self) -> Vec<&SliceWorst> {
+        let mut order: Vec<&SliceWorst> = self
+            .slices
+            .iter()
+            .filter(|s| s.max_rel_highlight > 0.0)
+            .collect();
+        order.sort_by(|a, b| b.max_rel_highlight.total_cmp(&a.max_rel_highlight));
+        order.truncate(WORST_LISTED);
+        order
+    }
+}
+
+/// One axis of the sweep: an input port and the integer codes (in its scale) visited.
+#[derive(Clone, Debug)]
+struct Axis {
+    port: usize,
+    ints: Vec<i128>,
+    lsb: f64,
+    min: f64,
+    max: f64,
+    /// Whether a real input between codes exists (the port has fraction bits).
+    continuous: bool,
+}
+
+impl Axis {
+    fn of(net: &Netlist, port: usize) -> Axis {
+        let p = &net.inputs[port];
+        let scale = crate::format::pow2(p.format.frac);
+        let lo = ((p.min * scale).ceil() as i128).max(p.format.min_int());
+        let hi = ((p.max * scale).floor() as i128).min(p.format.max_int());
+        Axis {
+            port,
+            ints: (lo..=hi).collect(),
+            lsb: p.format.lsb(),
+            min: p.min,
+            max: p.max,
+            continuous: p.format.frac > 0,
+        }
+    }
+
+    fn real(&self, int: i128) -> f64 {
+        int as f64 * self.lsb
+    }
+
+    fn strided(mut self, stride: usize) -> Axis {
+        if stride > 1 {
+            let last = *self.ints.last().expect("non-empty axis");
+            self.ints = self.ints.iter().copied().step_by(stride).collect();
+            if *self.ints.last().unwrap() != last {
+                self.ints.push(last);
+            }
+        }
+        self
+    }
+}
+
+/// What one chunk of slices found.
+#[derive(Default)]
+struct ChunkResult {
+    at_codes: Stats,
+    over_reals: Stats,
+    violations: u64,
+    kept_violations: Vec<Violation>,
+    slices: Vec<SliceWorst>,
+    heat: Vec<Vec<Option<f32>>>,
+    kept: Vec<KeptSlice>,
+}
+
+/// Sweeps `net` through `backend` and measures it against its reference.
+pub fn measure(
+    net: &Netlist,
+    backend: &dyn Backend,
+    options: &Options,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Report> {
+    let err = |m: String| Error::new(m).in_file(net.file.clone());
+    let reference = net
+        .reference
+        .as_ref()
+        .ok_or_else(|| err("the pipeline names no exact function (`reference`) to measure against".into()))?;
+    if reference.args.len() != net.inputs.len() {
+        return Err(err(format!(
+            "accuracy sweeps need every input to be an argument of the exact function; the pipeline has {} inputs and {} arguments",
+            net.inputs.len(),
+            reference.args.len()
+        )));
+    }
+    let mut inner = Axis::of(net, reference.args[0]);
+    let mut outer = reference.args.get(1).map(|&p| Axis::of(net, p));
+    if let (Some(axis), Some(values)) = (outer.as_mut(), &options.outer) {
+        let mut ints = Vec::new();
+        for &v in values {
+            let int = (v / axis.lsb).round() as i128;
+            if axis.real(int) != v || !axis.ints.contains(&int) {
+                return Err(err(format!(
+                    "{v} is not a code of input `{}` in its range",
+                    net.inputs[axis.port].name
+                )));
+            }
+            ints.push(int);
+        }
+        ints.sort_unstable();
+        ints.dedup();
+        axis.ints = ints;
+    }
+    if inner.ints.is_empty() || outer.as_ref().is_some_and(|o| o.ints.is_empty()) {
+        return Err(err("an input's range holds no code".into()));
+    }
+    let outer_count = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
+    let total = inner.ints.len() as u64 * outer_count;
+    let exhaustive = total <= EXHAUSTIVE_LIMIT;
+    let name = |a: &Axis| net.inputs[a.port].name.clone();
+    let plan = if exhaustive {
+        match &outer {
+            Some(o) => format!(
+                "every code: {} {} × {} {}",
+                inner.ints.len(),
+                name(&inner),
+                o.ints.len(),
+                name(o)
+            ),
+            None => format!("every code: {} {}", inner.ints.len(), name(&inner)),
+        }
+    } else {
+        let outer_stride = outer_count.div_ceil(1024) as usize;
+        outer = outer.map(|o| o.strided(outer_stride));
+        let kept_outer = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
+        let inner_stride = (inner.ints.len() as u64 * kept_outer).div_ceil(EXHAUSTIVE_LIMIT) as usize;
+        inner = inner.strided(inner_stride);
+        format!(
+            "grid: every {inner_stride}th {} code ({}){}",
+            name(&inner),
+            inner.ints.len(),
+            outer
+                .as_ref()
+                .map(|o| format!(" × every {outer_stride}th {} code ({})", name(o), o.ints.len()))
+                .unwrap_or_default()
+        )
+    };
+    let function = reference.function;
+    let out_port = reference.out;
+    let out_format = net.outputs[out_port].format;
+    let outer_ints: Vec<Option<i128>> = match &outer {
+        Some(o) => o.ints.iter().map(|&i| Some(i)).collect(),
+        None => vec![None],
+    };
+    let chunks: Vec<(usize, usize)> = (0..outer_ints.len())
+        .step_by(CHUNK)
+        .map(|a| (a, (a + CHUNK).min(outer_ints.len())))
+        .collect();
+    let keep: Vec<f64> = options.keep.clone();
+    let sweep = Sweep {
+        net,
+        backend,
+        function,
+        inner: &inner,
+        outer: outer.as_ref(),
+        out_port,
+        out_format,
+    };
+    let results: Vec<Result<ChunkResult>> = chunks
+        .par_iter()
+        .map(|&(a, b)| {
+            let r = sweep.chunk(&outer_ints, a, b, &keep);
+            if let Some(bar) = progress {
+                bar.inc(((b - a) * inner.ints.len()) as u64);
+            }
+            r
+        })
+        .collect();
+    let mut report = Report {
+        pipeline: net.name.clone(),
+        file: net.file.clone(),
+        function: function.label().to_string(),
+        input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
+        plan,
+        exhaustive,
+        evaluations: 0,
+        at_codes: Stats::default(),
+        over_reals: Stats::default(),
+        monotonic_violations: 0,
+        violations: Vec::new(),
+        slices: Vec::new(),
+        heat: Vec::new(),
+        kept: Vec::new(),
+    };
+    for result in results {
+        let r = result?;
+        report.at_codes.merge(&r.at_codes);
+        report.over_reals.merge(&r.over_reals);
+        report.monotonic_violations += r.violations;
+        let room = VIOLATIONS_KEPT - report.violations.len();
+        report
+            .violations
+            .extend(r.kept_violations.into_iter().take(room));
+        report.slices.extend(r.slices);
+        report.heat.extend(r.heat);
+        report.kept.extend(r.kept);
+    }
+    report.evaluations = report.at_codes.count;
+    Ok(report)
+}
+
+/// The fixed parts of one sweep, shared by every chunk.
+struct Sweep<'a> {
+    net: &'a Netlist,
+    backend: &'a dyn Backend,
+    function: Function,
+    inner: &'a Axis,
+    outer: Option<&'a Axis>,
+    out_port: usize,
+    out_format: crate::format::Format,
+}
+
+impl Sweep<'_> {
+    /// Output reals of one slice (every inner code at one outer value).
+    fn slice_outputs(&self, outer: Option<i128>) -> Result<Vec<f64>> {
+        let inputs = self.net.inputs.len();
+        let mut codes = vec![0u64; self.inner.ints.len() * inputs];
+        let inner_format = self.net.inputs[self.inner.port].format;
+        let outer_code = self
+            .outer
+            .zip(outer)
+            .map(|(axis, int)| (axis.port, self.net.inputs[axis.port].format.code_of(int)));
+        for (row, &int) in codes.chunks_mut(inputs).zip(&self.inner.ints) {
+            row[self.inner.port] = inner_format.code_of(int);
+            if let Some((port, code)) = outer_code {
+                row[port] = code;
+            }
+        }
+        let outputs = self.backend.eval(self.net, &codes)?;
+        let stride = self.net.outputs.len();
+        Ok(outputs
+            .chunks(stride)
+            .map(|o| self.out_format.real_of(o[self.out_port]))
+            .collect())
+    }
+
+    fn inputs(&self, inner: f64, outer: Option<f64>) -> Vec<f64> {
+        let mut v = vec![0.0; self.net.inputs.len()];
+        v[self.inner.port] = inner;
+        if let (Some(axis), Some(o)) = (self.outer, outer) {
+            v[axis.port] = o;
+        }
+        v
+    }
+
+    fn exact(&self, inner: f64, outer: Option<f64>) -> f64 {
+        match outer {
+            Some(o) => self.function.eval(&[inner, o]),
+            None => self.function.eval(&[inner]),
+        }
+    }
+
+    /// Measures slices `a..b`; slice `a − 1` is simulated too, for the monotonicity check
+    /// across the chunk's first boundary.
+    fn chunk(&self, outer_ints: &[Option<i128>], a: usize, b: usize, keep: &[f64]) -> Result<ChunkResult> {
+        let mut r = ChunkResult::default();
+        let outer_real = |i: Option<i128>| self.outer.zip(i).map(|(axis, int)| axis.real(int));
+        let mut previous = if a > 0 {
+            Some(self.slice_outputs(outer_ints[a - 1])?)
+        } else {
+            None
+        };
+        let inner_name = self.net.inputs[self.inner.port].name.clone();
+        for (s, &outer_int) in outer_ints.iter().enumerate().take(b).skip(a) {
+            let outputs = self.slice_outputs(outer_int)?;
+            let o = outer_real(outer_int);
+            let mut slice_stats = Stats::default();
+            let mut heat = vec![None; HEAT_BINS];
+            for (i, (&int, &y)) in self.inner.ints.iter().zip(&outputs).enumerate() {
+                let v = self.inner.real(int);
+                let exact = self.exact(v, o);
+                r.at_codes.add(&self.inputs(v, o), exact, y);
+                let mut reals = vec![v];
+                if self.inner.continuous {
+                    let half = 0.5 * self.inner.lsb;
+                    if v - half >= self.inner.min {
+                        reals.push(v - half);
+                    }
+                    if v + half <= self.inner.max {
+                        reals.push(v + half);
+                    }
+                }
+                for &real in &reals {
+                    let exact = self.exact(real, o);
+                    let inputs = self.inputs(real, o);
+                    slice_stats.add(&inputs, exact, y);
+                    if self.function == Function::CosPow && exact >= VISIBLE {
+                        let bin = heat_bin(v);
+                        let e = ((y - exact).abs() / exact) as f32;
+                        heat[bin] = Some(heat[bin].map_or(e, |h: f32| h.max(e)));
+                    }
+                }
+                // Along the inner axis: cos^n and 2^x never decrease.
+                if i > 0 && y < outputs[i - 1] {
+                    r.violations += 1;
+                    if r.kept_violations.len() < VIOLATIONS_KEPT {
+                        r.kept_violations.push(Violation {
+                            along: inner_name.clone(),
+                            from: self.inputs(self.inner.real(self.inner.ints[i - 1]), o),
+                            to: self.inputs(v, o),
+                            from_output: outputs[i - 1],
+                            to_output: y,
+                        });
+                    }
+                }
+            }
+            // Along the outer axis: cos^n never increases with n.
+            if let (Some(prev), Some(axis)) = (&previous, self.outer) {
+                let prev_o = outer_real(outer_ints[s - 1]);
+                for (i, (&y, &y_prev)) in outputs.iter().zip(prev).enumerate() {
+                    if y > y_prev {
+                        r.violations += 1;
+                        if r.kept_violations.len() < VIOLATIONS_KEPT {
+                            let v = self.inner.real(self.inner.ints[i]);
+                            r.kept_violations.push(Violation {
+                                along: self.net.inputs[axis.port].name.clone(),
+                                from: self.inputs(v, prev_o),
+                                to: self.inputs(v, o),
+                                from_output: y_prev,
+                                to_output: y,
+                            });
+                        }
+                    }
+                }
+            }
+            r.slices.push(SliceWorst {
+                outer: o.unwrap_or(0.0),
+                max_rel_highlight: slice_stats.max_rel_highlight.error,
+                max_rel_visible: slice_stats.max_rel_visible.error,
+                at: slice_stats.max_rel_highlight.inputs.clone(),
+            });
+            r.over_reals.merge(&slice_stats);
+            if self.function == Function::CosPow {
+                r.heat.push(heat);
+            }
+            if o.is_none_or(|o| keep.contains(&o)) {
+                r.kept.push(KeptSlice {
+                    outer: o.unwrap_or(0.0),
+                    inner: self.inner.ints.iter().map(|&i| self.inner.real(i)).collect(),
+                    output: outputs.clone(),
+                });
+            }
+            previous = Some(outputs);
+        }
+        Ok(r)
+    }
+}
+
+/// The heat map column of a cosine: its log2(1 − cos), 8 bins per octave from −17.
+pub fn heat_bin(cos: f64) -> usize {
+    let d = 1.0 - cos;
+    if d <= 0.0 {
+        return 0;
+    }
+    let position = (d.log2() + HEAT_OCTAVES) / HEAT_OCTAVES * HEAT_BINS as f64;
+    (position.floor().max(0.0) as usize).min(HEAT_BINS - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fig5_over_every_code() {
+        let net = crate::netlist::load("fig5_exp2").unwrap();
+        let report = measure(&net, &SimBackend, &Options::default(), None).unwrap();
+        // s4.12 over [−8, 0]: 32768 + 1 codes.
+        assert_eq!(report.evaluations, 32769);
+        assert!(report.exhaustive);
+        // The paper's first piece: 0.993 at x = 0 is 0.7 % low; the worst, 4 %, is in (−2, −1].
+        let h = &report.over_reals.max_rel_highlight;
+        assert!(h.error > 0.009 && h.error < 0.0095, "{h:?}");
+        // The printed lines step up at −0.5, −2 and −3 as x decreases: not monotonic.
+        assert!(report.monotonic_violations >= 3);
+        assert!(report.violations.iter().all(|v| v.along == "x"));
+        assert_eq!(report.kept.len(), 1);
+    }
+
+    #[test]
+    fn restricted_outer_values_and_their_errors() {
+        let net = crate::netlist::load("fig2_cosn").unwrap();
+        let options = Options {
+            outer: Some(vec![36.0, 1.0]),
+            keep: vec![36.0],
+        };
+        let report = measure(&net, &SimBackend, &options, None).unwrap();
+        assert_eq!(report.evaluations, 2 * 32769);
+        assert_eq!(report.slices.len(), 2);
+        assert_eq!(report.slices[0].outer, 1.0);
+        assert_eq!(report.kept.len(), 1);
+        assert_eq!(report.heat.len(), 2);
+        // The lead's figure: 3.818 % at n = 36, just below cos = 1 − 2^−7.
+        let w = &report.over_reals.max_rel_highlight;
+        assert!((w.error - 0.03818).abs() < 0.00005, "{w:?}");
+        assert_eq!(w.inputs[1], 36.0);
+        assert!(w.inputs[0] < 1.0 - 1.0 / 128.0 && w.inputs[0] > 0.99);
+        assert!(report.over_reals.max_rel_highlight.error >= report.at_codes.max_rel_highlight.error);
+        let bad = Options {
+            outer: Some(vec![2.5]),
+            keep: vec![],
+        };
+        assert!(measure(&net, &SimBackend, &bad, None)
+            .unwrap_err()
+            .to_string()
+            .contains("not a code"));
+    }
+
+    #[test]
+    fn heat_bins() {
+        assert_eq!(heat_bin(1.0), 0);
+        assert_eq!(heat_bin(0.0), HEAT_BINS - 1);
+        assert_eq!(heat_bin(1.0 - 0.5f64.powi(9)), 64);
+    }
+}

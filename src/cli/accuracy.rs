@@ -1,0 +1,325 @@
+//! `glint accuracy`: a pipeline's error against its exact function over every input code, its
+//! monotonicity, the paper's claims beside glint's measurements, and plots.
+
+use super::{print_json, table};
+use crate::accuracy::claims::{claims, Claim};
+use crate::accuracy::{self, plot, Options, Report, SimBackend, Violation, Worst};
+use crate::builtin;
+use crate::error::Result;
+use crate::netlist;
+use clap::Args;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Violations listed in the text table (`--json` lists up to 10 000).
+const VIOLATIONS_SHOWN: usize = 10;
+
+/// Arguments of `glint accuracy`.
+#[derive(Debug, Args)]
+pub struct AccuracyArgs {
+    /// Pipeline file, or the name of a built-in pipeline.
+    #[arg(default_value = builtin::DEFAULT)]
+    pub pipeline: String,
+    /// Measure only these values of the outer input (n), e.g. `--n 1,36,1000`.
+    #[arg(long, value_name = "N,...", value_delimiter = ',')]
+    pub n: Option<Vec<f64>>,
+    /// The paper's numerical claims beside glint's measurements, instead of one pipeline.
+    #[arg(long, conflicts_with_all = ["n", "plot"])]
+    pub claims: bool,
+    /// Write plots (PNG and SVG) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `glint accuracy`.
+pub fn run(args: AccuracyArgs) -> Result<()> {
+    if args.claims {
+        let bar = progress_bar(32769 * 1001, "claims: sweeping fig2_cosn");
+        let rows = claims(&SimBackend, bar.as_ref())?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        if args.json {
+            print_json(&json!({ "claims": rows }));
+        } else {
+            print!("{}", claims_text(&rows));
+        }
+        return Ok(());
+    }
+    let net = netlist::load(&args.pipeline)?;
+    if let Some(dir) = &args.plot {
+        plot::check_dir(dir)?;
+    }
+    let options = Options {
+        outer: args.n.clone(),
+        keep: plot::PROFILE_N.to_vec(),
+    };
+    let total: u64 = net
+        .inputs
+        .iter()
+        .map(|p| {
+            let n = ((p.max - p.min) / p.format.lsb()).floor() as u64 + 1;
+            n.max(1)
+        })
+        .product();
+    let bar = progress_bar(total, &format!("measuring {}", net.name));
+    let report = accuracy::measure(&net, &SimBackend, &options, bar.as_ref())?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let written = match &args.plot {
+        Some(dir) => plot::write_all(dir, &net, &report)?,
+        None => Vec::new(),
+    };
+    if args.json {
+        print_json(&report_json(&net, &report, &written));
+    } else {
+        print!("{}", report_text(&net, &report, &written));
+    }
+    Ok(())
+}
+
+fn progress_bar(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
+    (len >= 1 << 20).then(|| {
+        let bar = indicatif::ProgressBar::new(len);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{spinner}} {what} {{bar:40}} {{pos}}/{{len}} inputs {{eta}}"
+            ))
+            .expect("valid template"),
+        );
+        bar
+    })
+}
+
+fn inputs_text(names: &[String], values: &[f64]) -> String {
+    names
+        .iter()
+        .zip(values)
+        .map(|(n, v)| format!("{n}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn worst_json(names: &[String], w: &Worst) -> serde_json::Value {
+    json!({
+        "error": w.error,
+        "exact": w.exact,
+        "approx": w.approx,
+        "inputs": names.iter().zip(&w.inputs).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+    })
+}
+
+fn violation_json(names: &[String], v: &Violation) -> serde_json::Value {
+    let map = |vals: &[f64]| {
+        names
+            .iter()
+            .zip(vals)
+            .map(|(n, v)| (n.clone(), json!(v)))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    json!({
+        "along": v.along,
+        "from": map(&v.from),
+        "to": map(&v.to),
+        "from_output": v.from_output,
+        "to_output": v.to_output,
+    })
+}
+
+fn report_json(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> serde_json::Value {
+    let names = &r.input_names;
+    let stats = |s: &accuracy::Stats| {
+        json!({
+            "points": s.count,
+            "highlight_points": s.highlight_count,
+            "max_rel_err_highlight": s.max_rel_highlight.error,
+            "max_rel_err_visible": s.max_rel_visible.error,
+            "max_abs_err": s.max_abs.error,
+            "mean_abs_err": s.mean_abs(),
+            "mean_rel_err_highlight": s.mean_rel_highlight(),
+            "worst_highlight": worst_json(names, &s.max_rel_highlight),
+            "worst_visible": worst_json(names, &s.max_rel_visible),
+            "worst_abs": worst_json(names, &s.max_abs),
+        })
+    };
+    let reals = &r.over_reals;
+    json!({
+        "pipeline": r.pipeline,
+        "file": r.file,
+        "function": r.function,
+        "plan": r.plan,
+        "exhaustive": r.exhaustive,
+        "evaluations": r.evaluations,
+        "rom_bits": net.rom_bits(),
+        "max_rel_err_highlight": reals.max_rel_highlight.error,
+        "max_rel_err_visible": reals.max_rel_visible.error,
+        "max_abs_err": reals.max_abs.error,
+        "mean_abs_err": r.at_codes.mean_abs(),
+        "monotonic_violations": r.monotonic_violations,
+        "over_reals": stats(reals),
+        "at_codes": stats(&r.at_codes),
+        "worst_slices": r.worst_slices().iter().map(|s| json!({
+            "outer": s.outer,
+            "max_rel_err_highlight": s.max_rel_highlight,
+            "inputs": names.iter().zip(&s.at).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        })).collect::<Vec<_>>(),
+        "violations": r.violations.iter().map(|v| violation_json(names, v)).collect::<Vec<_>>(),
+        "violations_listed": r.violations.len(),
+        "plots": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+    })
+}
+
+fn report_text(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> String {
+    let names = &r.input_names;
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    let mut row = |k: &str, v: String| rows.push(vec![k.to_string(), v]);
+    row("pipeline", format!("{} ({})", r.pipeline, r.file));
+    row("inputs", r.plan.clone());
+    row("ROM bits", net.rom_bits().to_string());
+    let label = &r.function;
+    let describe = |w: &Worst| {
+        format!(
+            "{:.4} % at {} (exact {:.5}, got {:.5})",
+            100.0 * w.error,
+            inputs_text(names, &w.inputs),
+            w.exact,
+            w.approx
+        )
+    };
+    let reals = &r.over_reals;
+    row(
+        &format!("max rel err, {label} >= 0.75"),
+        describe(&reals.max_rel_highlight),
+    );
+    row(
+        &format!("max rel err, {label} >= 1/16"),
+        describe(&reals.max_rel_visible),
+    );
+    row(
+        "max abs err",
+        format!(
+            "{:.5} at {} (exact {:.5}, got {:.5})",
+            reals.max_abs.error,
+            inputs_text(names, &reals.max_abs.inputs),
+            reals.max_abs.exact,
+            reals.max_abs.approx
+        ),
+    );
+    row("mean abs err (codes)", format!("{:.6}", r.at_codes.mean_abs()));
+    row(
+        "mean rel err, >= 0.75 (codes)",
+        format!("{:.4} %", 100.0 * r.at_codes.mean_rel_highlight()),
+    );
+    row(
+        "at the codes only",
+        format!(
+            "{:.4} % (>= 0.75), {:.4} % (>= 1/16), abs {:.5}",
+            100.0 * r.at_codes.max_rel_highlight.error,
+            100.0 * r.at_codes.max_rel_visible.error,
+            r.at_codes.max_abs.error
+        ),
+    );
+    row(
+        "monotonic violations",
+        if r.monotonic_violations == 0 {
+            "none".into()
+        } else {
+            format!("{}", r.monotonic_violations)
+        },
+    );
+    let mut text = table(&["glint accuracy", "(over reals: each code and code ± ½ LSB)"], &rows);
+    let worst = r.worst_slices();
+    if worst.len() > 1 {
+        let rows: Vec<Vec<String>> = worst
+            .iter()
+            .map(|s| {
+                vec![
+                    format!("{}", s.outer),
+                    format!("{:.4} %", 100.0 * s.max_rel_highlight),
+                    inputs_text(names, &s.at),
+                ]
+            })
+            .collect();
+        text.push('\n');
+        text.push_str(&table(&["n", "max rel err >= 0.75", "at"], &rows));
+    }
+    if !r.violations.is_empty() {
+        let rows: Vec<Vec<String>> = r
+            .violations
+            .iter()
+            .take(VIOLATIONS_SHOWN)
+            .map(|v| {
+                vec![
+                    v.along.clone(),
+                    inputs_text(names, &v.from),
+                    format!("{:.6}", v.from_output),
+                    inputs_text(names, &v.to),
+                    format!("{:.6}", v.to_output),
+                ]
+            })
+            .collect();
+        text.push('\n');
+        text.push_str(&table(&["along", "from", "output", "to", "output"], &rows));
+        if r.monotonic_violations as usize > VIOLATIONS_SHOWN {
+            text.push_str(&format!(
+                "… {} more (--json lists up to {})\n",
+                r.monotonic_violations as usize - VIOLATIONS_SHOWN,
+                accuracy::VIOLATIONS_KEPT
+            ));
+        }
+    }
+    for p in written {
+        text.push_str(&format!("wrote {}\n", p.display()));
+    }
+    text
+}
+
+fn claims_text(rows: &[Claim]) -> String {
+    let mut out = String::new();
+    for (i, c) in rows.iter().enumerate() {
+        out.push_str(&format!(
+            "{}. {}\n   glint reads: {}\n   measured: {}\n   {}\n\n",
+            i + 1,
+            c.paper,
+            c.reading,
+            c.detail,
+            if c.holds { "HOLDS" } else { "DOES NOT HOLD" }
+        ));
+    }
+    let summary: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            vec![
+                (i + 1).to_string(),
+                short(&c.paper),
+                number(c.claimed, c.unit),
+                number(c.measured, c.unit),
+                if c.holds { "holds" } else { "does not hold" }.to_string(),
+            ]
+        })
+        .collect();
+    out.push_str(&table(&["#", "claim", "paper", "glint", "verdict"], &summary));
+    out
+}
+
+fn short(text: &str) -> String {
+    let cut: String = text.chars().take(60).collect();
+    if cut.len() < text.len() {
+        format!("{cut}…")
+    } else {
+        cut
+    }
+}
+
+fn number(v: f64, unit: &str) -> String {
+    match unit {
+        "relative" => format!("{:.3} %", 100.0 * v),
+        "bits" => format!("{v} bits"),
+        _ => format!("{v:.4}"),
+    }
+}
