@@ -41,7 +41,7 @@ impl Backend for SimBackend {
             }
             sim.settle();
             if sim.value(netlist.out_valid) != 0 {
-                if delivered >= cycle.min(rows) + 1 {
+                if delivered >= (cycle + 1).min(rows) {
                     return Err(Error::new(format!(
                         "out_valid is 1 at cycle {cycle} with no valid input waiting"
                     ))

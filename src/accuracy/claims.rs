@@ -4,7 +4,7 @@
 
 use super::{measure, Backend, Options};
 use crate::error::Result;
-use crate::reference::minimax::{fit_exp2, ErrorKind, FitRequest};
+use crate::reference::minimax::{fit_exp2, horner, ErrorKind, FitRequest};
 use crate::reference::models::{self, inflection_cos, schlick, PiecewiseExp2};
 use serde::Serialize;
 
@@ -30,7 +30,7 @@ pub struct Claim {
 /// Points per unit of x in dense scans of a model.
 const DENSITY: f64 = 200_000.0;
 
-/// Largest |g(x)| over `lo < x ≤ hi` on a dense grid (both ends included: the supremum).
+/// Largest |g(x)| over `[lo, hi]` on a dense grid: the supremum over (lo, hi] of a continuous g.
 fn sup(g: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let steps = ((hi - lo) * DENSITY).ceil() as usize;
     (0..=steps)
@@ -39,9 +39,21 @@ fn sup(g: &dyn Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
         .fold((0.0, lo), |a, b| if b.0 > a.0 { b } else { a })
 }
 
-/// Relative error of a 2^x model.
-fn relative(model: &PiecewiseExp2, x: f64) -> f64 {
-    model.eval(x) / x.exp2() - 1.0
+/// Largest relative error of each piece of a 2^x model against 2^x over its own closed
+/// interval (each piece's own polynomial, also at its open end: the supremum).
+fn piece_errors(model: &PiecewiseExp2) -> Vec<(f64, f64)> {
+    model
+        .pieces
+        .iter()
+        .filter(|p| p.lo.is_finite())
+        .map(|p| {
+            sup(
+                &|x| horner(&p.coefficients, x - p.origin) / x.exp2() - 1.0,
+                p.lo,
+                p.hi,
+            )
+        })
+        .collect()
 }
 
 fn percent(v: f64) -> String {
@@ -63,7 +75,17 @@ fn pipeline_exp2(name: &str, backend: &dyn Backend, lo: f64, hi: f64) -> Result<
 }
 
 /// Every claim, measured. The end-to-end claim sweeps `fig2_cosn` over every input code.
-pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) -> Result<Vec<Claim>> {
+pub fn claims(
+    backend: &dyn Backend,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Vec<Claim>> {
+    let mut out = model_claims(backend)?;
+    out.push(end_to_end(backend, progress)?);
+    Ok(out)
+}
+
+/// The claims about the approximations and the ROM (quick: no cos^n sweep).
+pub fn model_claims(backend: &dyn Backend) -> Result<Vec<Claim>> {
     let mut out = Vec::new();
     let table = models::paper_table();
     let printed = [
@@ -73,13 +95,17 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
         (-2.0, -3.0, 0.124, 0.492, 0.03816),
         (-3.0, -4.0, 0.062, 0.308, 0.03816),
     ];
-    for (hi, lo, a, b, claimed) in printed {
-        let (model, at) = sup(&|x| relative(&table, x), lo, hi);
+    let table_errors = piece_errors(&table);
+    for (i, (hi, lo, a, b, claimed)) in printed.into_iter().enumerate() {
+        let (model, at) = table_errors[i];
         let bit_exact = pipeline_exp2("fig5_exp2", backend, lo, hi)?;
         let best = fit_exp2(&FitRequest::new(lo, hi, 1, ErrorKind::Relative))
             .map_err(crate::error::Error::new)?;
         out.push(Claim {
-            paper: format!("eq. (2): {a}·x + {b} on ({lo}, {hi}], δ < {}", percent(claimed)),
+            paper: format!(
+                "eq. (2): {a}·x + {b} on ({lo}, {hi}], δ < {}",
+                percent(claimed)
+            ),
             reading: "δ = max |p(x)/2^x − 1| over the interval, coefficients as printed".into(),
             claimed,
             measured: model,
@@ -97,7 +123,7 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
     // Two second-degree segments on [−4, 0].
     let free = models::refitted(&[0.0, -2.0, -4.0], 2, ErrorKind::Relative, false)
         .map_err(crate::error::Error::new)?;
-    let (free_error, _) = sup(&|x| relative(&free, x), -4.0, 0.0);
+    let free_error = piece_errors(&free).iter().map(|e| e.0).fold(0.0, f64::max);
     let mut joined_request = FitRequest::new(-2.0, 0.0, 2, ErrorKind::Relative);
     joined_request.octave = true;
     let joined = fit_exp2(&joined_request).map_err(crate::error::Error::new)?;
@@ -109,7 +135,7 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
         measured: free_error,
         unit: "relative",
         detail: format!(
-            "{} (a step where they meet at −2); constrained to join, {}; exp2_cheb2 bit-exact {}",
+            "{} (but a 2.7 % step where they meet at −2); constrained to join, {}; exp2_cheb2 bit-exact {}",
             percent(free_error),
             percent(joined.max_error),
             percent(cheb2)
@@ -175,7 +201,7 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
     let fine_needed = fine_samples_needed();
     out.push(Claim {
         paper: "ROM of log2(cos): 240 samples on [0.99375, 1] and 495 on [0, 0.99375] give δ = 0.5 %".into(),
-        reading: "δ = max relative error of the log2 the ROM returns (nearest of uniformly spaced samples in each sub-interval) against log2 of every u1.15 cosine code".into(),
+        reading: "δ = max relative error of the log2 the ROM returns (the nearest of uniformly spaced samples in each sub-interval) against log2 of every u1.15 cosine code (but those whose nearest sample is cos = 0)".into(),
         claimed: 0.005,
         measured: rom_error,
         unit: "relative",
@@ -199,12 +225,19 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
         holds: k(0.01) == 10.0 && k(0.005) == 12.0,
     });
 
-    // End to end.
+    Ok(out)
+}
+
+/// The end-to-end claim: fig2_cosn over every input code.
+pub fn end_to_end(
+    backend: &dyn Backend,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Claim> {
     let net = crate::netlist::load("fig2_cosn")?;
     let report = measure(&net, backend, &Options::default(), progress)?;
     let w = &report.over_reals.max_rel_highlight;
     let formula = (0.497 * 0.75f64.log2().abs() * 0.01 + 0.022) / 0.75;
-    out.push(Claim {
+    Ok(Claim {
         paper: "end to end, where cos^n falls from 1 to 0.75, the relative error stays below 4 % (δ1 = 1 %)".into(),
         reading: "fig2_cosn bit-exact, every n 0..=1000 and every cosine code, at the code and ± ½ LSB".into(),
         claimed: 0.04,
@@ -218,8 +251,7 @@ pub fn claims(backend: &dyn Backend, progress: Option<&indicatif::ProgressBar>) 
             percent(formula)
         ),
         holds: w.error < 0.04,
-    });
-    Ok(out)
+    })
 }
 
 /// Codes of a u1.15 cosine in [0.99375, 1].
@@ -239,15 +271,18 @@ fn coarse_samples_needed(delta: f64) -> usize {
 }
 
 /// The paper's ROM layout read as uniformly spaced samples (both ends included) and a nearest
-/// sample lookup: the largest relative error of log2 over every u1.15 cosine code in (0, 1).
+/// sample lookup: the largest relative error of log2 over every u1.15 cosine code in (0, 1)
+/// whose nearest sample is not cos = 0 (log2 = −∞ there).
 fn paper_rom_error(fine: usize, coarse: usize) -> (f64, f64) {
     let boundary = 0.99375;
+    let coarse_step = boundary / (coarse - 1) as f64;
     let nearest = |c: f64, lo: f64, hi: f64, count: usize| {
         let step = (hi - lo) / (count - 1) as f64;
         lo + ((c - lo) / step).round() * step
     };
     (1..32768)
         .map(|code| f64::from(code) / 32768.0)
+        .filter(|&c| c >= coarse_step / 2.0)
         .map(|c| {
             let sample = if c >= boundary {
                 nearest(c, boundary, 1.0, fine)
@@ -262,6 +297,33 @@ fn paper_rom_error(fine: usize, coarse: usize) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn model_claims_measured() {
+        let claims = model_claims(&crate::accuracy::SimBackend).unwrap();
+        let figures: Vec<(f64, bool)> = claims.iter().map(|c| (c.measured, c.holds)).collect();
+        let want = [
+            (0.009_343, false), // 0.585x + 0.993: 0.934 % > 0.845 %
+            (0.008_000, true),  // 0.413x + 0.909: 0.800 %
+            (0.040_000, false), // the last three lines: 4.0 % > 3.816 %
+            (0.040_000, false),
+            (0.040_000, false),
+            (0.013_566, true),  // two minimax quadratics: 1.357 % <= 2.4 %
+            (0.099_148, false), // Schlick to the inflection: 9.9 %, not 12 %
+            (0.023_000, false), // 0.497x + 0.977: 0.0230 > 0.022
+            (0.143_1, false),   // 240 + 495 samples: 14 % at a u1.15 code
+            (14.0, false),      // k = 13 and 14 bits, not 10 and 12
+        ];
+        assert_eq!(figures.len(), want.len());
+        for (i, ((got, holds), (value, verdict))) in figures.iter().zip(want).enumerate() {
+            assert!(
+                (got - value).abs() <= 5e-4 * value,
+                "claim {}: {got} vs {value}",
+                i + 1
+            );
+            assert_eq!(*holds, verdict, "claim {}", i + 1);
+        }
+    }
 
     #[test]
     fn rom_readings() {

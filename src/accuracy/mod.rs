@@ -31,6 +31,10 @@ pub const VIOLATIONS_KEPT: usize = 10_000;
 pub const HEAT_BINS: usize = 136;
 /// Octaves of 1 − cos the heat map spans.
 pub const HEAT_OCTAVES: f64 = 17.0;
+/// One row of the error heat map: per bin of log2(1 − cos), the largest relative error where
+/// cos^n ≥ 1/16; −1 where the bin's codes are all darker; `None` where no code falls in it.
+pub type HeatRow = Vec<Option<f32>>;
+
 /// Worst inputs listed.
 const WORST_LISTED: usize = 10;
 
@@ -101,12 +105,14 @@ impl Stats {
         self.sum_abs += abs;
         self.max_abs.offer(abs, inputs, exact, approx);
         if exact >= VISIBLE {
-            self.max_rel_visible.offer(abs / exact, inputs, exact, approx);
+            self.max_rel_visible
+                .offer(abs / exact, inputs, exact, approx);
         }
         if exact >= HIGHLIGHT {
             self.highlight_count += 1;
             self.sum_rel_highlight += abs / exact;
-            self.max_rel_highlight.offer(abs / exact, inputs, exact, approx);
+            self.max_rel_highlight
+                .offer(abs / exact, inputs, exact, approx);
         }
     }
 
@@ -197,10 +203,9 @@ pub struct Report {
     pub violations: Vec<Violation>,
     /// Each slice's worst (one per n), in outer order.
     pub slices: Vec<SliceWorst>,
-    /// Heat map rows (one per slice): max relative error over reals where exact ≥ 1/16, per bin
-    /// of log2(1 − cos); `None` where no such point (CosPow only).
+    /// Heat map rows, one per slice, over reals (cos = 1 left out; CosPow only).
     #[serde(skip)]
-    pub heat: Vec<Vec<Option<f32>>>,
+    pub heat: Vec<HeatRow>,
     /// Slices kept for plots.
     #[serde(skip)]
     pub kept: Vec<KeptSlice>,
@@ -272,7 +277,7 @@ struct ChunkResult {
     violations: u64,
     kept_violations: Vec<Violation>,
     slices: Vec<SliceWorst>,
-    heat: Vec<Vec<Option<f32>>>,
+    heat: Vec<HeatRow>,
     kept: Vec<KeptSlice>,
 }
 
@@ -284,10 +289,9 @@ pub fn measure(
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
     let err = |m: String| Error::new(m).in_file(net.file.clone());
-    let reference = net
-        .reference
-        .as_ref()
-        .ok_or_else(|| err("the pipeline names no exact function (`reference`) to measure against".into()))?;
+    let reference = net.reference.as_ref().ok_or_else(|| {
+        err("the pipeline names no exact function (`reference`) to measure against".into())
+    })?;
     if reference.args.len() != net.inputs.len() {
         return Err(err(format!(
             "accuracy sweeps need every input to be an argument of the exact function; the pipeline has {} inputs and {} arguments",
@@ -335,7 +339,8 @@ pub fn measure(
         let outer_stride = outer_count.div_ceil(1024) as usize;
         outer = outer.map(|o| o.strided(outer_stride));
         let kept_outer = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
-        let inner_stride = (inner.ints.len() as u64 * kept_outer).div_ceil(EXHAUSTIVE_LIMIT) as usize;
+        let inner_stride =
+            (inner.ints.len() as u64 * kept_outer).div_ceil(EXHAUSTIVE_LIMIT) as usize;
         inner = inner.strided(inner_stride);
         format!(
             "grid: every {inner_stride}th {} code ({}){}",
@@ -343,7 +348,11 @@ pub fn measure(
             inner.ints.len(),
             outer
                 .as_ref()
-                .map(|o| format!(" × every {outer_stride}th {} code ({})", name(o), o.ints.len()))
+                .map(|o| format!(
+                    " × every {outer_stride}th {} code ({})",
+                    name(o),
+                    o.ints.len()
+                ))
                 .unwrap_or_default()
         )
     };
@@ -464,7 +473,13 @@ impl Sweep<'_> {
 
     /// Measures slices `a..b`; slice `a − 1` is simulated too, for the monotonicity check
     /// across the chunk's first boundary.
-    fn chunk(&self, outer_ints: &[Option<i128>], a: usize, b: usize, keep: &[f64]) -> Result<ChunkResult> {
+    fn chunk(
+        &self,
+        outer_ints: &[Option<i128>],
+        a: usize,
+        b: usize,
+        keep: &[f64],
+    ) -> Result<ChunkResult> {
         let mut r = ChunkResult::default();
         let outer_real = |i: Option<i128>| self.outer.zip(i).map(|(axis, int)| axis.real(int));
         let mut previous = if a > 0 {
@@ -492,12 +507,15 @@ impl Sweep<'_> {
                         reals.push(v + half);
                     }
                 }
+                let bin = (self.function == Function::CosPow && v < 1.0).then(|| heat_bin(v));
+                if let Some(bin) = bin {
+                    heat[bin] = heat[bin].or(Some(-1.0));
+                }
                 for &real in &reals {
                     let exact = self.exact(real, o);
                     let inputs = self.inputs(real, o);
                     slice_stats.add(&inputs, exact, y);
-                    if self.function == Function::CosPow && exact >= VISIBLE {
-                        let bin = heat_bin(v);
+                    if let (Some(bin), true) = (bin, exact >= VISIBLE) {
                         let e = ((y - exact).abs() / exact) as f32;
                         heat[bin] = Some(heat[bin].map_or(e, |h: f32| h.max(e)));
                     }
@@ -548,7 +566,12 @@ impl Sweep<'_> {
             if o.is_none_or(|o| keep.contains(&o)) {
                 r.kept.push(KeptSlice {
                     outer: o.unwrap_or(0.0),
-                    inner: self.inner.ints.iter().map(|&i| self.inner.real(i)).collect(),
+                    inner: self
+                        .inner
+                        .ints
+                        .iter()
+                        .map(|&i| self.inner.real(i))
+                        .collect(),
                     output: outputs.clone(),
                 });
             }
@@ -579,9 +602,12 @@ mod tests {
         // s4.12 over [−8, 0]: 32768 + 1 codes.
         assert_eq!(report.evaluations, 32769);
         assert!(report.exhaustive);
-        // The paper's first piece: 0.993 at x = 0 is 0.7 % low; the worst, 4 %, is in (−2, −1].
+        // In the highlight (x >= log2 0.75) the first piece, 0.585x + 0.993, is at most 0.71 %
+        // off; 4.0 % is reached in the visible zone, at the octaves' ends.
         let h = &report.over_reals.max_rel_highlight;
-        assert!(h.error > 0.009 && h.error < 0.0095, "{h:?}");
+        assert!((h.error - 0.007_062_5).abs() < 1e-6, "{h:?}");
+        let v = &report.over_reals.max_rel_visible;
+        assert!((v.error - 0.040_12).abs() < 1e-4, "{v:?}");
         // The printed lines step up at −0.5, −2 and −3 as x decreases: not monotonic.
         assert!(report.monotonic_violations >= 3);
         assert!(report.violations.iter().all(|v| v.along == "x"));
@@ -601,12 +627,15 @@ mod tests {
         assert_eq!(report.slices[0].outer, 1.0);
         assert_eq!(report.kept.len(), 1);
         assert_eq!(report.heat.len(), 2);
-        // The lead's figure: 3.818 % at n = 36, just below cos = 1 − 2^−7.
+        // The lead's figure: 3.818 % at n = 36, at the cosine code 1 − 2^−7 (the first coarse
+        // entry), half an LSB above it.
         let w = &report.over_reals.max_rel_highlight;
         assert!((w.error - 0.03818).abs() < 0.00005, "{w:?}");
         assert_eq!(w.inputs[1], 36.0);
-        assert!(w.inputs[0] < 1.0 - 1.0 / 128.0 && w.inputs[0] > 0.99);
-        assert!(report.over_reals.max_rel_highlight.error >= report.at_codes.max_rel_highlight.error);
+        assert_eq!(w.inputs[0], 1.0 - 1.0 / 128.0 + 0.5f64.powi(16));
+        assert!(
+            report.over_reals.max_rel_highlight.error >= report.at_codes.max_rel_highlight.error
+        );
         let bad = Options {
             outer: Some(vec![2.5]),
             keep: vec![],

@@ -209,7 +209,10 @@ fn report_text(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> Strin
             reals.max_abs.approx
         ),
     );
-    row("mean abs err (codes)", format!("{:.6}", r.at_codes.mean_abs()));
+    row(
+        "mean abs err (codes)",
+        format!("{:.6}", r.at_codes.mean_abs()),
+    );
     row(
         "mean rel err, >= 0.75 (codes)",
         format!("{:.4} %", 100.0 * r.at_codes.mean_rel_highlight()),
@@ -231,7 +234,10 @@ fn report_text(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> Strin
             format!("{}", r.monotonic_violations)
         },
     );
-    let mut text = table(&["glint accuracy", "(over reals: each code and code ± ½ LSB)"], &rows);
+    let mut text = table(
+        &["glint accuracy", "(over reals: each code and code ± ½ LSB)"],
+        &rows,
+    );
     let worst = r.worst_slices();
     if worst.len() > 1 {
         let rows: Vec<Vec<String>> = worst
@@ -303,7 +309,10 @@ fn claims_text(rows: &[Claim]) -> String {
             ]
         })
         .collect();
-    out.push_str(&table(&["#", "claim", "paper", "glint", "verdict"], &summary));
+    out.push_str(&table(
+        &["#", "claim", "paper", "glint", "verdict"],
+        &summary,
+    ));
     out
 }
 
