@@ -385,31 +385,49 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
         )
     })?);
 
-    // A 2^x pipeline's own error over its whole range.
+    // A 2^x pipeline's own error: relative where 2^x >= 2^−6 (below that the output is a few
+    // LSBs and its relative error says little), absolute in output LSBs over the whole range.
     if let Some(s) = exp2_slice {
         let lo = s.inner.first().copied().unwrap_or(-8.0);
-        let points: Vec<(f64, f64)> = s
+        let lsb = net.outputs[0].format.lsb();
+        let relative: Vec<(f64, f64)> = s
             .inner
             .iter()
             .zip(&s.output)
+            .filter(|(&x, _)| x >= -6.0)
             .map(|(&x, &y)| (x, exp2_error(y, x)))
             .collect();
-        let span = points
+        let absolute: Vec<(f64, f64)> = s
+            .inner
             .iter()
-            .filter(|p| p.0.exp2() >= VISIBLE)
-            .map(|p| p.1.abs())
-            .fold(0.0, f64::max)
-            .max(0.01)
-            * 1.2;
+            .zip(&s.output)
+            .map(|(&x, &y)| (x, (y - x.exp2()) / lsb))
+            .collect();
+        let span = |points: &[(f64, f64)], least: f64| {
+            points.iter().map(|p| p.1.abs()).fold(least, f64::max) * 1.15
+        };
+        let (rel_span, abs_span) = (span(&relative, 0.01), span(&absolute, 1.0));
         written.extend(figure!(dir, "pipeline_exp2_error", |area| {
+            let panels = area.split_evenly((2, 1));
             line_chart(
-                area,
+                &panels[0],
                 &format!("{pipeline_name}: relative error at every x code (bit-exact)"),
                 "x",
                 "relative error (%)",
+                -6.0..0.0,
+                -rel_span..rel_span,
+                &[curve(0, "", relative.clone())],
+                &[0.0],
+                SeriesLabelPosition::LowerRight,
+            )?;
+            line_chart(
+                &panels[1],
+                "… and absolute error in output LSBs over the whole range",
+                "x",
+                "error (LSB)",
                 lo..0.0,
-                -span..span,
-                &[curve(0, "", points.clone())],
+                -abs_span..abs_span,
+                &[curve(1, "", absolute.clone())],
                 &[0.0],
                 SeriesLabelPosition::LowerRight,
             )
