@@ -12,7 +12,7 @@ fn sweep(name: &str, n: Option<&[f64]>) -> Report {
     let net = glint::netlist::load(name).unwrap();
     let options = Options {
         outer: n.map(<[f64]>::to_vec),
-        keep: Vec::new(),
+        ..Options::default()
     };
     measure(&net, &SimBackend, &options, None).unwrap()
 }

@@ -111,8 +111,13 @@ pub fn model_claims(backend: &dyn Backend) -> Result<Vec<Claim>> {
             measured: model,
             unit: "relative",
             detail: format!(
-                "{} at x = {at:.4}; fig5_exp2 bit-exact {}; the best line there (minimax) {}",
+                "{} {}; fig5_exp2 bit-exact {}; the best line there (minimax) {}",
                 percent(model),
+                if at == lo {
+                    format!("as x → {lo}")
+                } else {
+                    format!("at x = {at:.4}")
+                },
                 percent(bit_exact),
                 percent(best.max_error)
             ),
@@ -170,7 +175,7 @@ pub fn model_claims(backend: &dyn Backend) -> Result<Vec<Claim>> {
         measured: worst.0,
         unit: "relative",
         detail: format!(
-            "{} (n = {}, rising with n to its limit 3/(2√e) − 1 = 9.92 %); 12 % is reached just past the inflection, at cos^n = {:.3} (inflection at {:.3}, n = 1000)",
+            "{} (n = {}, rising with n to its limit (2/3)·√e − 1 = 9.92 %); 12 % is reached just past the inflection, at cos^n = {:.3} (inflection at {:.3}, n = 1000)",
             percent(worst.0),
             worst.1,
             twelve,

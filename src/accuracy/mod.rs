@@ -45,6 +45,9 @@ pub struct Options {
     pub outer: Option<Vec<f64>>,
     /// Outer values whose whole slice is kept in the report (for plots).
     pub keep: Vec<f64>,
+    /// Most evaluations an exhaustive sweep may take (default [`EXHAUSTIVE_LIMIT`]); above it,
+    /// a strided grid of about that many.
+    pub limit: Option<u64>,
 }
 
 /// The worst case of one error measure.
@@ -322,7 +325,8 @@ pub fn measure(
     }
     let outer_count = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
     let total = inner.ints.len() as u64 * outer_count;
-    let exhaustive = total <= EXHAUSTIVE_LIMIT;
+    let limit = options.limit.unwrap_or(EXHAUSTIVE_LIMIT).max(1);
+    let exhaustive = total <= limit;
     let name = |a: &Axis| net.inputs[a.port].name.clone();
     let plan = if exhaustive {
         match &outer {
@@ -339,17 +343,16 @@ pub fn measure(
         let outer_stride = outer_count.div_ceil(1024) as usize;
         outer = outer.map(|o| o.strided(outer_stride));
         let kept_outer = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
-        let inner_stride =
-            (inner.ints.len() as u64 * kept_outer).div_ceil(EXHAUSTIVE_LIMIT) as usize;
+        let inner_stride = (inner.ints.len() as u64 * kept_outer).div_ceil(limit) as usize;
         inner = inner.strided(inner_stride);
         format!(
-            "grid: every {inner_stride}th {} code ({}){}",
+            "grid: 1 in {inner_stride} {} codes ({}){}",
             name(&inner),
             inner.ints.len(),
             outer
                 .as_ref()
                 .map(|o| format!(
-                    " × every {outer_stride}th {} code ({})",
+                    " × 1 in {outer_stride} {} codes ({})",
                     name(o),
                     o.ints.len()
                 ))
@@ -620,6 +623,7 @@ mod tests {
         let options = Options {
             outer: Some(vec![36.0, 1.0]),
             keep: vec![36.0],
+            limit: None,
         };
         let report = measure(&net, &SimBackend, &options, None).unwrap();
         assert_eq!(report.evaluations, 2 * 32769);
@@ -638,12 +642,33 @@ mod tests {
         );
         let bad = Options {
             outer: Some(vec![2.5]),
-            keep: vec![],
+            ..Options::default()
         };
         assert!(measure(&net, &SimBackend, &bad, None)
             .unwrap_err()
             .to_string()
             .contains("not a code"));
+    }
+
+    #[test]
+    fn a_grid_past_the_limit() {
+        let net = crate::netlist::load("fig2_cosn").unwrap();
+        let options = Options {
+            outer: Some(vec![0.0, 36.0, 1000.0]),
+            limit: Some(3 * 1024),
+            ..Options::default()
+        };
+        let report = measure(&net, &SimBackend, &options, None).unwrap();
+        assert!(!report.exhaustive);
+        // 1 in 33 cosine codes (32769·3/3072 rounded up), and the last (cos = 1) too.
+        assert_eq!(report.evaluations, 3 * (32768 / 33 + 2));
+        assert!(
+            report.plan.contains("1 in 33 cos codes (994)"),
+            "{}",
+            report.plan
+        );
+        assert_eq!(report.kept.len(), 0);
+        assert!(report.over_reals.max_rel_highlight.error > 0.0);
     }
 
     #[test]

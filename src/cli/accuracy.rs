@@ -56,6 +56,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     let options = Options {
         outer: args.n.clone(),
         keep: plot::PROFILE_N.to_vec(),
+        limit: None,
     };
     let total: u64 = net
         .inputs
