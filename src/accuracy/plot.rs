@@ -145,7 +145,10 @@ fn line_chart<DB: DrawingBackend>(
     legend: SeriesLabelPosition,
 ) -> Result<()> {
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 24))
+        .caption(
+            title,
+            (FONT, if title.chars().count() > 40 { 22 } else { 20 }),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -218,10 +221,11 @@ fn exp2_error(approx: f64, x: f64) -> f64 {
 /// The cos^n methods compared, as (name, function of (t, n)).
 type Method = (String, Box<dyn Fn(f64, f64) -> f64>);
 
-fn methods() -> Vec<Method> {
+fn methods() -> Result<Vec<Method>> {
     let table = models::paper_table();
     let refit = models::paper_refitted();
-    vec![
+    let reduced = models::range_reduced(2, ErrorKind::Relative, true).map_err(Error::new)?;
+    Ok(vec![
         (
             "Schlick".to_string(),
             Box::new(models::schlick) as Box<dyn Fn(f64, f64) -> f64>,
@@ -241,14 +245,18 @@ fn methods() -> Vec<Method> {
             Box::new(|t, n| models::romanyuk_chornyi(t, n, 8)),
         ),
         (
-            "paper: 2^(n·log2 t), eq. (2) as printed".into(),
+            "paper: eq. (2) as printed".into(),
             Box::new(move |t, n| table.cos_pow(t, n)),
         ),
         (
-            "paper: eq. (2) refitted by glint".into(),
+            "paper: eq. (2) refitted".into(),
             Box::new(move |t, n| refit.cos_pow(t, n)),
         ),
-    ]
+        (
+            "range reduction, quadratic".into(),
+            Box::new(move |t, n| reduced.cos_pow(t, n)),
+        ),
+    ])
 }
 
 /// λ·√n at cosine t: cos^n λ ≈ exp(−(λ√n)²/2), so one axis serves every n.
@@ -287,6 +295,7 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
         let k = if x > -2.0 { 0.0 } else { 2.0 };
         joined.eval(x + k) / 4f64.powf(k / 2.0)
     };
+    let reduced = models::range_reduced(2, ErrorKind::Relative, true).map_err(Error::new)?;
     let mut fig3 = vec![
         curve(
             0,
@@ -308,10 +317,15 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
             "2 quadratics, joined (exp2_cheb2)",
             sample(-4.0 + 1e-9, 0.0, 4000, |x| exp2_error(joined_eval(x), x)),
         ),
+        curve(
+            5,
+            "range reduction, quadratic (exp2_rangered)",
+            sample(-4.0 + 1e-9, 0.0, 4000, |x| exp2_error(reduced.eval(x), x)),
+        ),
     ];
     if let Some(s) = exp2_slice {
         fig3.push(curve(
-            4,
+            6,
             format!("{pipeline_name}, bit-exact"),
             s.inner
                 .iter()
@@ -435,7 +449,7 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
     }
 
     // Error against the angle, one panel per method, curves for several n.
-    let mut all_methods = methods();
+    let mut all_methods = methods()?;
     let pipeline_slices: Vec<(f64, Vec<(f64, f64)>)> = if function == Some(Function::CosPow) {
         report
             .kept
@@ -456,7 +470,7 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
     };
     let method_count = all_methods.len() + usize::from(!pipeline_slices.is_empty());
     written.extend(figure!(dir, "cosn_error_vs_angle", |area| {
-        let cols = 3;
+        let cols = 4;
         let rows = method_count.div_ceil(cols);
         let panels = area.split_evenly((rows, cols));
         for (i, (name, method)) in all_methods.iter().enumerate() {
@@ -505,7 +519,7 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
                 .collect();
             line_chart(
                 &panels[all_methods.len()],
-                &format!("{pipeline_name}, bit-exact at the codes"),
+                &format!("{pipeline_name} (bit-exact)"),
                 "λ·√n (rad)",
                 "rel. error (%)",
                 0.0..VISIBLE_END,
@@ -514,6 +528,25 @@ pub fn write_all(dir: &Path, net: &Netlist, report: &Report) -> Result<Vec<PathB
                 &[0.0],
                 SeriesLabelPosition::UpperLeft,
             )?;
+        }
+        if let Some(note) = panels.get(method_count) {
+            let lines = [
+                "Relative error, approximation / cos^n − 1, in %,",
+                "against λ·√n: cos^n λ ≈ exp(−(λ√n)²/2) for every n,",
+                "so one axis serves all n.",
+                "",
+                "Vertical line: cos^n = 0.75, the highlight's edge.",
+                "Right end: cos^n = 1/16, the end of the visible zone.",
+                "Errors beyond ±15 % are drawn at the frame.",
+            ];
+            for (i, line) in lines.iter().enumerate() {
+                note.draw(&Text::new(
+                    line.to_string(),
+                    (20, 40 + 24 * i as i32),
+                    (FONT, 16).into_font(),
+                ))
+                .map_err(plot_error)?;
+            }
         }
         Ok(())
     })?);

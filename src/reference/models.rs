@@ -6,11 +6,6 @@
 
 use super::minimax::{fit_exp2, horner, ErrorKind, FitRequest};
 
-/// Exact cos^n; cos^0 = 1 (also for t = 0).
-pub fn exact(t: f64, n: f64) -> f64 {
-    super::cos_pow(t, n)
-}
-
 /// Schlick (Graphics Gems IV, 1994): `t / (n − n·t + t)`. At t = 0 and n = 0 it is 0/0; glint
 /// gives 1 there, the limit along t → 0 at n = 0.
 pub fn schlick(t: f64, n: f64) -> f64 {
