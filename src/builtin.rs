@@ -44,6 +44,10 @@ pub const BUILTINS: &[Builtin] = &[
         name: "exp2_cubic",
         text: include_str!("../pipelines/exp2_cubic.ron"),
     },
+    Builtin {
+        name: "exp2_pwl8",
+        text: include_str!("../pipelines/exp2_pwl8.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

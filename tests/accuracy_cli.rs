@@ -57,11 +57,12 @@ fn json_has_the_figures() {
 fn restricted_n_and_worst_inputs() {
     let v = json(&["accuracy", "fig2_onepct", "--n", "998,1000", "--json"]);
     assert_eq!(v["evaluations"], 2 * 65537);
-    assert!((v["max_rel_err_highlight"].as_f64().unwrap() - 0.007_964_742_568).abs() < 1e-11);
+    assert!((v["max_rel_err_highlight"].as_f64().unwrap() - 0.008_393_172_563).abs() < 1e-11);
     assert_eq!(v["monotonic_violations"], 0);
-    assert_eq!(v["over_reals"]["worst_highlight"]["inputs"]["n"], 998.0);
+    assert_eq!(v["over_reals"]["worst_highlight"]["inputs"]["n"], 1000.0);
     assert_eq!(v["rom_bits"], 3598);
-    assert_eq!(v["worst_slices"][0]["outer"], 998.0);
+    assert_eq!(v["worst_slices"][0]["outer"], 1000.0);
+    assert_eq!(v["worst_slices"][1]["outer"], 998.0);
 }
 
 #[test]

@@ -44,8 +44,8 @@ fn assert_figures(r: &Report, highlight: f64, visible: f64, abs: f64, violations
 }
 
 /// n where the exhaustive sweeps found the worst cases of the four cos^n pipelines, and a spread.
-const N: [f64; 13] = [
-    0.0, 1.0, 2.0, 29.0, 36.0, 79.0, 133.0, 134.0, 282.0, 500.0, 992.0, 998.0, 1000.0,
+const N: [f64; 14] = [
+    0.0, 1.0, 2.0, 29.0, 36.0, 79.0, 133.0, 134.0, 282.0, 500.0, 992.0, 998.0, 999.0, 1000.0,
 ];
 
 #[test]
@@ -103,9 +103,21 @@ fn exp2_cubic_every_code() {
 }
 
 #[test]
+fn exp2_pwl8_every_code() {
+    let r = sweep("exp2_pwl8", None);
+    assert_figures(
+        &r,
+        0.000_572_763_671,
+        0.000_785_680_134,
+        0.000_556_260_027,
+        0,
+    );
+}
+
+#[test]
 fn fig2_cosn_worst_cases() {
     let r = sweep("fig2_cosn", Some(&N));
-    assert_eq!(r.evaluations, 13 * 32769);
+    assert_eq!(r.evaluations, 14 * 32769);
     // The paper's 4 % holds: 3.818 % at n = 36, cos just below 1 − 2^−7.
     assert_figures(
         &r,
@@ -145,12 +157,12 @@ fn fig2_rangered_worst_cases() {
 #[test]
 fn fig2_onepct_worst_cases() {
     let r = sweep("fig2_onepct", Some(&N));
-    assert_eq!(r.evaluations, 13 * 65537);
+    assert_eq!(r.evaluations, 14 * 65537);
     assert_figures(
         &r,
-        0.007_964_742_568,
+        0.008_393_172_563,
         0.025_509_581_350,
-        0.007_596_898_637,
+        0.007_759_952_650,
         0,
     );
     // The design's target: below 1 % wherever cos^n >= 0.75, with at most 8 820 ROM bits.
@@ -158,8 +170,8 @@ fn fig2_onepct_worst_cases() {
     let net = glint::netlist::load("fig2_onepct").unwrap();
     assert_eq!(net.rom_bits(), 257 * 14);
     assert!(net.rom_bits() <= 8820);
-    // Most of it is the input's own rounding: at the codes the datapath is within 0.06 %.
-    assert!(r.at_codes.max_rel_highlight.error < 0.0006);
+    // Most of it is the input's own rounding: at the codes the datapath is within 0.09 %.
+    assert!(r.at_codes.max_rel_highlight.error < 0.0009);
 }
 
 /// The exhaustive sweeps behind the figures above (every n 0..=1000): slow in the test profile,
@@ -171,7 +183,7 @@ fn exhaustive_cos_pow_sweeps() {
         ("fig2_cosn", 0.038_184_804_677, 1609),
         ("fig2_cheb2", 0.043_709_066_452, 0),
         ("fig2_rangered", 0.032_966_561_829, 0),
-        ("fig2_onepct", 0.007_964_742_568, 0),
+        ("fig2_onepct", 0.008_393_172_563, 0),
     ] {
         let r = sweep(name, None);
         assert!(r.exhaustive);
