@@ -44,7 +44,7 @@ fn code_of(
 ) -> std::result::Result<(u64, bool), String> {
     let p = &netlist.inputs[port];
     if value.is_nan() {
-        return Err("is not a number".into());
+        return Err(format!("{value} is not a number"));
     }
     let clamp = clamp || p.saturate;
     let mut clamped = false;

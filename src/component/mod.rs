@@ -39,6 +39,7 @@ pub const MAX_FAN_IN: usize = 4096;
 
 /// A component as written in a pipeline file: `Kind(name: "…", …)`.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(rename = "Component")]
 pub enum ComponentDesc {
     /// A constant value.
     Const(ConstDesc),

@@ -81,11 +81,31 @@ pub fn parse(text: &str, file: &str) -> Result<(PipelineDesc, Locator)> {
                 line: e.span.start.line,
                 column: e.span.start.col,
             };
-            let mut err = Error::new(e.code.to_string()).in_file(file).at(Some(pos));
+            let mut err = Error::new(message(&e.code)).in_file(file).at(Some(pos));
             if let Some(name) = locator.enclosing(pos) {
                 err = err.about(format!("in `{name}`"));
             }
             Err(err)
         }
+    }
+}
+
+/// serde's wording, made to say what the netlist means where it can.
+fn message(code: &ron::Error) -> String {
+    let within = |outer: &Option<String>| {
+        outer
+            .as_ref()
+            .map(|o| format!(" in `{o}`"))
+            .unwrap_or_default()
+    };
+    match code {
+        ron::Error::MissingStructField { field, outer } => format!(
+            "missing field `{field}`{}: every input must be driven and every required parameter given",
+            within(outer)
+        ),
+        ron::Error::DuplicateStructField { field, outer } => {
+            format!("field `{field}` given twice{}: an input may be driven only once", within(outer))
+        }
+        other => other.to_string(),
     }
 }

@@ -27,6 +27,8 @@ pub enum PipelineSource {
     File(PathBuf),
     /// A built-in pipeline.
     Builtin(&'static builtin::Builtin),
+    /// Text held in memory, under a name for errors; its instances resolve to built-ins.
+    Text(String),
 }
 
 impl PipelineSource {
@@ -51,6 +53,7 @@ impl PipelineSource {
         match self {
             PipelineSource::File(p) => p.display().to_string(),
             PipelineSource::Builtin(b) => builtin::display_name(b),
+            PipelineSource::Text(name) => name.clone(),
         }
     }
 
@@ -61,6 +64,7 @@ impl PipelineSource {
                 .display()
                 .to_string(),
             PipelineSource::Builtin(b) => format!("builtin:{}", b.name),
+            PipelineSource::Text(name) => format!("text:{name}"),
         }
     }
 
@@ -70,6 +74,9 @@ impl PipelineSource {
                 std::fs::read_to_string(p).map_err(|e| Error::io(p, "read the pipeline", e))
             }
             PipelineSource::Builtin(b) => Ok(b.text.to_string()),
+            PipelineSource::Text(name) => {
+                Err(Error::new("in-memory text cannot be instantiated").in_file(name.clone()))
+            }
         }
     }
 
@@ -79,7 +86,7 @@ impl PipelineSource {
                 p.parent()
                     .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
             ),
-            PipelineSource::Builtin(_) => None,
+            PipelineSource::Builtin(_) | PipelineSource::Text(_) => None,
         }
     }
 }
@@ -137,6 +144,18 @@ impl Unit {
     }
 }
 
+/// An instance input a reference passed through: the format the instantiated pipeline declares
+/// for it must be the format of the signal bound to it.
+#[derive(Clone, Debug)]
+struct Hop {
+    /// The unit the binding is written in.
+    unit: usize,
+    declared: Format,
+    bound_to: String,
+    pipeline: String,
+    site: Site,
+}
+
 /// Where a reference is written, for its errors.
 #[derive(Clone, Debug, Default)]
 struct Site {
@@ -157,6 +176,8 @@ struct Elaborator {
     nodes: Vec<Node>,
     /// (unit, component index) of each node.
     node_home: Vec<(usize, usize)>,
+    /// Instance inputs each node's inputs pass through, with the signal they end at.
+    node_hops: Vec<Vec<(SignalId, Hop)>>,
 }
 
 fn valid_identifier(name: &str) -> bool {
@@ -172,8 +193,9 @@ impl Elaborator {
             signals: Vec::new(),
             nodes: Vec::new(),
             node_home: Vec::new(),
+            node_hops: Vec::new(),
         };
-        let mut stack = vec![source.identity()];
+        let mut stack = vec![(source.identity(), source.display())];
         el.load_unit(text, source, String::new(), None, &mut stack)?;
         Ok(el)
     }
@@ -185,7 +207,7 @@ impl Elaborator {
         source: &PipelineSource,
         prefix: String,
         parent: Option<(usize, usize)>,
-        stack: &mut Vec<String>,
+        stack: &mut Vec<(String, String)>,
     ) -> Result<usize> {
         let file = source.display();
         let (desc, locator) = parse(text, &file)?;
@@ -227,20 +249,22 @@ impl Elaborator {
             let child_source = resolve_pipeline(&inst.pipeline, unit.dir.as_deref())
                 .map_err(|m| unit.err(at, subject.clone(), m))?;
             let identity = child_source.identity();
-            if stack.contains(&identity) {
+            if stack.iter().any(|(id, _)| *id == identity) {
+                let chain: Vec<&str> = stack.iter().map(|(_, shown)| shown.as_str()).collect();
                 return Err(unit.err(
                     at,
                     subject,
                     format!(
-                        "`{}` instantiates itself (through {})",
+                        "`{}` instantiates itself: {} → {}",
                         inst.pipeline,
-                        stack.join(" → ")
+                        chain.join(" → "),
+                        child_source.display()
                     ),
                 ));
             }
             let child_text = child_source.text()?;
             let prefix = format!("{}{}.", unit.prefix, inst.name);
-            stack.push(identity);
+            stack.push((identity, child_source.display()));
             let child =
                 self.load_unit(&child_text, &child_source, prefix, Some((index, ci)), stack)?;
             stack.pop();
@@ -431,6 +455,18 @@ impl Elaborator {
     /// `in_valid`. References through instance ports are followed hop by hop, each hop's error
     /// reported where that hop is written.
     fn resolve(&self, u: usize, reference: &str, site: Site, depth: usize) -> Result<SignalId> {
+        self.resolve_through(u, reference, site, depth, &mut Vec::new())
+    }
+
+    /// [`Self::resolve`], recording the instance inputs passed through in `hops`.
+    fn resolve_through(
+        &self,
+        u: usize,
+        reference: &str,
+        site: Site,
+        depth: usize,
+        hops: &mut Vec<Hop>,
+    ) -> Result<SignalId> {
         let unit = &self.units[u];
         let fail = |m: String| Err(unit.err(site.pos, site.subject.clone(), m));
         if depth > 4 * MAX_DEPTH {
@@ -467,7 +503,18 @@ impl Elaborator {
                         pos: parent.locator.key_pos(&inst.name, "inputs", head, 0),
                         subject: Some(parent.component_subject(&inst.name, Some(head))),
                     };
-                    self.resolve(p, signal, site, depth + 1)
+                    let declared = match unit.names.get(head) {
+                        Some(Entity::Input(i)) => unit.desc.inputs[*i].format,
+                        _ => Format::BIT,
+                    };
+                    hops.push(Hop {
+                        unit: p,
+                        declared,
+                        bound_to: signal.clone(),
+                        pipeline: inst.pipeline.clone(),
+                        site: site.clone(),
+                    });
+                    self.resolve_through(p, signal, site, depth + 1, hops)
                 }
             };
         }
@@ -526,7 +573,7 @@ impl Elaborator {
                 ))
             }
         };
-        self.resolve(c, from, site, depth + 1)
+        self.resolve_through(c, from, site, depth + 1, hops)
     }
 
     /// Resolves every unit's outputs and `out_valid`; children are checked before parents so
@@ -557,6 +604,7 @@ impl Elaborator {
             let desc = unit.desc.components[ci].primitive().expect("primitive");
             let mut inputs = Vec::new();
             let mut ports = Vec::new();
+            let mut hops = Vec::new();
             for source in desc.sources() {
                 let pos = match source.index {
                     Some(i) => unit.locator.element_pos(desc.name(), source.field, i),
@@ -566,12 +614,15 @@ impl Elaborator {
                     pos,
                     subject: Some(unit.component_subject(desc.name(), Some(&source.port))),
                 };
-                let signal = self.resolve(u, source.signal, site, 0)?;
+                let mut through = Vec::new();
+                let signal = self.resolve_through(u, source.signal, site, 0, &mut through)?;
                 inputs.push(signal);
                 ports.push(source.port);
+                hops.extend(through.into_iter().map(|h| (signal, h)));
             }
             self.nodes[n].inputs = inputs;
             self.nodes[n].input_ports = ports;
+            self.node_hops.push(hops);
         }
         Ok(())
     }
@@ -622,6 +673,9 @@ impl Elaborator {
                     .map(|&s| known[s as usize])
                     .collect();
                 let Some(formats) = formats else { continue };
+                for (signal, hop) in &self.node_hops[n] {
+                    self.check_hop(hop, known[*signal as usize].expect("inputs known"))?;
+                }
                 let (u, ci) = self.node_home[n];
                 let unit = &self.units[u];
                 let desc = unit.desc.components[ci].primitive().expect("primitive");
@@ -655,6 +709,21 @@ impl Elaborator {
         Ok(())
     }
 
+    /// A signal bound to an instance input must have the format the instance declares for it.
+    fn check_hop(&self, hop: &Hop, got: Format) -> Result<()> {
+        if got == hop.declared {
+            return Ok(());
+        }
+        Err(self.units[hop.unit].err(
+            hop.site.pos,
+            hop.site.subject.clone(),
+            format!(
+                "format mismatch: `{}` is {got}, `{}` declares {}",
+                hop.bound_to, hop.pipeline, hop.declared
+            ),
+        ))
+    }
+
     /// Output ports, `out_valid` and instance inputs carry the formats their pipelines declare.
     fn check_port_formats(&self, outputs: &[(Vec<SignalId>, SignalId)]) -> Result<()> {
         for (u, unit) in self.units.iter().enumerate() {
@@ -683,44 +752,16 @@ impl Elaborator {
                 ));
             }
         }
-        // Instance inputs must match the formats the instantiated pipeline declares.
-        for (u, unit) in self.units.iter().enumerate() {
-            for (&ci, &child) in &unit.children {
-                let ComponentDesc::Instance(inst) = &unit.desc.components[ci] else {
-                    unreachable!()
-                };
-                for (port, signal_ref) in &inst.inputs.0 {
-                    let want = match self.units[child]
-                        .desc
-                        .inputs
-                        .iter()
-                        .find(|i| &i.name == port)
-                    {
-                        Some(i) => i.format,
-                        None => Format::BIT, // in_valid
-                    };
-                    let at = unit.locator.key_pos(&inst.name, "inputs", port, 0);
-                    let subject = Some(unit.component_subject(&inst.name, Some(port)));
-                    let signal = self.resolve(
-                        u,
-                        signal_ref,
-                        Site {
-                            pos: at,
-                            subject: subject.clone(),
-                        },
-                        0,
-                    )?;
-                    let got = self.signals[signal as usize].format;
-                    if got != want {
-                        return Err(unit.err(
-                            at,
-                            subject,
-                            format!(
-                                "format mismatch: `{signal_ref}` is {got}, `{}` declares {want}",
-                                inst.pipeline
-                            ),
-                        ));
-                    }
+        // Instance inputs must match the formats the instantiated pipeline declares, also
+        // where nothing inside reads them.
+        for (c, child) in self.units.iter().enumerate().skip(1) {
+            let mut names: Vec<&str> = vec!["in_valid"];
+            names.extend(child.desc.inputs.iter().map(|i| i.name.as_str()));
+            for name in names {
+                let mut hops = Vec::new();
+                let signal = self.resolve_through(c, name, Site::default(), 0, &mut hops)?;
+                for hop in &hops {
+                    self.check_hop(hop, self.signals[signal as usize].format)?;
                 }
             }
         }
@@ -792,7 +833,8 @@ impl Elaborator {
                         .rev()
                         .map(|&p| self.nodes[p].name.as_str())
                         .collect();
-                    cycle.push(&self.nodes[next].name);
+                    // `path` runs against the data flow, so reversed it reads in flow order.
+                    cycle.push(cycle[0]);
                     let first = path[start..].iter().copied().min().unwrap();
                     let (u, ci) = self.node_home[first];
                     let unit = &self.units[u];

@@ -145,3 +145,44 @@ fn count(counts: &mut FitCounts, fit: Fit) {
         Fit::Unmapped => counts.unmapped += 1,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::netlist::{load_source, PipelineSource};
+
+    /// An accumulator: a loop through a register, enabled by in_valid, reset to 0.25.
+    const ACCUMULATOR: &str = r#"Pipeline(
+        name: "acc",
+        inputs: [(name: "x", format: "s2.4")],
+        outputs: [(name: "sum", format: "s2.4", from: "r")],
+        out_valid: "v",
+        components: [
+            Add(name: "next", a: "r", b: "x", format: "s2.4", round: Truncate, overflow: Saturate),
+            Reg(name: "r", d: "next", en: "in_valid", reset: 0.25),
+            Reg(name: "v", d: "in_valid"),
+        ],
+    )"#;
+
+    #[test]
+    fn registers_reset_load_when_enabled_and_hold_otherwise() {
+        let net = load_source(ACCUMULATOR, &PipelineSource::Text("acc.ron".into())).unwrap();
+        let r = net.nodes.iter().find(|n| n.name == "r").unwrap().output;
+        let mut sim = Simulator::new(&net);
+        assert_eq!(sim.value(r), 4, "power-on value 0.25 in s2.4");
+        let steps = [(true, 16), (false, 16), (true, 8), (true, 31), (true, 31)];
+        let mut seen = Vec::new();
+        for (valid, x) in steps {
+            sim.set_valid(valid);
+            sim.set_input(0, x);
+            sim.settle();
+            sim.clock();
+            seen.push(sim.value(r));
+        }
+        // 0.25 + 1 = 1.25; held; + 0.5 = 1.75; + 1.9375 saturates at 1.9375 (31).
+        assert_eq!(seen, [20, 20, 28, 31, 31]);
+        assert_eq!(sim.cycle(), 5);
+        let next = net.nodes.iter().position(|n| n.name == "next").unwrap();
+        assert!(sim.fits(next).saturated >= 2);
+    }
+}

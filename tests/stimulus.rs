@@ -1,0 +1,82 @@
+//! Stimulus CSV: every bad row is an error naming the file, line, row and column; `--clamp`
+//! counts what it clamps; bubbles keep their place.
+
+use glint::netlist;
+use glint::stimulus::parse_csv;
+
+fn fig2() -> netlist::Netlist {
+    netlist::load("fig2_cosn").unwrap()
+}
+
+fn error(text: &str) -> String {
+    parse_csv(text, "s.csv", &fig2(), false)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn bad_rows_name_line_row_and_column() {
+    let cases = [
+        ("cos,n\n0.5,3\n0.5\n", "s.csv:3:1: row 2: 1 columns, the header has 2"),
+        ("cos,n\n0.5,three\n", "s.csv:2:5: row 1 column `n`: `three` is not a number"),
+        ("cos,n\nNaN,3\n", "s.csv:2:1: row 1 column `cos`: NaN is not a number"),
+        ("cos,n\ninf,3\n", "s.csv:2:1: row 1 column `cos`: `inf` is infinite"),
+        ("cos,n\n0.5, 1001\n", "s.csv:2:6: row 1 column `n`: 1001 is outside the port's range [0, 1000] (--clamp clamps it)"),
+        ("cos,n\n-0.25,3\n", "s.csv:2:1: row 1 column `cos`: -0.25 is outside the port's range [0, 1] (--clamp clamps it)"),
+        ("cos,m\n", "s.csv:1:5: unknown column `m`: `fig2_cosn` has inputs cos, n (and an optional `valid` column)"),
+        ("cos\n0.5\n", "s.csv:1:1: the header has no column for input `n`"),
+        ("cos,n,cos\n", "s.csv:1:7: column `cos` appears twice"),
+        ("n,cos,valid\n3,0.5,2\n", "s.csv:2:7: row 1 column `valid`: `2` is not a valid bit (0 or 1)"),
+        ("# only a comment\n", "s.csv: the stimulus is empty: it needs a header naming the inputs"),
+    ];
+    for (text, want) in cases {
+        assert_eq!(error(text), want, "for {text:?}");
+    }
+}
+
+#[test]
+fn columns_in_any_order_comments_and_bubbles() {
+    let net = fig2();
+    let s = parse_csv(
+        "# a comment\nn,valid,cos\n3,1,0.5\n\n7,0,1.0\n",
+        "s.csv",
+        &net,
+        false,
+    )
+    .unwrap();
+    assert_eq!(s.rows.len(), 2);
+    assert_eq!(s.rows[0].codes, vec![16384, 3]);
+    assert_eq!(s.rows[0].reals, vec![0.5, 3.0]);
+    assert!(s.rows[0].valid && !s.rows[1].valid);
+    assert_eq!(s.rows[1].codes, vec![32768, 7]);
+    assert_eq!(s.valid_rows(), 1);
+}
+
+#[test]
+fn clamping_counts_rows_and_keeps_the_given_value() {
+    let net = fig2();
+    let s = parse_csv("cos,n\n1.5,2000\n0.5,3\n-1,0\n", "s.csv", &net, true).unwrap();
+    assert_eq!(s.clamped, 2);
+    assert_eq!(s.rows[0].codes, vec![32768, 1000]);
+    assert_eq!(s.rows[2].codes, vec![0, 0]);
+    // The error is still measured against the value given.
+    assert_eq!(s.rows[0].reals, vec![1.5, 2000.0]);
+}
+
+#[test]
+fn random_rows_are_reproducible_and_in_range() {
+    let net = fig2();
+    let a = glint::stimulus::random(&net, 5000, 42);
+    assert_eq!(a, glint::stimulus::random(&net, 5000, 42));
+    assert_ne!(a, glint::stimulus::random(&net, 5000, 43));
+    for row in &a.rows {
+        assert!((0.0..=1.0).contains(&row.reals[0]));
+        assert!(row.reals[1].fract() == 0.0 && (0.0..=1000.0).contains(&row.reals[1]));
+        assert_eq!(row.codes[1] as f64, row.reals[1]);
+    }
+    let ns: std::collections::BTreeSet<u64> = a.rows.iter().map(|r| r.codes[1]).collect();
+    assert!(
+        ns.contains(&0) && ns.contains(&1000),
+        "both ends of n are drawn"
+    );
+}
