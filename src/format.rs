@@ -332,14 +332,15 @@ impl FromStr for Format {
             _ => return Err(bad()),
         };
         let (int, frac) = text[1..].split_once('.').ok_or_else(bad)?;
-        let int: i32 = int.parse().map_err(|_| bad())?;
-        let frac: i32 = frac.parse().map_err(|_| bad())?;
+        let int: i64 = int.parse().map_err(|_| bad())?;
+        let frac: i64 = frac.parse().map_err(|_| bad())?;
         let width = int + frac;
-        if width < 1 || width > MAX_WIDTH as i32 {
+        if width < 1 || width > MAX_WIDTH as i64 {
             return Err(format!(
                 "format `{text}` is {width} bits wide; widths must be 1..={MAX_WIDTH}"
             ));
         }
+        let frac = i32::try_from(frac).map_err(|_| bad())?;
         Format::new(signed, width as u32, frac).map_err(|e| format!("format `{text}`: {e}"))
     }
 }
@@ -397,6 +398,12 @@ mod tests {
         assert!("u0.0".parse::<Format>().is_err());
         assert!("x1.2".parse::<Format>().is_err());
         assert!("u1".parse::<Format>().is_err());
+        assert!("u-2147483648.2147483647".parse::<Format>().is_err());
+        assert!("s9999999999.-9999999990".parse::<Format>().is_err());
+        assert!("u-60.65"
+            .parse::<Format>()
+            .unwrap_err()
+            .contains("fraction bits"));
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod component;
 pub mod error;
 pub mod format;
+pub mod interrupt;
 pub mod metrics;
 pub mod netlist;
 pub mod output;

@@ -4,7 +4,7 @@
 //! column (1 or 0; a 0 row is a bubble: its values are applied with `in_valid` low). Every other
 //! line is one row of real numbers. `#` starts a comment line.
 
-use crate::error::{Error, Pos, Result};
+use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
 
 /// One stimulus row.
@@ -100,15 +100,18 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
             port_of_column.push(None);
         } else if let Some(p) = netlist.inputs.iter().position(|p| p.name == *name) {
             if port_of_column.contains(&Some(p)) {
-                return Err(Error::new(format!("column `{name}` appears twice"))
-                    .in_file(file)
-                    .at(at(header_line, col)));
+                return Err(
+                    Error::new(format!("column `{}` appears twice", printable(name)))
+                        .in_file(file)
+                        .at(at(header_line, col)),
+                );
             }
             port_of_column.push(Some(p));
         } else {
             let names: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
             return Err(Error::new(format!(
-                "unknown column `{name}`: `{}` has inputs {} (and an optional `valid` column)",
+                "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
+                printable(name),
                 netlist.name,
                 names.join(", ")
             ))
@@ -135,7 +138,7 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
         let row_label = row_index + 1;
         if fields.len() != columns.len() {
             return Err(Error::new(format!(
-                "{} columns, the header has {}",
+                "{} fields, the header has {}",
                 fields.len(),
                 columns.len()
             ))
@@ -158,15 +161,20 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
                 valid = match *field {
                     "1" => true,
                     "0" => false,
-                    _ => return Err(fail(format!("`{field}` is not a valid bit (0 or 1)"))),
+                    _ => {
+                        return Err(fail(format!(
+                            "`{}` is not a valid bit (0 or 1)",
+                            printable(field)
+                        )))
+                    }
                 };
                 continue;
             }
             let value: f64 = field
                 .parse()
-                .map_err(|_| fail(format!("`{field}` is not a number")))?;
+                .map_err(|_| fail(format!("`{}` is not a number", printable(field))))?;
             if value.is_infinite() {
-                return Err(fail(format!("`{field}` is infinite")));
+                return Err(fail(format!("`{}` is infinite", printable(field))));
             }
             let p = port_of_column[c].expect("input column");
             let (code, clamped) = code_of(netlist, p, value, clamp).map_err(fail)?;

@@ -206,3 +206,46 @@ fn list_and_check() {
     let text = stdout(&glint(&dir, &["check", "fig5_exp2"]));
     assert!(text.contains("mul        Mul       s1.17"), "{text}");
 }
+
+#[test]
+fn an_interrupt_leaves_the_previous_outputs_and_no_temporaries() {
+    let dir = temp_dir("cli-interrupt");
+    std::fs::write(dir.join("w.vcd"), "previous waveform").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_glint"))
+        .args([
+            "sim", "--random", "3000000", "--vcd", "w.vcd", "--out", "r.csv",
+        ])
+        .current_dir(&dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The temporary waveform appears when the simulation starts; interrupt it then.
+    let temp = dir.join(format!(".w.vcd.{}.tmp", child.id()));
+    while !temp.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "glint ended before it was interrupted"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("w.vcd")).unwrap(),
+        "previous waveform"
+    );
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        files,
+        ["w.vcd"],
+        "no temporary and no results table left behind"
+    );
+}

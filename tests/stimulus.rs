@@ -17,7 +17,7 @@ fn error(text: &str) -> String {
 #[test]
 fn bad_rows_name_line_row_and_column() {
     let cases = [
-        ("cos,n\n0.5,3\n0.5\n", "s.csv:3:1: row 2: 1 columns, the header has 2"),
+        ("cos,n\n0.5,3\n0.5\n", "s.csv:3:1: row 2: 1 fields, the header has 2"),
         ("cos,n\n0.5,three\n", "s.csv:2:5: row 1 column `n`: `three` is not a number"),
         ("cos,n\nNaN,3\n", "s.csv:2:1: row 1 column `cos`: NaN is not a number"),
         ("cos,n\ninf,3\n", "s.csv:2:1: row 1 column `cos`: `inf` is infinite"),

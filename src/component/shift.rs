@@ -129,7 +129,8 @@ impl Shift {
     /// The shifted value's code and how it fitted.
     #[inline]
     pub fn eval(&self, ins: Ins) -> (u64, Fit) {
-        let amount = self.by.map_or_else(|| ins.get(1), u64::from) as i32;
+        // Past 192 places every bit of any format is gone; clamping keeps the arithmetic in range.
+        let amount = self.by.map_or_else(|| ins.get(1), u64::from).min(192) as i32;
         let int = self.a.int_of(ins.get(0));
         // Shifting moves the binary point: a·2^k has a's bits with k fewer fraction bits.
         let frac = match self.dir {
@@ -199,11 +200,24 @@ mod tests {
         let huge = ShiftDesc {
             amount: None,
             by: Some(100),
-            ..desc
+            ..desc.clone()
         };
         assert!(try_build(&huge, &["u40.0"])
             .unwrap_err()
             .message
             .contains("126"));
+        let far_right = ShiftDesc {
+            amount: None,
+            by: Some(u32::MAX),
+            dir: Dir::Right,
+            ..desc
+        };
+        let far_right = build(&far_right, &["s8.0"]);
+        assert_eq!(
+            eval(&far_right, &[0x80]).0,
+            0xFF,
+            "−128 shifted away floors to −1"
+        );
+        assert_eq!(eval(&far_right, &[0x7F]).0, 0);
     }
 }

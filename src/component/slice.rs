@@ -33,7 +33,9 @@ pub struct Slice {
 
 impl SliceDesc {
     fn width(&self) -> Option<u32> {
-        (self.hi >= self.lo).then(|| self.hi - self.lo + 1)
+        (self.hi >= self.lo)
+            .then(|| self.hi - self.lo)
+            .and_then(|w| w.checked_add(1))
     }
 }
 
@@ -53,9 +55,6 @@ impl Describe for SliceDesc {
 
     fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
         let a = inputs[0];
-        let width = self.width().ok_or_else(|| {
-            Fault::field("lo", format!("lo = {} is above hi = {}", self.lo, self.hi))
-        })?;
         if self.hi >= a.width {
             return Err(Fault::field(
                 "hi",
@@ -65,6 +64,9 @@ impl Describe for SliceDesc {
                 ),
             ));
         }
+        let width = self.width().ok_or_else(|| {
+            Fault::field("lo", format!("lo = {} is above hi = {}", self.lo, self.hi))
+        })?;
         let format = self.format.unwrap_or(Format::uint(width));
         if format.width != width {
             return Err(Fault::field(

@@ -69,6 +69,7 @@ pub struct OutputDesc {
 /// Parses a pipeline file. Syntax errors, unknown kinds and fields, missing and duplicate fields
 /// all come back with the file, line and column, and the component they are in.
 pub fn parse(text: &str, file: &str) -> Result<(PipelineDesc, Locator)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let locator = Locator::new(text);
     let options = ron::Options::default().with_default_extension(
         ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES

@@ -7,7 +7,7 @@ use super::locate::Locator;
 use super::{Alias, Driver, Netlist, Node, NodeId, Origin, Port, Signal, SignalId};
 use crate::builtin;
 use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Kind};
-use crate::error::{Error, Pos, Result};
+use crate::error::{printable, Error, Pos, Result};
 use crate::format::Format;
 use crate::reference::Reference;
 use std::collections::{BTreeSet, HashMap};
@@ -518,6 +518,9 @@ impl Elaborator {
                 }
             };
         }
+        if reference.is_empty() {
+            return fail("the signal reference is empty".into());
+        }
         let Some(&Entity::Component(ci)) = unit.names.get(head) else {
             return fail(match closest(head, unit.names.keys().map(String::as_str)) {
                 Some(near) => format!("unknown signal `{reference}`: no input or component `{head}` (did you mean `{near}`?)"),
@@ -929,13 +932,13 @@ fn check_names(unit: &mut Unit) -> Result<()> {
     );
     let mut seen: HashMap<String, usize> = HashMap::new();
     for (i, (name, what)) in names.iter().enumerate() {
-        let subject = Some(format!("{what} `{name}`"));
+        let subject = Some(format!("{what} `{}`", printable(name)));
         if !valid_identifier(name) {
             let at = unit.locator.item_pos(name);
             return Err(unit.err(
                 at,
                 subject,
-                "a name must be an identifier: letters, digits and `_`, not starting with a digit",
+                "a name must be an identifier: ASCII letters, digits and `_`, not starting with a digit",
             ));
         }
         if RESERVED.contains(&name.as_str()) {

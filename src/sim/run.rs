@@ -100,8 +100,9 @@ pub fn run(
             });
         }
         sim.clock();
-        if let Some(bar) = progress {
-            if cycle.is_multiple_of(65536) {
+        if cycle.is_multiple_of(1 << 16) {
+            crate::interrupt::check()?;
+            if let Some(bar) = progress {
                 bar.set_position(cycle);
             }
         }
