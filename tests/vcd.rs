@@ -258,3 +258,78 @@ fn the_same_run_gives_the_same_bytes_and_tracing_changes_nothing() {
     assert_eq!(first.cycles, untraced.cycles);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// GTKWave itself, headless under Xvfb, opens the waveform with glint's save file; a Tcl script
+/// reads every trace's displayed value at one instant, which must be the real value of the code
+/// the simulator computed there.
+#[test]
+fn gtkwave_opens_the_saved_view_and_shows_real_values() {
+    if !have_tool("gtkwave") || !have_tool("xvfb-run") {
+        return;
+    }
+    let dir = temp_dir("gtkw");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+        .args(["sim", "--random", "30", "--vcd", "w.vcd"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cycle = 9u64;
+    let script = format!(
+        "set n [gtkwave::getTotalNumTraces]\nputs \"TRACES $n\"\ngtkwave::setMarker {}\n\
+         for {{set i 0}} {{$i < $n}} {{incr i}} {{ puts \"T [gtkwave::getTraceNameFromIndex $i] = [gtkwave::getTraceValueAtMarkerFromIndex $i]\" }}\n\
+         gtkwave::/File/Quit\n",
+        cycle * PERIOD_NS + 2
+    );
+    std::fs::write(dir.join("read.tcl"), script).unwrap();
+    let out = std::process::Command::new("timeout")
+        .args([
+            "120", "xvfb-run", "-a", "gtkwave", "-S", "read.tcl", "w.vcd", "w.gtkw",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    // The same rows in process, for the codes GTKWave should show.
+    let net = netlist::load("fig2_cosn").unwrap();
+    let mut recorder = Recorder::default();
+    run(&net, &stimulus::random(&net, 30, 1), &mut recorder, None).unwrap();
+    let values = &recorder.cycles[cycle as usize];
+    let signal_of = |label: &str| -> Option<SignalId> {
+        let name = label.split([' ', '[']).next().unwrap().replace('/', ".");
+        let name = name.as_str();
+        net.inputs
+            .iter()
+            .chain(&net.outputs)
+            .find(|p| p.name == name)
+            .map(|p| p.signal)
+            .or_else(|| match name {
+                "in_valid" => Some(net.in_valid),
+                "out_valid" => Some(net.out_valid),
+                _ => net.nodes.iter().find(|n| n.name == name).map(|n| n.output),
+            })
+    };
+    let mut shown = 0;
+    for line in text.lines().filter_map(|l| l.strip_prefix("T ")) {
+        let (label, value) = line.split_once(" = ").unwrap();
+        if value.is_empty() || label == "clk" {
+            continue; // group labels, and the clock
+        }
+        let s = signal_of(label)
+            .unwrap_or_else(|| panic!("GTKWave shows `{label}`, which glint did not save"));
+        let format = net.signals[s as usize].format;
+        let want = format.real_of(values[s as usize]);
+        assert_eq!(value.parse::<f64>().unwrap(), want, "{label}");
+        shown += 1;
+    }
+    assert_eq!(
+        shown,
+        3 + net.registers.len() + 2,
+        "ports, valid bits and every register: {text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -5,8 +5,8 @@ use crate::builtin;
 use crate::error::{Error, Result};
 use crate::metrics::{ErrorStats, Worst};
 use crate::netlist::{self, Netlist};
-use crate::output::atomic::AtomicFile;
-use crate::output::{csv, vcd::VcdTrace};
+use crate::output::atomic::{self, AtomicFile};
+use crate::output::{csv, gtkw, vcd::VcdTrace};
 use crate::sim::{self, NoTrace, Outcome};
 use crate::stimulus::{self, Stimulus};
 use clap::Args;
@@ -95,6 +95,10 @@ pub fn run(args: SimArgs) -> Result<()> {
     }
     if let Some(file) = vcd_file.take() {
         file.commit()?;
+        let vcd = vcd_path.as_deref().expect("a waveform path");
+        let mut view = Vec::new();
+        gtkw::write_view(&mut view, &net, &vcd.display().to_string()).expect("writing to memory");
+        atomic::write(&view_path(vcd), &view)?;
     }
     let errors = measure(&net, &stimulus, &outcome);
     let summary = Summary {
@@ -126,6 +130,11 @@ fn vcd_path(args: &SimArgs, net: &Netlist) -> Result<Option<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create the folder", e))?;
     }
     Ok(Some(dir.join(format!("{}.vcd", net.name))))
+}
+
+/// The GTKWave save file written beside a waveform.
+fn view_path(vcd: &Path) -> PathBuf {
+    vcd.with_extension("gtkw")
 }
 
 fn progress_bar(rows: u64) -> Option<indicatif::ProgressBar> {
