@@ -177,10 +177,12 @@ proptest! {
             return Ok(());
         }
         let got = out.real_of(eval(&kind, &[a, b]));
-        let err = got - real;
+        // In LSBs of the output; the f64 subtraction may round a hair onto the interval's end.
+        let err = (got - real) / out.lsb();
+        let slack = 1e-9;
         match round {
-            Round::Truncate => prop_assert!(err <= 0.0 && err > -out.lsb(), "{} vs {}", got, real),
-            Round::HalfUp => prop_assert!(err.abs() <= out.lsb() / 2.0, "{} vs {}", got, real),
+            Round::Truncate => prop_assert!(err <= slack && err > -1.0 - slack, "{} vs {}", got, real),
+            Round::HalfUp => prop_assert!(err.abs() <= 0.5 + slack, "{} vs {}", got, real),
         }
     }
 }
