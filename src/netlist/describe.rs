@@ -69,6 +69,7 @@ pub struct OutputDesc {
 /// Parses a pipeline file. Syntax errors, unknown kinds and fields, missing and duplicate fields
 /// all come back with the file, line and column, and the component they are in.
 pub fn parse(text: &str, file: &str) -> Result<(PipelineDesc, Locator)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let locator = Locator::new(text);
     let options = ron::Options::default().with_default_extension(
         ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES
@@ -81,11 +82,31 @@ pub fn parse(text: &str, file: &str) -> Result<(PipelineDesc, Locator)> {
                 line: e.span.start.line,
                 column: e.span.start.col,
             };
-            let mut err = Error::new(e.code.to_string()).in_file(file).at(Some(pos));
+            let mut err = Error::new(message(&e.code)).in_file(file).at(Some(pos));
             if let Some(name) = locator.enclosing(pos) {
                 err = err.about(format!("in `{name}`"));
             }
             Err(err)
         }
+    }
+}
+
+/// serde's wording, made to say what the netlist means where it can.
+fn message(code: &ron::Error) -> String {
+    let within = |outer: &Option<String>| {
+        outer
+            .as_ref()
+            .map(|o| format!(" in `{o}`"))
+            .unwrap_or_default()
+    };
+    match code {
+        ron::Error::MissingStructField { field, outer } => format!(
+            "missing field `{field}`{}: every input must be driven and every required parameter given",
+            within(outer)
+        ),
+        ron::Error::DuplicateStructField { field, outer } => {
+            format!("field `{field}` given twice{}: an input may be driven only once", within(outer))
+        }
+        other => other.to_string(),
     }
 }
