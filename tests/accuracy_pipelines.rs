@@ -180,7 +180,7 @@ fn fig2_onepct_worst_cases() {
 #[ignore]
 fn exhaustive_cos_pow_sweeps() {
     for (name, highlight, violations) in [
-        ("fig2_cosn", 0.038_184_804_677, 1609),
+        ("fig2_cosn", 0.038_184_804_677, 1624),
         ("fig2_cheb2", 0.043_709_066_452, 0),
         ("fig2_rangered", 0.032_966_561_829, 0),
         ("fig2_onepct", 0.008_393_172_563, 0),

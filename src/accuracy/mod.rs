@@ -483,6 +483,7 @@ impl Sweep<'_> {
         b: usize,
         keep: &[f64],
     ) -> Result<ChunkResult> {
+        crate::interrupt::check()?;
         let mut r = ChunkResult::default();
         let outer_real = |i: Option<i128>| self.outer.zip(i).map(|(axis, int)| axis.real(int));
         let mut previous = if a > 0 {
