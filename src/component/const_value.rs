@@ -15,6 +15,7 @@ use crate::reference::minimax::{fit, ErrorKind, FitRequest};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 use std::fmt;
+use std::sync::{Mutex, OnceLock};
 
 /// A function a fit can approximate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -72,9 +73,32 @@ impl FitSpec {
             origin: self.origin,
             octave: self.octave,
         };
+        let coefficients = self.fitted(request)?;
+        Ok(coefficients[self.coefficient])
+    }
+
+    /// The fit's coefficients, computed once per process: a pipeline usually takes every
+    /// coefficient of one fit, and each asks for the same fit.
+    fn fitted(&self, request: FitRequest) -> Result<Vec<f64>, String> {
+        type Cache = Mutex<Vec<(FitFunction, FitRequest, Result<Vec<f64>, String>)>>;
+        static CACHE: OnceLock<Cache> = OnceLock::new();
+        let cache = CACHE.get_or_init(Default::default);
+        let same = |f: &FitFunction, r: &FitRequest| *f == self.function && *r == request;
+        if let Some((_, _, known)) = cache
+            .lock()
+            .expect("fit cache")
+            .iter()
+            .find(|(f, r, _)| same(f, r))
+        {
+            return known.clone();
+        }
         let function = self.function;
-        let result = fit(&|x| function.eval(x), &request)?;
-        Ok(result.coefficients[self.coefficient])
+        let result = fit(&|x| function.eval(x), &request).map(|r| r.coefficients);
+        cache
+            .lock()
+            .expect("fit cache")
+            .push((function, request, result.clone()));
+        result
     }
 }
 

@@ -178,7 +178,7 @@ pub fn fit(f: &dyn Fn(f64) -> f64, request: &FitRequest) -> Result<Fit, String> 
 /// Points of the discrete problem the octave-constrained fit solves.
 const LAWSON_POINTS: usize = 1024;
 /// Reweighting passes of Lawson's algorithm.
-const LAWSON_ITERATIONS: usize = 4000;
+const LAWSON_ITERATIONS: usize = 300;
 
 /// The octave-constrained fit. The constraint ties the error at both ends together, so the
 /// problem is no longer one Remez's exchange solves; Lawson's algorithm (iteratively reweighted
