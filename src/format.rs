@@ -199,24 +199,32 @@ impl Format {
         if value.is_nan() {
             return Err(RealError::NotANumber);
         }
-        let scaled = value * pow2(self.frac);
-        let int = round_half_up(scaled);
-        let (lo, hi) = (self.min_int() as f64, self.max_int() as f64);
-        if int < lo || int > hi {
-            if saturate {
-                let clamped = if int < lo {
-                    self.min_int()
-                } else {
-                    self.max_int()
-                };
-                return Ok(self.code_of(clamped));
+        // `as` saturates: ±∞ and values beyond i128 land outside every format's range.
+        let int = round_half_up(value * pow2(self.frac)) as i128;
+        self.code_in_range(int, saturate)
+    }
+
+    /// The code nearest to a decimal number written out, e.g. `0.99993896484375`, read exactly
+    /// (to 2^−64) with the `fixed` crate rather than through an `f64`, which keeps only 53
+    /// significant bits. `None` when the text is not a finite number `fixed` reads (`inf`,
+    /// `NaN`) or is beyond ±2^63: read those with [`Format::code_of_real`].
+    pub fn code_of_decimal(self, text: &str, saturate: bool) -> Option<Result<u64, RealError>> {
+        let exact: fixed::types::I64F64 = text.trim().parse().ok()?;
+        let int = rescale(exact.to_bits(), 64, self.frac, Round::HalfUp);
+        Some(self.code_in_range(int, saturate))
+    }
+
+    fn code_in_range(self, int: i128, saturate: bool) -> Result<u64, RealError> {
+        if int < self.min_int() || int > self.max_int() {
+            if !saturate {
+                return Err(RealError::OutOfRange {
+                    min: self.min_real(),
+                    max: self.max_real(),
+                });
             }
-            return Err(RealError::OutOfRange {
-                min: self.min_real(),
-                max: self.max_real(),
-            });
+            return Ok(self.code_of(int.clamp(self.min_int(), self.max_int())));
         }
-        Ok(self.code_of(int as i128))
+        Ok(self.code_of(int))
     }
 
     /// The exact decimal value of a code: a dyadic rational always ends, so nothing is rounded.
@@ -493,6 +501,39 @@ mod tests {
             f("s4.8").requantize(3, 2, Round::Truncate, Overflow::Wrap),
             (192, Fit::Exact)
         );
+    }
+
+    #[test]
+    fn wide_formats_read_decimals_exactly() {
+        // 2^39 + 3·2^-24 needs 64 significant bits: an f64 rounds the 3 LSBs away.
+        let wide = f("u40.24");
+        let text = "549755813888.000000178813934326171875";
+        assert_eq!(
+            wide.code_of_decimal(text, false),
+            Some(Ok((1u64 << 63) | 3))
+        );
+        assert_eq!(
+            wide.code_of_real(text.parse().unwrap(), false),
+            Ok(1u64 << 63)
+        );
+        assert_eq!(
+            f("u0.4").code_of_decimal("0.53125", false),
+            Some(Ok(9)),
+            "ties up"
+        );
+        assert_eq!(f("s1.3").code_of_decimal("-0.0625", false), Some(Ok(0)));
+        assert!(matches!(
+            f("u0.4").code_of_decimal("1.0", false),
+            Some(Err(RealError::OutOfRange { .. }))
+        ));
+        assert_eq!(f("u0.4").code_of_decimal("1.0", true), Some(Ok(15)));
+        assert_eq!(f("u0.4").code_of_decimal("1e-3", false), Some(Ok(0)));
+        assert_eq!(f("u0.4").code_of_decimal("inf", false), None);
+        assert!(
+            f("u64.0").code_of_real(1.9e19, false).is_err(),
+            "beyond 2^64 − 1"
+        );
+        assert_eq!(f("u64.0").code_of_real(1.9e19, true), Ok(u64::MAX));
     }
 
     #[test]

@@ -40,6 +40,7 @@ fn code_of(
     netlist: &Netlist,
     port: usize,
     value: f64,
+    text: Option<&str>,
     clamp: bool,
 ) -> std::result::Result<(u64, bool), String> {
     let p = &netlist.inputs[port];
@@ -59,9 +60,12 @@ fn code_of(
         v = v.clamp(p.min, p.max);
         clamped = true;
     }
-    let code = p
-        .format
-        .code_of_real(v, clamp)
+    // A number as written is read exactly; a clamped value goes through f64.
+    let exact = text
+        .filter(|_| !clamped)
+        .and_then(|t| p.format.code_of_decimal(t, clamp));
+    let code = exact
+        .unwrap_or_else(|| p.format.code_of_real(v, clamp))
         .map_err(|e| format!("{value} {e}"))?;
     // Rounding to nearest may step just past a range bound that is not a code itself.
     let real = p.format.real_of(code);
@@ -177,7 +181,7 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
                 return Err(fail(format!("`{}` is infinite", printable(field))));
             }
             let p = port_of_column[c].expect("input column");
-            let (code, clamped) = code_of(netlist, p, value, clamp).map_err(fail)?;
+            let (code, clamped) = code_of(netlist, p, value, Some(field), clamp).map_err(fail)?;
             row_clamped |= clamped;
             codes[p] = code;
             reals[p] = value;
@@ -246,8 +250,8 @@ pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
             } else {
                 port.min + u * (port.max - port.min)
             };
-            let (code, _) =
-                code_of(netlist, p, value, true).expect("a value inside the range has a code");
+            let (code, _) = code_of(netlist, p, value, None, true)
+                .expect("a value inside the range has a code");
             codes.push(code);
             reals.push(value);
         }

@@ -80,3 +80,29 @@ fn random_rows_are_reproducible_and_in_range() {
         "both ends of n are drawn"
     );
 }
+
+#[test]
+fn wide_inputs_are_read_exactly_from_their_decimals() {
+    // A 64-bit input: 2^39 + 3·2^-24 has more significant bits than an f64 holds.
+    let text = r#"Pipeline(
+        name: "wide",
+        inputs: [(name: "x", format: "u40.24")],
+        outputs: [(name: "y", format: "u40.24", from: "x")],
+        out_valid: "in_valid",
+        components: [],
+    )"#;
+    let net = glint::netlist::load_source(
+        text,
+        &glint::netlist::PipelineSource::Text("wide.ron".into()),
+    )
+    .unwrap();
+    let s = parse_csv(
+        "x\n549755813888.000000178813934326171875\n1e-3\n",
+        "s.csv",
+        &net,
+        false,
+    )
+    .unwrap();
+    assert_eq!(s.rows[0].codes, vec![(1u64 << 63) | 3]);
+    assert_eq!(s.rows[1].codes, vec![16777], "0.001·2^24 = 16777.2");
+}
