@@ -8,6 +8,7 @@ pub mod builtin;
 pub mod cli;
 pub mod component;
 pub mod error;
+pub mod export;
 pub mod format;
 pub mod metrics;
 pub mod netlist;

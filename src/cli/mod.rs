@@ -3,6 +3,7 @@
 //! stderr.
 
 mod check;
+mod export;
 mod sim;
 
 use crate::error::Result;
@@ -26,6 +27,8 @@ pub enum Command {
     Check(check::CheckArgs),
     /// List the built-in pipelines.
     List(check::ListArgs),
+    /// Write a pipeline for other tools: `glint export verilog`.
+    Export(export::ExportArgs),
 }
 
 /// Runs a parsed command line.
@@ -34,6 +37,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sim(args) => sim::run(args),
         Command::Check(args) => check::run(args),
         Command::List(args) => check::list(args),
+        Command::Export(args) => export::run(args),
     }
 }
 

@@ -1,0 +1,4 @@
+//! Exporters: the elaborated netlist written for other tools.
+
+pub mod names;
+pub mod verilog;

@@ -1,0 +1,421 @@
+//! Shared by the tests that run external HDL tools on glint's Verilog: finding the tools,
+//! stimulus with edge values, a generated testbench, and the comparison with glint's simulator.
+#![allow(dead_code)] // each test file uses its own part
+
+pub mod random;
+
+use glint::export::verilog;
+use glint::format::Format;
+use glint::netlist::Netlist;
+use glint::sim::{self, NoTrace, Simulator};
+use glint::stimulus::{self, SplitMix64, Stimulus};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The tool's path, or `None` (after saying so) when it is not installed. With
+/// `GLINT_REQUIRE_TOOLS=1` a missing tool fails the test instead.
+pub fn tool(name: &str) -> Option<PathBuf> {
+    let found = std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|dir| dir.join(name))
+            .find(|p| p.is_file())
+    });
+    if found.is_none() {
+        if std::env::var("GLINT_REQUIRE_TOOLS").as_deref() == Ok("1") {
+            panic!("`{name}` is not on PATH and GLINT_REQUIRE_TOOLS=1");
+        }
+        eprintln!("skipped: `{name}` is not on PATH");
+    }
+    found
+}
+
+/// A fresh, empty folder for one test's files.
+pub fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("glint-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs a command, panicking with its output unless it succeeds; returns stdout and stderr.
+pub fn run(cmd: &mut Command) -> (String, String) {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed ({}):\n{stdout}\n{stderr}",
+        out.status
+    );
+    (stdout, stderr)
+}
+
+/// Codes of port format `f` worth testing inside [min, max]: the ends and their neighbours,
+/// zero, and the codes at and around every constant of the netlist, its negation and its
+/// complement to 1, and every power of two and its complement to 1 and negation.
+pub fn edge_codes(net: &Netlist, f: Format, min: f64, max: f64) -> Vec<u64> {
+    let mut reals = vec![min, max, 0.0, (min + max) / 2.0];
+    for node in &net.nodes {
+        if let glint::component::Kind::Const(c) = &node.kind {
+            let v = c.format.real_of(c.code);
+            reals.extend([v, -v, 1.0 - v]);
+        }
+    }
+    for k in -f.frac - 1..=f.int_bits() + 1 {
+        let p = glint::format::pow2(k);
+        reals.extend([p, -p, 1.0 - p]);
+    }
+    let mut codes = Vec::new();
+    for r in reals {
+        if !(min..=max).contains(&r) {
+            continue;
+        }
+        let Ok(code) = f.code_of_real(r, true) else {
+            continue;
+        };
+        let int = f.int_of(code);
+        for d in -2i128..=2 {
+            let i = int + d;
+            if i < f.min_int() || i > f.max_int() {
+                continue;
+            }
+            let real = i as f64 * f.lsb();
+            if (min..=max).contains(&real) {
+                codes.push(f.code_of(i));
+            }
+        }
+    }
+    codes.sort_unstable();
+    codes.dedup();
+    codes
+}
+
+/// A stimulus of about `rows` rows: every edge code of every input (the other inputs random),
+/// the ends of every input against each other's edge codes, then random rows; about one row in
+/// ten is a bubble (`in_valid` low) so that enables are exercised.
+pub fn edge_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
+    let random = stimulus::random(net, rows, seed);
+    let edges: Vec<Vec<u64>> = net
+        .inputs
+        .iter()
+        .map(|p| edge_codes(net, p.format, p.min, p.max))
+        .collect();
+    let mut codes: Vec<Vec<u64>> = Vec::new();
+    let mut rng = SplitMix64::new(seed ^ 0x5eed);
+    for (p, list) in edges.iter().enumerate() {
+        for &e in list {
+            let mut row = random.rows[rng.next_u64() as usize % rows].codes.clone();
+            row[p] = e;
+            codes.push(row);
+        }
+    }
+    if net.inputs.len() >= 2 {
+        for (p, list) in edges.iter().enumerate() {
+            for q in 0..net.inputs.len() {
+                if q == p {
+                    continue;
+                }
+                let ends = [edges[q][0], *edges[q].last().unwrap()];
+                for &e in list {
+                    for &end in &ends {
+                        let mut row = random.rows[rng.next_u64() as usize % rows].codes.clone();
+                        row[p] = e;
+                        row[q] = end;
+                        codes.push(row);
+                    }
+                }
+            }
+        }
+    }
+    for r in &random.rows {
+        if codes.len() >= rows {
+            break;
+        }
+        codes.push(r.codes.clone());
+    }
+    let mut s = stimulus::from_codes(net, codes);
+    for row in s.rows.iter_mut() {
+        row.valid = !rng.next_u64().is_multiple_of(10);
+    }
+    s
+}
+
+/// Hexadecimal of a row of fields (code, width), most significant first.
+fn pack_hex(fields: &[(u64, u32)]) -> String {
+    let mut bits: Vec<bool> = Vec::new();
+    for &(code, width) in fields {
+        bits.extend((0..width).rev().map(|i| (code >> i) & 1 == 1));
+    }
+    let pad = (4 - bits.len() % 4) % 4;
+    let mut padded = vec![false; pad];
+    padded.extend(bits);
+    padded
+        .chunks(4)
+        .map(|c| {
+            let nibble = c.iter().fold(0u32, |acc, &b| acc << 1 | b as u32);
+            char::from_digit(nibble, 16).unwrap()
+        })
+        .collect()
+}
+
+/// What the testbench prints.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Observe {
+    /// A line per result (when `out_valid` is 1): the cycle and every output.
+    Results,
+    /// A line per cycle: the cycle, `out_valid` and every output.
+    EveryCycle,
+}
+
+/// A testbench that applies `stimulus` one row per clock (`in_valid` from the row), keeps the
+/// last row's inputs with `in_valid` low for `drain` more cycles, and writes what `observe`
+/// says to `out.txt`. Inputs change and outputs are sampled between clock edges, as in glint.
+pub fn testbench(net: &Netlist, stimulus: &Stimulus, drain: usize, observe: Observe) -> String {
+    let ports = verilog::ports(net);
+    let module = verilog::module_name(net);
+    let rows = stimulus.rows.len();
+    let row_width: u32 = 1 + net.inputs.iter().map(|p| p.format.width).sum::<u32>();
+    let range = |w: u32| {
+        if w == 1 {
+            String::new()
+        } else {
+            format!("[{}:0] ", w - 1)
+        }
+    };
+    let mut tb = String::from("`default_nettype none\nmodule glint_tb;\n");
+    tb.push_str("    reg clk;\n    reg in_valid;\n");
+    for (p, id) in net.inputs.iter().zip(&ports.inputs) {
+        let _ = writeln!(tb, "    reg {}{id};", range(p.format.width));
+    }
+    tb.push_str("    wire out_valid;\n");
+    for (p, id) in net.outputs.iter().zip(&ports.outputs) {
+        let _ = writeln!(tb, "    wire {}{id};", range(p.format.width));
+    }
+    let _ = writeln!(
+        tb,
+        "    reg [{}:0] glint_tb_stim [0:{}];\n    integer glint_tb_cycle;\n    integer glint_tb_fd;",
+        row_width - 1,
+        rows.max(1) - 1
+    );
+    let mut conns = vec![".clk(clk)".to_string(), ".in_valid(in_valid)".to_string()];
+    conns.extend(ports.inputs.iter().map(|id| format!(".{id}({id})")));
+    conns.push(".out_valid(out_valid)".into());
+    conns.extend(ports.outputs.iter().map(|id| format!(".{id}({id})")));
+    let _ = writeln!(tb, "    {module} dut ({});", conns.join(", "));
+    let fields: Vec<String> = std::iter::once("in_valid".to_string())
+        .chain(ports.inputs.iter().cloned())
+        .collect();
+    let (format, values) = match observe {
+        Observe::Results => (
+            format!("%0d{}", " %h".repeat(ports.outputs.len())),
+            ports.outputs.join(", "),
+        ),
+        Observe::EveryCycle => (
+            format!("%0d %h{}", " %h".repeat(ports.outputs.len())),
+            std::iter::once("out_valid".to_string())
+                .chain(ports.outputs.iter().cloned())
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+    };
+    let print = format!(
+        "$fwrite(glint_tb_fd, \"{format}\\n\", glint_tb_cycle{}{values});",
+        if values.is_empty() { "" } else { ", " }
+    );
+    let print = match observe {
+        Observe::Results => format!("if (out_valid) {print}"),
+        Observe::EveryCycle => print,
+    };
+    let _ = write!(
+        tb,
+        "    initial begin\n        $readmemh(\"stim.hex\", glint_tb_stim);\n        glint_tb_fd = $fopen(\"out.txt\", \"w\");\n        clk = 1'b0;\n        in_valid = 1'b0;\n        for (glint_tb_cycle = 0; glint_tb_cycle < {}; glint_tb_cycle = glint_tb_cycle + 1) begin\n            if (glint_tb_cycle < {rows}) {{{}}} = glint_tb_stim[glint_tb_cycle];\n            else in_valid = 1'b0;\n            #1;\n            {print}\n            #1 clk = 1'b1;\n            #1 clk = 1'b0;\n        end\n        $fclose(glint_tb_fd);\n        $finish;\n    end\nendmodule\n",
+        rows + drain,
+        fields.join(", ")
+    );
+    tb
+}
+
+/// The stimulus file the testbench reads.
+pub fn stimulus_hex(net: &Netlist, stimulus: &Stimulus) -> String {
+    let mut text = String::new();
+    for row in &stimulus.rows {
+        let mut fields = vec![(row.valid as u64, 1)];
+        fields.extend(
+            row.codes
+                .iter()
+                .zip(&net.inputs)
+                .map(|(&c, p)| (c, p.format.width)),
+        );
+        text.push_str(&pack_hex(&fields));
+        text.push('\n');
+    }
+    text
+}
+
+/// Compiles `verilog_files` with the testbench in `dir` and runs it with Icarus Verilog;
+/// returns the lines of `out.txt`, each split into hexadecimal fields after the cycle.
+pub fn icarus(
+    dir: &Path,
+    iverilog: &Path,
+    verilog_files: &[PathBuf],
+    tb: &str,
+    stim: &str,
+) -> Vec<(u64, Vec<String>)> {
+    std::fs::write(dir.join("glint_tb.v"), tb).unwrap();
+    std::fs::write(dir.join("stim.hex"), stim).unwrap();
+    let vvp = iverilog.with_file_name("vvp");
+    let (_, warnings) = run(Command::new(iverilog)
+        .current_dir(dir)
+        .args(["-g2005", "-Wall", "-o", "sim.vvp", "glint_tb.v"])
+        .args(verilog_files));
+    assert!(
+        warnings.trim().is_empty(),
+        "iverilog -Wall warned:\n{warnings}"
+    );
+    run(Command::new(vvp).current_dir(dir).args(["-n", "sim.vvp"]));
+    let out = std::fs::read_to_string(dir.join("out.txt")).unwrap();
+    out.lines()
+        .map(|line| {
+            let mut fields = line.split_whitespace();
+            let cycle = fields.next().unwrap().parse().unwrap();
+            (cycle, fields.map(str::to_string).collect())
+        })
+        .collect()
+}
+
+/// A field printed by the testbench as a code (`None` when it holds x or z).
+pub fn code(field: &str) -> Option<u64> {
+    u64::from_str_radix(field, 16).ok()
+}
+
+/// Writes the exported Verilog of `net` to `dir/<module>.v`.
+pub fn export(net: &Netlist, dir: &Path, options: &verilog::Options) -> PathBuf {
+    let path = dir.join(format!("{}.v", verilog::module_name(net)));
+    std::fs::write(&path, verilog::verilog(net, options)).unwrap();
+    path
+}
+
+/// The inputs of stimulus row `row`, for messages.
+pub fn describe_row(net: &Netlist, stimulus: &Stimulus, row: usize) -> String {
+    net.inputs
+        .iter()
+        .zip(&stimulus.rows[row].codes)
+        .map(|(p, &c)| format!("{}={:#x} ({})", p.name, c, p.format.decimal_of(c)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Runs `net` on `stimulus` in glint and in Icarus Verilog (from `verilog_files`) and checks
+/// that every result comes out on the same cycle with the same codes. Returns the latency.
+pub fn check_results(
+    net: &Netlist,
+    stimulus: &Stimulus,
+    dir: &Path,
+    iverilog: &Path,
+    verilog_files: &[PathBuf],
+) -> u64 {
+    let outcome = sim::run(net, stimulus, &mut NoTrace, None).unwrap();
+    let drain = net.registers.len() + 2;
+    let tb = testbench(net, stimulus, drain, Observe::Results);
+    let lines = icarus(
+        dir,
+        iverilog,
+        verilog_files,
+        &tb,
+        &stimulus_hex(net, stimulus),
+    );
+    for (i, result) in outcome.results.iter().enumerate() {
+        let row = result.row;
+        let Some((cycle, fields)) = lines.get(i) else {
+            panic!(
+                "{}: Icarus gave {} results, glint {}; the first missing is row {row} ({})",
+                net.name,
+                lines.len(),
+                outcome.results.len(),
+                describe_row(net, stimulus, row)
+            );
+        };
+        let got: Vec<Option<u64>> = fields.iter().map(|f| code(f)).collect();
+        let want: Vec<Option<u64>> = result.outputs.iter().map(|&c| Some(c)).collect();
+        assert!(
+            *cycle == result.out_cycle && got == want,
+            "{}: first differing row {row} ({}): glint gives {:?} at cycle {} (latency {}), Icarus {:?} at cycle {cycle}",
+            net.name,
+            describe_row(net, stimulus, row),
+            result.outputs.iter().map(|c| format!("{c:#x}")).collect::<Vec<_>>(),
+            result.out_cycle,
+            result.out_cycle - result.in_cycle,
+            fields
+        );
+    }
+    assert_eq!(
+        lines.len(),
+        outcome.results.len(),
+        "{}: Icarus gave more results than glint",
+        net.name
+    );
+    let (lo, hi) = outcome.latency().expect("results");
+    assert_eq!(lo, hi, "{}: latency varies", net.name);
+    hi
+}
+
+/// Runs `net` clock by clock in glint and in Icarus Verilog and checks `out_valid` and every
+/// output on every cycle, registers and combinational paths alike.
+pub fn check_every_cycle(
+    net: &Netlist,
+    stimulus: &Stimulus,
+    dir: &Path,
+    iverilog: &Path,
+    verilog_files: &[PathBuf],
+    context: &str,
+) {
+    let drain = 4;
+    let tb = testbench(net, stimulus, drain, Observe::EveryCycle);
+    let lines = icarus(
+        dir,
+        iverilog,
+        verilog_files,
+        &tb,
+        &stimulus_hex(net, stimulus),
+    );
+    let mut sim = Simulator::new(net);
+    let cycles = stimulus.rows.len() + drain;
+    assert_eq!(
+        lines.len(),
+        cycles,
+        "{context}: Icarus printed {} cycles",
+        lines.len()
+    );
+    for (cycle, (printed, fields)) in lines.iter().enumerate() {
+        assert_eq!(*printed, cycle as u64);
+        match stimulus.rows.get(cycle) {
+            Some(row) => {
+                for (p, &c) in row.codes.iter().enumerate() {
+                    sim.set_input(p, c);
+                }
+                sim.set_valid(row.valid);
+            }
+            None => sim.set_valid(false),
+        }
+        sim.settle();
+        let mut want = vec![("out_valid".to_string(), sim.value(net.out_valid))];
+        want.extend(
+            net.outputs
+                .iter()
+                .map(|p| (p.name.clone(), sim.value(p.signal))),
+        );
+        for ((name, value), field) in want.iter().zip(fields) {
+            if code(field) != Some(*value) {
+                let row = cycle.min(stimulus.rows.len() - 1);
+                panic!(
+                    "{context}: cycle {cycle} (row {row}: {}): `{name}` is {value:#x} in glint, {field} in Icarus",
+                    describe_row(net, stimulus, row)
+                );
+            }
+        }
+        sim.clock();
+    }
+}
