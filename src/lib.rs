@@ -14,6 +14,7 @@ pub mod metrics;
 pub mod netlist;
 pub mod output;
 pub mod reference;
+pub mod report;
 pub mod sim;
 pub mod stimulus;
 

@@ -8,32 +8,9 @@ mod hdl_support;
 use hdl_support::random::{self, Profile};
 
 use glint::export::verilog::Options;
-use glint::netlist::{self, Netlist};
-use hdl_support::*;
+use glint::netlist::Netlist;
 
-/// Every shipped pipeline: the built-ins, and the files under `pipelines/` (which may include
-/// ones that are not built in).
-fn shipped() -> Vec<Netlist> {
-    let mut nets: Vec<Netlist> = glint::builtin::BUILTINS
-        .iter()
-        .map(|b| netlist::load(b.name).unwrap())
-        .collect();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
-    for file in files {
-        let net = netlist::load(file.to_str().unwrap())
-            .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
-        if !nets.iter().any(|n| n.name == net.name) {
-            nets.push(net);
-        }
-    }
-    nets
-}
+use hdl_support::*;
 
 #[test]
 fn every_shipped_pipeline_matches_icarus_on_edge_values() {
@@ -56,15 +33,6 @@ fn every_shipped_pipeline_matches_icarus_on_edge_values() {
         check_results(&net, &stimulus, &dir, &iverilog, &[file]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
-}
-
-/// Elaborates a random pipeline from its text, written to `dir`.
-fn load_random(dir: &std::path::Path, seed: u64, components: usize, profile: Profile) -> Netlist {
-    let text = random::pipeline(seed, components, profile);
-    let path = dir.join(format!("random_{seed}.ron"));
-    std::fs::write(&path, &text).unwrap();
-    netlist::load(path.to_str().unwrap())
-        .unwrap_or_else(|e| panic!("the generator wrote a bad pipeline: {e}\n{text}"))
 }
 
 /// What the random pipelines exercised, so that a generator change cannot quietly stop testing
@@ -185,7 +153,7 @@ fn random_pipelines_match_icarus_on_every_cycle() {
         } else {
             Profile::Narrow
         };
-        let net = load_random(&dir, seed, 50, profile);
+        let net = random::load(&dir, seed, 50, profile);
         coverage.record(&net);
         let stimulus = random::stimulus(&net, 400, seed);
         let file = export(&net, &dir, &Options::default());

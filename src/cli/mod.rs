@@ -4,6 +4,7 @@
 
 mod check;
 mod export;
+mod report;
 mod sim;
 
 use crate::error::Result;
@@ -29,6 +30,8 @@ pub enum Command {
     List(check::ListArgs),
     /// Write a pipeline for other tools: `glint export verilog`.
     Export(export::ExportArgs),
+    /// Area, latency and timing by glint's cost model (and Yosys's, when installed).
+    Report(report::ReportArgs),
 }
 
 /// Runs a parsed command line.
@@ -38,6 +41,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Check(args) => check::run(args),
         Command::List(args) => check::list(args),
         Command::Export(args) => export::run(args),
+        Command::Report(args) => report::run(args),
     }
 }
 

@@ -408,14 +408,10 @@ impl<'n> Writer<'n> {
         let (qmin, qmax) = int_range(wq);
         let code = |int: i128| lit(w, out.code_of(int) as i128);
         match limit {
-            Limit::Clamp { min, .. } if min > qmax => {
-                self.all(q);
-                self.assign(dest, &code(min));
-            }
-            Limit::Clamp { max, .. } if max < qmin => {
-                self.all(q);
-                self.assign(dest, &code(max));
-            }
+            // Every value is out of range on one side: the output is a constant (and q is
+            // left to the `unused` sink).
+            Limit::Clamp { min, .. } if min > qmax => self.assign(dest, &code(min)),
+            Limit::Clamp { max, .. } if max < qmin => self.assign(dest, &code(max)),
             _ => {
                 let mut expr = if wq >= w {
                     self.bits(q, w - 1, 0)
@@ -537,7 +533,12 @@ impl<'n> Writer<'n> {
         text.push_str(&decls);
         text.push_str(&self.body);
         text.push_str("endmodule\n");
-        text.push_str(&self.submodules);
+        if !self.submodules.is_empty() {
+            // Verilator wants one module per file named after it; these belong with the top.
+            text.push_str("\n/* verilator lint_off DECLFILENAME */");
+            text.push_str(&self.submodules);
+            text.push_str("/* verilator lint_on DECLFILENAME */\n");
+        }
         text.push_str("\n`default_nettype wire\n");
         text
     }

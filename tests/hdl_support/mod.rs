@@ -13,6 +13,37 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// Every shipped pipeline: the built-ins, and the files under `pipelines/` (which may include
+/// ones that are not built in).
+pub fn shipped() -> Vec<Netlist> {
+    let mut nets: Vec<Netlist> = glint::builtin::BUILTINS
+        .iter()
+        .map(|b| glint::netlist::load(b.name).unwrap())
+        .collect();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipelines");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    for file in files {
+        let net = glint::netlist::load(file.to_str().unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        if !nets.iter().any(|n| n.name == net.name) {
+            nets.push(net);
+        }
+    }
+    nets
+}
+
+/// Elaborates pipeline text written to `dir/<name>.ron`.
+pub fn load_text(dir: &Path, name: &str, text: &str) -> Netlist {
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    glint::netlist::load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
 /// The tool's path, or `None` (after saying so) when it is not installed. With
 /// `GLINT_REQUIRE_TOOLS=1` a missing tool fails the test instead.
 pub fn tool(name: &str) -> Option<PathBuf> {

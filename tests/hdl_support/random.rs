@@ -435,6 +435,15 @@ pub fn pipeline(seed: u64, components: usize, profile: Profile) -> String {
     )
 }
 
+/// Elaborates random pipeline `seed`, its text written to `dir/random_<seed>.ron`.
+pub fn load(dir: &std::path::Path, seed: u64, components: usize, profile: Profile) -> Netlist {
+    let text = pipeline(seed, components, profile);
+    let path = dir.join(format!("random_{seed}.ron"));
+    std::fs::write(&path, &text).unwrap();
+    glint::netlist::load(path.to_str().unwrap())
+        .unwrap_or_else(|e| panic!("the generator wrote a bad pipeline: {e}\n{text}"))
+}
+
 /// `rows` rows for a pipeline with full-range inputs: a quarter are edge codes of each input
 /// (ends, zero, powers of two and their neighbours), the rest uniform over the code space;
 /// about one in eight is a bubble.

@@ -1,0 +1,763 @@
+//! The cost model, written down in one place: the area of each component kind in NAND2
+//! equivalents and its combinational depth in gate delays, as functions of its widths.
+//!
+//! Area is counted in the cells Yosys maps to (`abc -g AND,NAND,OR,NOR,XOR,XNOR,MUX`), each
+//! weighed by its CMOS transistor count over 4, the transistors of a NAND2 — the conversion
+//! [`super::yosys`] applies to Yosys's own `stat -tech cmos` count, so that both sides are in
+//! the same unit. A gate delay is one level of those cells (what Yosys's `ltp` counts).
+//!
+//! | kind | gates (NAND2 eq) | delay (gate levels) |
+//! |---|---|---|
+//! | `Const`, `Slice`, `Concat` | 0 (wiring) | 0 |
+//! | `Add` | ripple-carry: 9 per bit (full adder) over the bits that carry, 4.5 per bit (half adder) against a constant; then [rounding and overflow](requantize) | 2 per bit (1 against a constant) |
+//! | `Mul` | array: 1.5 per partial product (AND2) + 9 per adder cell (partial products − live columns/2), over the live columns; 10.5 per bit of the other factor for each signed factor (the correction subtraction); a constant factor is shift-and-add: 9 per bit per non-zero digit beyond the first; then rounding and overflow | 2·(wa + wb) − 4 |
+//! | `Cmp` | 6.5 per bit of the aligned width (a carry chain), 4.5 per bit for `Eq`/`Ne`; 1.25 per bit that matters against a constant | 2·⌈log2 w⌉ + 3; against a constant ⌈log2 w⌉ + 1 |
+//! | `Mux` | 3 per bit per input beyond the first (a MUX2 tree); constant inputs fold (a MUX2 between constants is a wire or one AND2/OR2) | 1 for 2 inputs, else 2·⌈log2 N⌉ |
+//! | `Rom` | address decoding 1.5·(E + 2^⌈a/2⌉ + 2^⌊a/2⌋) + 0.5·a (two predecoders, then one AND2 per word line); storage E·w bits reported apart | 2 + ⌈log2 a⌉ + ⌈log2 E⌉ |
+//! | `Priority` | 3·(N − 1) (a chain of N stages) | N |
+//! | `Shift` | by a constant: wiring; by a signal of k bits: 2.9·w·k (barrel shifter, k stages of MUX2), then rounding and overflow | k + 1 |
+//! | `Sat` | rounding, then 1.25 per bit per clamp bound compared and 1.5 per output bit | as rounding and overflow |
+//! | `Reg` | 4 per bit (D flip-flop), 7 with an enable (DFF + MUX2) | 0 (an enable adds 1 before D) |
+//!
+//! Rounding and overflow (`requantize`, shared by `Add`, `Mul`, `Shift` and `Sat`): `HalfUp`
+//! adds an incrementer, 4.5 per kept bit and 2 levels; saturation, where the exact result can
+//! leave the output's range, compares the dropped high bits (3 per bit, both signs) and clamps
+//! (1.5 per output bit), ⌈log2 d⌉ + 2 levels. `Truncate` and `Wrap` cost nothing.
+
+use crate::component::add::AddOp;
+use crate::component::compare::CmpOp;
+use crate::component::shift::Dir;
+use crate::component::{Compare, Kind};
+use crate::format::{Format, Overflow, Round};
+use crate::netlist::{Netlist, NodeId, SignalId};
+use std::collections::HashMap;
+
+/// NAND2-equivalent area of the cells the model is built from: CMOS transistors / 4, as
+/// Yosys's `stat -tech cmos` counts them.
+pub mod gate {
+    /// Inverter (2 transistors).
+    pub const INV: f64 = 0.5;
+    /// AND2 or OR2 (6 transistors).
+    pub const AND2: f64 = 1.5;
+    /// XOR2 or XNOR2 (12 transistors).
+    pub const XOR2: f64 = 3.0;
+    /// MUX2 (12 transistors).
+    pub const MUX2: f64 = 3.0;
+    /// Full adder: two XOR2 and a MUX2 for the carry.
+    pub const FULL_ADDER: f64 = 2.0 * XOR2 + MUX2;
+    /// Half adder: XOR2 and AND2.
+    pub const HALF_ADDER: f64 = XOR2 + AND2;
+    /// D flip-flop (16 transistors).
+    pub const DFF: f64 = 4.0;
+    /// Comparator bit against a variable: a carry-chain cell (XNOR2, AND2, and an OR2 shared
+    /// about half the time), fitted to Yosys.
+    pub const COMPARE_BIT: f64 = 6.5;
+    /// Equality bit against a variable: XNOR2 and its share of the AND tree.
+    pub const EQUAL_BIT: f64 = XOR2 + AND2;
+    /// Comparator bit against a constant: one AND2 or OR2 of the chain, often merged.
+    pub const CONST_COMPARE_BIT: f64 = 1.25;
+    /// Barrel-shifter cell: a MUX2, less the edge cells that shift in constants.
+    pub const SHIFT_CELL: f64 = 2.9;
+}
+
+/// Delay added before a register's D input by its enable (a MUX2).
+pub const ENABLE_DELAY: u32 = 1;
+/// Delay of a register itself, clock to Q plus setup, in gate delays, for the clock period.
+pub const REGISTER_OVERHEAD: u32 = 3;
+
+/// What one component costs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cost {
+    /// Area in NAND2 equivalents (ROM storage excluded).
+    pub gates: f64,
+    /// ROM storage in bits.
+    pub rom_bits: u64,
+    /// Combinational depth from its inputs to its output, in gate delays.
+    pub delay: u32,
+    /// The formula applied, with its numbers.
+    pub formula: String,
+}
+
+impl Cost {
+    fn new(gates: f64, delay: u32, formula: impl Into<String>) -> Cost {
+        Cost {
+            gates,
+            rom_bits: 0,
+            delay,
+            formula: formula.into(),
+        }
+    }
+
+    fn wiring(what: &str) -> Cost {
+        Cost::new(0.0, 0, what)
+    }
+
+    /// This cost followed by `then` (areas add, delays add).
+    fn then(mut self, then: Cost) -> Cost {
+        self.gates += then.gates;
+        self.delay += then.delay;
+        if !then.formula.is_empty() {
+            self.formula = format!("{}; {}", self.formula, then.formula);
+        }
+        self
+    }
+}
+
+fn clog2(n: u64) -> u32 {
+    if n <= 1 {
+        0
+    } else {
+        64 - (n - 1).leading_zeros()
+    }
+}
+
+/// Bits of the narrowest two's complement vector holding every integer of `f`.
+fn signed_width(f: Format) -> u32 {
+    f.width + u32::from(!f.signed)
+}
+
+/// The code of a signal that a constant drives.
+fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
+    match net.driver_node(signal).map(|n| &n.kind) {
+        Some(Kind::Const(c)) => Some(c.code),
+        _ => None,
+    }
+}
+
+/// The integers a signal can hold: its constant's, or its format's range.
+fn int_range(net: &Netlist, signal: SignalId) -> (i128, i128) {
+    let f = net.signals[signal as usize].format;
+    match constant(net, signal) {
+        Some(code) => (f.int_of(code), f.int_of(code)),
+        None => (f.min_int(), f.max_int()),
+    }
+}
+
+/// The cost of one node of `net`.
+pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
+    let node = &net.nodes[n];
+    let input = |i: usize| node.inputs[i];
+    let format = |i: usize| net.signals[node.inputs[i] as usize].format;
+    match &node.kind {
+        Kind::Const(_) => Cost::wiring("constant: wiring"),
+        Kind::Slice(_) => Cost::wiring("slice: wiring"),
+        Kind::Concat(_) => Cost::wiring("concatenation: wiring"),
+        Kind::Reg(r) => {
+            let w = r.format.width as f64;
+            if r.has_enable {
+                Cost::new(
+                    w * (gate::DFF + gate::MUX2),
+                    0,
+                    format!("{w} flip-flops with enable × (DFF 4 + MUX2 3)"),
+                )
+            } else {
+                Cost::new(w * gate::DFF, 0, format!("{w} flip-flops × DFF 4"))
+            }
+        }
+        Kind::Add(a) => {
+            let frac = a.exact_frac();
+            let (sa, sb) = ((frac - a.a.frac) as u32, (frac - a.b.frac) as u32);
+            let w = (signed_width(a.a) + sa).max(signed_width(a.b) + sb) + 1;
+            let (lo_a, hi_a) = int_range(net, input(0));
+            let (lo_b, hi_b) = int_range(net, input(1));
+            let (lo_b, hi_b) = (lo_b << sb, hi_b << sb);
+            let (lo_a, hi_a) = (lo_a << sa, hi_a << sa);
+            let range = match a.op {
+                AddOp::Add => (lo_a + lo_b, hi_a + hi_b),
+                AddOp::Sub => (lo_a - hi_b, hi_a - lo_b),
+            };
+            let rq = Requantize::new(w, frac, range, a.out, a.round, a.overflow);
+            // Below the coarser operand's LSB one operand is zero: the sum bits are wires.
+            let low = sa.max(sb);
+            let bits = (rq.top + 1).saturating_sub(low);
+            let adder = if constant(net, input(0)).is_some() || constant(net, input(1)).is_some() {
+                let cells = bits.saturating_sub(1);
+                Cost::new(
+                    cells as f64 * gate::HALF_ADDER,
+                    bits,
+                    format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
+                )
+            } else {
+                let cells = bits.saturating_sub(1);
+                Cost::new(
+                    cells as f64 * gate::FULL_ADDER + if bits > 0 { gate::HALF_ADDER } else { 0.0 },
+                    2 * bits,
+                    format!(
+                        "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
+                    ),
+                )
+            };
+            adder.then(rq.cost(true))
+        }
+        Kind::Mul(m) => {
+            let (wa, wb) = (m.a.width, m.b.width);
+            let w = signed_width(m.a) + signed_width(m.b);
+            let (lo_a, hi_a) = int_range(net, input(0));
+            let (lo_b, hi_b) = int_range(net, input(1));
+            let corners = [lo_a * lo_b, lo_a * hi_b, hi_a * lo_b, hi_a * hi_b];
+            let range = (
+                *corners.iter().min().expect("four"),
+                *corners.iter().max().expect("four"),
+            );
+            let rq = Requantize::new(w, m.a.frac + m.b.frac, range, m.out, m.round, m.overflow);
+            let top = rq.top.min(wa + wb - 1);
+            let core = match (constant(net, input(0)), constant(net, input(1))) {
+                (Some(k), _) => constant_multiplier(k, m.a, m.b, top),
+                (_, Some(k)) => constant_multiplier(k, m.b, m.a, top),
+                _ => array_multiplier(m.a, m.b, top),
+            };
+            core.then(rq.cost(true))
+        }
+        Kind::Cmp(c) => compare(c, constant(net, input(0)), constant(net, input(1))),
+        Kind::Mux(m) => {
+            let sel_bits = format(0).width;
+            let data: Vec<Option<u64>> = (1..node.inputs.len())
+                .map(|i| constant(net, input(i)))
+                .collect();
+            let count = m.count as u64;
+            let gates = mux_tree(&data, node.inputs[1..].to_vec(), sel_bits, m.format.width);
+            let delay = if count <= 2 { 1 } else { 2 * clog2(count) };
+            Cost::new(
+                gates,
+                delay,
+                format!(
+                    "{count}-input multiplexer of {} bits: MUX2 tree, 3 per bit per input beyond the first, constants folded",
+                    m.format.width
+                ),
+            )
+        }
+        Kind::Rom(r) => {
+            let e = r.words.len() as u64;
+            // The address bits that select a word; any above them only gate every word line.
+            let a = r.addr_width.min(clog2(e).max(1));
+            let above = r.addr_width - a;
+            let predecode = (1u64 << a.div_ceil(2)) + (1u64 << (a / 2));
+            let gates = gate::AND2 * (e + predecode + above as u64) as f64 + gate::INV * a as f64;
+            Cost {
+                gates,
+                rom_bits: r.bits(),
+                delay: 2 + clog2(r.addr_width as u64) + clog2(e),
+                formula: format!(
+                    "address decoding of {e} words from {a} bits: 1.5 × ({e} word lines + {predecode} predecoded{}) + 0.5 × {a}; storage {e} × {} bits",
+                    if above > 0 { format!(" + {above} high address bits") } else { String::new() },
+                    r.format.width
+                ),
+            }
+        }
+        Kind::Priority(p) => {
+            let n = p.count as f64;
+            Cost::new(
+                (3.0 * (n - 1.0)).max(gate::INV),
+                p.count as u32,
+                format!("{} requests: 3 × ({} − 1)", p.count, p.count),
+            )
+        }
+        Kind::Sat(s) => {
+            let (lo, hi) = int_range(net, input(0));
+            let limit = Some((s.min, s.max));
+            let rq = Requantize::with_limit(
+                signed_width(s.a),
+                s.a.frac,
+                (lo, hi),
+                s.out,
+                s.round,
+                limit,
+            );
+            Cost::wiring("conversion").then(rq.cost(false))
+        }
+        Kind::Shift(s) => {
+            let (lo, hi) = int_range(net, input(0));
+            match s.by {
+                Some(by) => {
+                    let frac = match s.dir {
+                        Dir::Left => s.a.frac - by as i32,
+                        Dir::Right => s.a.frac + by as i32,
+                    };
+                    let rq = Requantize::new(
+                        signed_width(s.a),
+                        frac,
+                        (lo, hi),
+                        s.out,
+                        s.round,
+                        s.overflow,
+                    );
+                    Cost::wiring(&format!("shift by {by}: wiring")).then(rq.cost(false))
+                }
+                None => {
+                    let k = format(1).width;
+                    let max_amount = (1i128 << k) - 1;
+                    let (barrel_width, rq) = match s.dir {
+                        Dir::Left => {
+                            let w = signed_width(s.a) + max_amount as u32;
+                            let range = (lo.min(lo << max_amount), hi.max(hi << max_amount));
+                            (
+                                w,
+                                Requantize::new(w, s.a.frac, range, s.out, s.round, s.overflow),
+                            )
+                        }
+                        Dir::Right => {
+                            let l = (s.out.frac - s.a.frac).max(0);
+                            let w = signed_width(s.a) + l as u32;
+                            let range = (lo.min(0) << l, hi.max(0) << l);
+                            (
+                                w,
+                                Requantize::new(w, s.a.frac + l, range, s.out, s.round, s.overflow),
+                            )
+                        }
+                    };
+                    let live = barrel_width.min(rq.top + 1);
+                    Cost::new(
+                        gate::SHIFT_CELL * (live * k) as f64,
+                        k + 1,
+                        format!("barrel shifter, {live} bits × {k} stages × 2.9"),
+                    )
+                    .then(rq.cost(false))
+                }
+            }
+        }
+    }
+}
+
+/// An unsigned array multiplier over the product columns up to `top` (the columns above it
+/// feed nothing), with a correction subtraction for each signed factor.
+fn array_multiplier(a: Format, b: Format, top: u32) -> Cost {
+    let (wa, wb) = (a.width as i64, b.width as i64);
+    let top = top as i64;
+    let mut products = 0i64;
+    let mut columns = 0i64;
+    for k in 0..=top.min(wa + wb - 2) {
+        let count = (k + 1).min(wa).min(wb).min(wa + wb - 1 - k);
+        if count > 0 {
+            products += count;
+            columns += 1;
+        }
+    }
+    let adders = (products as f64 - columns as f64 / 2.0).max(0.0);
+    let mut gates = gate::AND2 * products as f64 + gate::FULL_ADDER * adders;
+    let mut formula = format!(
+        "array multiplier {wa}×{wb}: {products} partial products × 1.5 + {adders} adder cells × 9"
+    );
+    for (signed, other, shift) in [(a.signed, wb, wa), (b.signed, wa, wb)] {
+        let live = (top + 1 - shift).clamp(0, other);
+        if signed && live > 0 {
+            gates += (gate::FULL_ADDER + gate::AND2) * live as f64;
+            formula.push_str(&format!(" + signed correction {live} bits × 10.5"));
+        }
+    }
+    let delay = (2 * (top + 1).min(wa + wb) - 4).max(1) as u32;
+    Cost::new(gates, delay, formula)
+}
+
+/// A multiplier by a constant: the partial products of the constant's zero bits vanish, so it
+/// is one adder per one bit beyond the first, each as wide as the other factor (and the
+/// correction of a signed other factor).
+fn constant_multiplier(code: u64, f: Format, other: Format, top: u32) -> Cost {
+    let value = f.int_of(code);
+    let ones = value.unsigned_abs().count_ones();
+    let adders = ones.saturating_sub(1);
+    let width = (other.width + 1).min(top + 1);
+    let mut gates = gate::FULL_ADDER * (adders * width) as f64;
+    if other.signed || value < 0 {
+        gates += (gate::FULL_ADDER + gate::AND2) * width as f64;
+    }
+    let delay = (2 * (top + 1).min(f.width + other.width))
+        .saturating_sub(4)
+        .max(1);
+    Cost::new(
+        gates,
+        delay,
+        format!(
+            "multiplier by a constant with {ones} one bits: {adders} adders × {width} bits × 9"
+        ),
+    )
+}
+
+fn compare(c: &Compare, ka: Option<u64>, kb: Option<u64>) -> Cost {
+    let frac = c.a.frac.max(c.b.frac);
+    let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
+    let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
+    let equality = matches!(c.op, CmpOp::Eq | CmpOp::Ne);
+    match (ka, kb) {
+        (Some(_), Some(_)) => Cost::wiring("comparison of constants: wiring"),
+        (Some(k), None) | (None, Some(k)) => {
+            // x op K, written as x >= T (or its negation): the bits of x below T's lowest one
+            // cannot change the answer, so the chain starts there.
+            let on_left = ka.is_some();
+            let (kf, k_shift, x_shift) = if on_left {
+                (c.a, sa, sb)
+            } else {
+                (c.b, sb, sa)
+            };
+            let op = if on_left { mirror(c.op) } else { c.op };
+            let k_int = kf.int_of(k) << k_shift;
+            let bits = match op {
+                CmpOp::Eq | CmpOp::Ne => w - x_shift,
+                CmpOp::Ge | CmpOp::Lt | CmpOp::Gt | CmpOp::Le => {
+                    let t = if matches!(op, CmpOp::Ge | CmpOp::Lt) {
+                        k_int
+                    } else {
+                        k_int + 1
+                    };
+                    let free = if t == 0 { w - 1 } else { t.trailing_zeros() };
+                    (w - free.min(w - 1)).min(w - x_shift)
+                }
+            };
+            Cost::new(
+                gate::CONST_COMPARE_BIT * bits as f64,
+                clog2(bits as u64) + 1,
+                format!("comparison with a constant, {bits} bits × 1.25"),
+            )
+        }
+        (None, None) => {
+            // Below the coarser operand's LSB it is zero there: those bits of the finer one
+            // compare with a constant; with both unsigned, the top (sign) bit is 0 on both sides.
+            let against_zero = sa.max(sb) - sa.min(sb);
+            let both_unsigned = u32::from(!c.a.signed && !c.b.signed);
+            let live = w - sa.max(sb) - both_unsigned;
+            let per_bit = if equality {
+                gate::EQUAL_BIT
+            } else {
+                gate::COMPARE_BIT
+            };
+            Cost::new(
+                per_bit * live as f64 + gate::CONST_COMPARE_BIT * against_zero as f64,
+                2 * clog2(live as u64) + 3,
+                format!(
+                    "comparator, {live} bits × {per_bit}{}",
+                    if against_zero > 0 {
+                        format!(" + {against_zero} bits against 0 × 1.25")
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        }
+    }
+}
+
+/// The comparison with its operands swapped: `a op b` is `b mirror(op) a`.
+fn mirror(op: CmpOp) -> CmpOp {
+    match op {
+        CmpOp::Lt => CmpOp::Gt,
+        CmpOp::Gt => CmpOp::Lt,
+        CmpOp::Le => CmpOp::Ge,
+        CmpOp::Ge => CmpOp::Le,
+        other => other,
+    }
+}
+
+/// A node of a multiplexer tree after constant folding.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Leaf {
+    Zero,
+    One,
+    /// Bit `bit` of data input `signal`, or a folded subtree (`signal` = u32::MAX, `bit` its
+    /// number).
+    Var {
+        signal: u32,
+        bit: u32,
+    },
+    /// Select bit `level`, true or inverted.
+    Select {
+        level: u32,
+        inverted: bool,
+    },
+}
+
+/// Area of a MUX2 tree over `data` (constant codes where known), with constants folded and
+/// equal subtrees shared, as synthesis does.
+fn mux_tree(data: &[Option<u64>], signals: Vec<SignalId>, sel_bits: u32, width: u32) -> f64 {
+    let leaves_per_bit = 1usize << sel_bits.min(16);
+    let mut shared: HashMap<(u32, Leaf, Leaf), Leaf> = HashMap::new();
+    let mut inverted = std::collections::HashSet::new();
+    let mut next = 0u32;
+    let mut gates = 0.0;
+    for bit in 0..width {
+        let mut level: Vec<Leaf> = (0..leaves_per_bit)
+            .map(|i| match data.get(i) {
+                None => Leaf::Zero,
+                Some(Some(code)) if (code >> bit) & 1 == 1 => Leaf::One,
+                Some(Some(_)) => Leaf::Zero,
+                Some(None) => Leaf::Var {
+                    signal: signals[i],
+                    bit,
+                },
+            })
+            .collect();
+        let mut sel = 0u32;
+        while level.len() > 1 {
+            level = level
+                .chunks(2)
+                .map(|pair| {
+                    let (lo, hi) = (pair[0], pair[1]);
+                    let (leaf, cost) = match (lo, hi) {
+                        _ if lo == hi => (lo, 0.0),
+                        (Leaf::Zero, Leaf::One) => (
+                            Leaf::Select {
+                                level: sel,
+                                inverted: false,
+                            },
+                            0.0,
+                        ),
+                        (Leaf::One, Leaf::Zero) => {
+                            // One inverter per select bit serves every column.
+                            let first = inverted.insert(sel);
+                            (
+                                Leaf::Select {
+                                    level: sel,
+                                    inverted: true,
+                                },
+                                if first { gate::INV } else { 0.0 },
+                            )
+                        }
+                        _ => {
+                            let constant_side =
+                                [lo, hi].iter().any(|l| matches!(l, Leaf::Zero | Leaf::One));
+                            let cost = if constant_side {
+                                gate::AND2
+                            } else {
+                                gate::MUX2
+                            };
+                            match shared.get(&(sel, lo, hi)) {
+                                Some(&l) => (l, 0.0),
+                                None => {
+                                    next += 1;
+                                    let l = Leaf::Var {
+                                        signal: u32::MAX,
+                                        bit: next,
+                                    };
+                                    shared.insert((sel, lo, hi), l);
+                                    (l, cost)
+                                }
+                            }
+                        }
+                    };
+                    gates += cost;
+                    leaf
+                })
+                .collect();
+            sel += 1;
+        }
+    }
+    gates
+}
+
+/// The rounding and overflow stage that fits an exact result into its output format.
+struct Requantize {
+    /// Highest bit of the exact result the output depends on.
+    top: u32,
+    /// Bits dropped below the output's LSB.
+    shift: i32,
+    /// Bits kept (the rounding incrementer's width).
+    kept: u32,
+    round: Round,
+    /// Output bits and dropped high bits the saturation logic compares, if it is needed.
+    saturate: Option<(u32, u32)>,
+    /// Clamp bounds compared against constants (Sat with a range).
+    bounds: u32,
+    out_width: u32,
+}
+
+impl Requantize {
+    fn new(
+        width: u32,
+        from_frac: i32,
+        range: (i128, i128),
+        out: Format,
+        round: Round,
+        overflow: Overflow,
+    ) -> Requantize {
+        let limit = (overflow == Overflow::Saturate).then(|| (out.min_int(), out.max_int()));
+        Requantize::with_limit(width, from_frac, range, out, round, limit)
+    }
+
+    /// `width` bits of exact result with `from_frac` fraction bits, whose integers lie in
+    /// `range`, into `out`; `limit` is the clamp range (None wraps).
+    fn with_limit(
+        width: u32,
+        from_frac: i32,
+        range: (i128, i128),
+        out: Format,
+        round: Round,
+        limit: Option<(i128, i128)>,
+    ) -> Requantize {
+        let shift = from_frac - out.frac;
+        let rescale = |x: i128| crate::format::rescale(x, from_frac, out.frac, round);
+        let (lo, hi) = (rescale(range.0), rescale(range.1));
+        let needs_clamp = limit.map(|(min, max)| (lo < min, hi > max));
+        let custom = limit.is_some_and(|(min, max)| min != out.min_int() || max != out.max_int());
+        let dropped_high = (width as i32 - shift - out.width as i32).max(0) as u32;
+        let saturate = match needs_clamp {
+            Some((below, above)) if below || above => Some((out.width, dropped_high)),
+            _ => None,
+        };
+        let top = match saturate {
+            Some(_) => width - 1,
+            None => ((out.width as i32 - 1 + shift).max(0) as u32).min(width - 1),
+        };
+        let kept = (top as i32 + 1 - shift.max(0)).max(0) as u32;
+        let bounds = match needs_clamp {
+            Some((below, above)) if custom => below as u32 + above as u32,
+            _ => 0,
+        };
+        Requantize {
+            top,
+            shift,
+            kept,
+            round,
+            saturate,
+            bounds,
+            out_width: out.width,
+        }
+    }
+
+    /// The stage's cost; `after_adder` when it follows a carry chain, which the rounding
+    /// increment joins (otherwise it is an incrementer of its own, rippling through the kept
+    /// bits).
+    fn cost(&self, after_adder: bool) -> Cost {
+        let mut cost = Cost::wiring("");
+        if self.round == Round::HalfUp && self.shift > 0 {
+            cost = cost.then(Cost::new(
+                gate::HALF_ADDER * self.kept as f64,
+                if after_adder { 2 } else { self.kept },
+                format!("HalfUp rounding, {} bits × half adder 4.5", self.kept),
+            ));
+        }
+        if let Some((w, dropped)) = self.saturate {
+            let (compared, depth) = if self.bounds > 0 {
+                (
+                    gate::CONST_COMPARE_BIT * (self.bounds * (w + dropped)) as f64,
+                    clog2((w + dropped) as u64) + 2,
+                )
+            } else {
+                (
+                    2.0 * gate::AND2 * (dropped + 1) as f64,
+                    clog2(dropped as u64 + 1) + 2,
+                )
+            };
+            cost = cost.then(Cost::new(
+                compared + gate::AND2 * self.out_width as f64,
+                depth,
+                format!(
+                    "saturation: {} high bits compared, {} output bits clamped",
+                    dropped + 1,
+                    self.out_width
+                ),
+            ));
+        }
+        cost.formula = cost.formula.trim_start_matches("; ").to_string();
+        cost
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cost of the one component `y` of a pipeline with these inputs and components.
+    fn cost_of(inputs: &[(&str, &str)], components: &str) -> Cost {
+        let dir = std::env::temp_dir().join(format!("glint-cost-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let inputs: Vec<String> = inputs
+            .iter()
+            .map(|(n, f)| format!("(name: \"{n}\", format: \"{f}\")"))
+            .collect();
+        let text = format!(
+            "Pipeline(name: \"t\", inputs: [{}], outputs: [], out_valid: \"in_valid\", components: [{components}])",
+            inputs.join(", ")
+        );
+        let file = dir.join(format!("t{}.ron", text.len()));
+        std::fs::write(&file, text).unwrap();
+        let net = crate::netlist::load(file.to_str().unwrap()).unwrap();
+        let n = net.nodes.iter().position(|n| n.name == "y").unwrap();
+        node_cost(&net, n)
+    }
+
+    #[test]
+    fn formulas_give_their_numbers() {
+        let u8s = [("a", "u8.0"), ("b", "u8.0")];
+        // Ripple carry: 7 full adders and a half adder; 2 levels per bit.
+        let add = cost_of(
+            &u8s,
+            r#"Add(name: "y", a: "a", b: "b", format: "u8.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!((add.gates, add.delay), (7.0 * 9.0 + 4.5, 16));
+        // 8×8 array: 64 partial products, 15 columns: 64 × 1.5 + (64 − 7.5) × 9.
+        let mul = cost_of(
+            &u8s,
+            r#"Mul(name: "y", a: "a", b: "b", format: "u16.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!((mul.gates, mul.delay), (604.5, 28));
+        // A signed factor adds a correction subtraction as wide as the other factor.
+        let mixed = cost_of(
+            &[("a", "u8.0"), ("b", "s8.0")],
+            r#"Mul(name: "y", a: "a", b: "b", format: "s17.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!(mixed.gates, 604.5 + 8.0 * 10.5);
+        let reg = cost_of(
+            &[("a", "u16.0")],
+            r#"Reg(name: "y", d: "a", en: "in_valid")"#,
+        );
+        assert_eq!(reg.gates, 16.0 * 7.0);
+        let plain = cost_of(&[("a", "u16.0")], r#"Reg(name: "y", d: "a")"#);
+        assert_eq!(plain.gates, 16.0 * 4.0);
+        let cmp = cost_of(
+            &[("a", "s16.0"), ("b", "s16.0")],
+            r#"Cmp(name: "y", op: Gt, a: "a", b: "b")"#,
+        );
+        assert_eq!(cmp.gates, 16.0 * 6.5);
+        // x > -0.5 is x >= -0.5 + 2^-12: every bit matters.
+        let k = cost_of(
+            &[("a", "s4.12")],
+            r#"Const(name: "k", format: "s4.12", value: -0.5), Cmp(name: "y", op: Gt, a: "a", b: "k")"#,
+        );
+        assert_eq!(k.gates, 16.0 * 1.25);
+        // x >= -4 is decided by the top 3 bits.
+        let k = cost_of(
+            &[("a", "s4.12")],
+            r#"Const(name: "k", format: "s4.12", value: -4.0), Cmp(name: "y", op: Ge, a: "a", b: "k")"#,
+        );
+        assert_eq!(k.gates, 2.0 * 1.25);
+        let pri = cost_of(
+            &[("r", "u5.0")],
+            r#"Slice(name: "r0", a: "r", hi: 0, lo: 0), Priority(name: "y", inputs: ["r0", "r0", "r0", "r0", "r0"])"#,
+        );
+        assert_eq!((pri.gates, pri.delay), (12.0, 5));
+        // Saturating s32 to s16: 17 high bits compared both ways, 16 bits clamped.
+        let sat = cost_of(
+            &[("a", "s32.0")],
+            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
+        );
+        assert_eq!(sat.gates, 2.0 * 1.5 * 17.0 + 1.5 * 16.0);
+        // A narrowing that cannot overflow is wiring.
+        let wide = cost_of(
+            &[("a", "s8.0")],
+            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
+        );
+        assert_eq!(wide.gates, 0.0);
+        let rom = cost_of(
+            &[("a", "u9.0")],
+            r#"Rom(name: "y", addr: "a", format: "s4.12", contents: Values([0.5, 0.25, 0.125]))"#,
+        );
+        // 3 words from 2 address bits (7 more gate every word line): 1.5 · (3 + 4 + 7) + 0.5 · 2.
+        assert_eq!((rom.gates, rom.rom_bits), (1.5 * 14.0 + 1.0, 48));
+        let barrel = cost_of(
+            &[("a", "u16.0"), ("k", "u3.0")],
+            r#"Shift(name: "y", a: "a", dir: Left, amount: "k", format: "u16.0")"#,
+        );
+        assert_eq!((barrel.gates, barrel.delay), (2.9 * 16.0 * 3.0, 4));
+    }
+
+    #[test]
+    fn mux_of_constants_folds() {
+        // Two constant inputs that differ in one bit: that bit is the select itself, the
+        // others are constants: no gates at all.
+        let gates = mux_tree(&[Some(0b10), Some(0b11)], vec![7, 8], 1, 2);
+        assert_eq!(gates, 0.0);
+        // Two variable inputs: one MUX2 per bit.
+        assert_eq!(mux_tree(&[None, None], vec![7, 8], 1, 4), 4.0 * gate::MUX2);
+        // A 3-input mux on a 2-bit select: the 4th leaf is 0, so the upper MUX2 becomes an AND2.
+        let gates = mux_tree(&[None, None, None], vec![7, 8, 9], 2, 1);
+        assert_eq!(gates, gate::MUX2 + gate::AND2 + gate::MUX2);
+    }
+}

@@ -1,0 +1,354 @@
+//! Area, latency and timing of an elaborated netlist, from the cost model in [`cost`]: what
+//! `glint report` prints. Everything here reads the netlist and nothing else.
+//!
+//! - Area: each component's NAND2 equivalents and ROM bits, and their totals.
+//! - Latency: the registers on the shortest path from `in_valid` to `out_valid`, which is the
+//!   number of cycles after which the simulator sees each result.
+//! - Timing: each register's arrival time (the longest combinational path into its D and
+//!   enable inputs, in gate delays, components' delays added along the levelised logic);
+//!   registers are grouped into stages by their distance in registers from the inputs; the
+//!   slowest stage is the critical path, and the clock period is its depth plus the register
+//!   overhead, times the gate delay.
+
+pub mod cost;
+pub mod table2d;
+pub mod yosys;
+
+use crate::component::Kind;
+use crate::netlist::{Netlist, NodeId, SignalId};
+use cost::Cost;
+use std::collections::VecDeque;
+
+/// Default delay of one gate level: about one fan-out-of-4 gate delay in a 90–130 nm CMOS
+/// process (FO4 ≈ 0.5 ns per µm of feature size).
+pub const DEFAULT_GATE_DELAY_PS: f64 = 50.0;
+
+/// One component's line of the report.
+#[derive(Clone, Debug)]
+pub struct ComponentReport {
+    /// The node.
+    pub node: NodeId,
+    /// Hierarchical name.
+    pub name: String,
+    /// Kind as written in RON.
+    pub kind: &'static str,
+    /// Its formats, e.g. `u10.0 * s4.16 -> s4.12`.
+    pub formats: String,
+    /// What the cost model says.
+    pub cost: Cost,
+    /// Gate delays from the start of its stage to its output.
+    pub arrival: u32,
+}
+
+/// A register stage: the logic that feeds the registers a given number of registers away from
+/// the inputs (or, for the last, the outputs after the last registers).
+#[derive(Clone, Debug)]
+pub struct Stage {
+    /// What the stage ends in: `registers at rank k` or `outputs`.
+    pub label: String,
+    /// Registers the stage ends in.
+    pub registers: Vec<String>,
+    /// Its depth in gate delays (longest path into an endpoint).
+    pub depth: u32,
+    /// That path: the start (an input, a register or a constant), the components, the end.
+    pub path: Vec<String>,
+}
+
+/// Everything `glint report` says about one pipeline.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Pipeline name.
+    pub pipeline: String,
+    /// Where it came from.
+    pub file: String,
+    /// One line per component, in netlist order.
+    pub components: Vec<ComponentReport>,
+    /// Total area in NAND2 equivalents, ROM storage excluded.
+    pub gates: f64,
+    /// Of which ROM address decoding.
+    pub rom_decode_gates: f64,
+    /// Of which flip-flops (and their enables).
+    pub register_gates: f64,
+    /// ROM storage in bits.
+    pub rom_bits: u64,
+    /// Register bits.
+    pub flip_flops: u64,
+    /// Register components.
+    pub registers: usize,
+    /// Registers on the shortest path from `in_valid` to `out_valid`, if there is one.
+    pub latency: Option<u32>,
+    /// Registers on the shortest path from any input port to each output port.
+    pub data_latency: Vec<(String, Option<u32>)>,
+    /// The stages, in order.
+    pub stages: Vec<Stage>,
+    /// Index in `stages` of the slowest, if any stage has logic.
+    pub critical: Option<usize>,
+    /// Delay of one gate level, in picoseconds.
+    pub gate_delay_ps: f64,
+}
+
+impl Report {
+    /// The slowest stage's depth in gate delays.
+    pub fn critical_path_gates(&self) -> u32 {
+        self.critical.map_or(0, |i| self.stages[i].depth)
+    }
+
+    /// Clock period: the critical path plus the register overhead, in picoseconds.
+    pub fn clock_period_ps(&self) -> f64 {
+        (self.critical_path_gates() + cost::REGISTER_OVERHEAD) as f64 * self.gate_delay_ps
+    }
+
+    /// The clock rate that follows, in MHz.
+    pub fn clock_mhz(&self) -> f64 {
+        1e6 / self.clock_period_ps()
+    }
+
+    /// Gates outside ROMs: what is compared with Yosys, which gets the ROMs as modules of
+    /// their own.
+    pub fn logic_gates(&self) -> f64 {
+        self.gates - self.rom_decode_gates
+    }
+}
+
+/// Formats of a component, for the report.
+fn formats(net: &Netlist, n: NodeId) -> String {
+    let node = &net.nodes[n];
+    let f = |i: usize| net.signals[node.inputs[i] as usize].format.to_string();
+    match &node.kind {
+        Kind::Const(c) => format!("{} = {}", c.format, c.format.decimal_of(c.code)),
+        Kind::Rom(r) => format!("{} × {}, addr {}", r.words.len(), r.format, f(0)),
+        Kind::Cmp(c) => format!("{} {} {}", f(0), c.op.symbol(), f(1)),
+        Kind::Mux(m) => format!("{} × {}, sel {}", m.count, m.format, f(0)),
+        Kind::Mul(m) => format!("{} * {} -> {}", f(0), f(1), m.out),
+        Kind::Add(a) => {
+            let op = match a.op {
+                crate::component::AddOp::Add => "+",
+                crate::component::AddOp::Sub => "-",
+            };
+            format!("{} {op} {} -> {}", f(0), f(1), a.out)
+        }
+        Kind::Reg(r) => {
+            if r.has_enable {
+                format!("{}, enable", r.format)
+            } else {
+                r.format.to_string()
+            }
+        }
+        Kind::Shift(s) => {
+            let dir = match s.dir {
+                crate::component::shift::Dir::Left => "<<",
+                crate::component::shift::Dir::Right => ">>",
+            };
+            let by = s.by.map_or_else(|| f(1), |k| k.to_string());
+            format!("{} {dir} {by} -> {}", s.a, s.out)
+        }
+        Kind::Slice(s) => format!(
+            "{}[{}:{}] -> {}",
+            f(0),
+            s.lo + s.format.width - 1,
+            s.lo,
+            s.format
+        ),
+        Kind::Concat(c) => {
+            let parts: Vec<String> = (0..node.inputs.len()).map(f).collect();
+            format!("{{{}}} -> {}", parts.join(", "), c.format)
+        }
+        Kind::Sat(s) => format!("{} -> {}", s.a, s.out),
+        Kind::Priority(p) => format!("{} -> {}", p.count, p.format),
+    }
+}
+
+/// Shortest distance in registers from `sources` to every signal (`None`: unreachable).
+fn register_distance(net: &Netlist, sources: &[SignalId]) -> Vec<Option<u32>> {
+    let mut readers: Vec<Vec<NodeId>> = vec![Vec::new(); net.signals.len()];
+    for (n, node) in net.nodes.iter().enumerate() {
+        for &s in &node.inputs {
+            readers[s as usize].push(n);
+        }
+    }
+    let mut dist: Vec<Option<u32>> = vec![None; net.signals.len()];
+    let mut queue = VecDeque::new();
+    for &s in sources {
+        dist[s as usize] = Some(0);
+        queue.push_back(s);
+    }
+    // 0-1 breadth-first search: combinational edges cost 0, registers 1.
+    while let Some(s) = queue.pop_front() {
+        let d = dist[s as usize].expect("queued signals have a distance");
+        for &n in &readers[s as usize] {
+            let node = &net.nodes[n];
+            let step = u32::from(node.kind.is_register());
+            let out = node.output as usize;
+            if dist[out].is_none_or(|old| d + step < old) {
+                dist[out] = Some(d + step);
+                if step == 0 {
+                    queue.push_front(node.output);
+                } else {
+                    queue.push_back(node.output);
+                }
+            }
+        }
+    }
+    dist
+}
+
+/// The report of `net` with gates of `gate_delay_ps` picoseconds.
+pub fn report(net: &Netlist, gate_delay_ps: f64) -> Report {
+    let costs: Vec<Cost> = (0..net.nodes.len())
+        .map(|n| cost::node_cost(net, n))
+        .collect();
+    // Arrival time of every signal; registers, inputs and constants start paths at 0.
+    let mut arrival = vec![0u32; net.signals.len()];
+    let mut from: Vec<Option<SignalId>> = vec![None; net.signals.len()];
+    for &n in &net.comb_order {
+        let node = &net.nodes[n];
+        let latest = node
+            .inputs
+            .iter()
+            .copied()
+            .max_by_key(|&s| (arrival[s as usize], std::cmp::Reverse(s)));
+        let start = latest.map_or(0, |s| arrival[s as usize]);
+        arrival[node.output as usize] = start + costs[n].delay;
+        from[node.output as usize] = latest;
+    }
+    let path_to = |end: SignalId| -> Vec<String> {
+        let mut path = vec![net.signals[end as usize].name.clone()];
+        let mut at = end;
+        while let Some(prev) = from[at as usize] {
+            path.push(net.signals[prev as usize].name.clone());
+            at = prev;
+        }
+        path.reverse();
+        path
+    };
+    // A register's stage is its distance in registers from the inputs (constants start
+    // nothing: a multiplexer of constants belongs to the stage of its select).
+    let mut sources: Vec<SignalId> = vec![net.in_valid];
+    sources.extend(net.inputs.iter().map(|p| p.signal));
+    let rank = register_distance(net, &sources);
+    // Each register: its stage (rank of its output) and the path into it.
+    let mut stages: Vec<Stage> = Vec::new();
+    let mut by_rank: std::collections::BTreeMap<u32, (Vec<String>, u32, Vec<String>)> =
+        std::collections::BTreeMap::new();
+    let mut unranked: (Vec<String>, u32, Vec<String>) = (Vec::new(), 0, Vec::new());
+    for &r in &net.registers {
+        let node = &net.nodes[r];
+        let Kind::Reg(reg) = &node.kind else {
+            unreachable!("registers are Reg nodes")
+        };
+        let mut ends = vec![(
+            arrival[node.inputs[0] as usize]
+                + if reg.has_enable {
+                    cost::ENABLE_DELAY
+                } else {
+                    0
+                },
+            node.inputs[0],
+        )];
+        if reg.has_enable {
+            ends.push((
+                arrival[node.inputs[1] as usize] + cost::ENABLE_DELAY,
+                node.inputs[1],
+            ));
+        }
+        let &(depth, via) = ends
+            .iter()
+            .max_by_key(|(d, s)| (*d, std::cmp::Reverse(*s)))
+            .expect("a D input");
+        let entry = match rank[node.output as usize] {
+            Some(k) => by_rank.entry(k).or_default(),
+            None => &mut unranked,
+        };
+        entry.0.push(node.name.clone());
+        if depth > entry.1 || entry.2.is_empty() {
+            entry.1 = depth;
+            let mut path = path_to(via);
+            path.push(node.name.clone());
+            entry.2 = path;
+        }
+    }
+    for (k, (registers, depth, path)) in by_rank {
+        stages.push(Stage {
+            label: format!("stage {k}"),
+            registers,
+            depth,
+            path,
+        });
+    }
+    if !unranked.0.is_empty() {
+        stages.push(Stage {
+            label: "registers not fed from the inputs".into(),
+            registers: unranked.0,
+            depth: unranked.1,
+            path: unranked.2,
+        });
+    }
+    let mut outputs: Vec<SignalId> = net.outputs.iter().map(|p| p.signal).collect();
+    outputs.push(net.out_valid);
+    if let Some(&end) = outputs
+        .iter()
+        .max_by_key(|&&s| (arrival[s as usize], std::cmp::Reverse(s)))
+    {
+        if arrival[end as usize] > 0 || net.registers.is_empty() {
+            stages.push(Stage {
+                label: "outputs".into(),
+                registers: Vec::new(),
+                depth: arrival[end as usize],
+                path: path_to(end),
+            });
+        }
+    }
+    let critical = stages
+        .iter()
+        .enumerate()
+        .max_by_key(|(i, s)| (s.depth, std::cmp::Reverse(*i)))
+        .map(|(i, _)| i);
+    let from_valid = register_distance(net, &[net.in_valid]);
+    let from_inputs = register_distance(
+        net,
+        &net.inputs.iter().map(|p| p.signal).collect::<Vec<_>>(),
+    );
+    let components: Vec<ComponentReport> = net
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(n, node)| ComponentReport {
+            node: n,
+            name: node.name.clone(),
+            kind: node.kind.name(),
+            formats: formats(net, n),
+            cost: costs[n].clone(),
+            arrival: if node.kind.is_register() {
+                0
+            } else {
+                arrival[node.output as usize]
+            },
+        })
+        .collect();
+    let sum = |pick: &dyn Fn(&ComponentReport) -> bool| -> f64 {
+        components
+            .iter()
+            .filter(|c| pick(c))
+            .fold(0.0, |total, c| total + c.cost.gates)
+    };
+    Report {
+        pipeline: net.name.clone(),
+        file: net.file.clone(),
+        gates: sum(&|_| true),
+        rom_decode_gates: sum(&|c| c.kind == "Rom"),
+        register_gates: sum(&|c| c.kind == "Reg"),
+        components,
+        rom_bits: net.rom_bits(),
+        flip_flops: net.flip_flops(),
+        registers: net.registers.len(),
+        latency: from_valid[net.out_valid as usize],
+        data_latency: net
+            .outputs
+            .iter()
+            .map(|p| (p.name.clone(), from_inputs[p.signal as usize]))
+            .collect(),
+        stages,
+        critical,
+        gate_delay_ps,
+    }
+}
