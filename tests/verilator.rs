@@ -52,6 +52,17 @@ fn shipped_pipelines_lint_clean() {
 }
 
 #[test]
+fn awkward_names_lint_clean() {
+    let Some(verilator) = tool("verilator") else {
+        return;
+    };
+    let dir = scratch("verilator-names");
+    let net = awkward_names(&dir);
+    lint(&verilator, &net, &dir, &Options::default(), "awkward names");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn random_pipelines_lint_clean() {
     let Some(verilator) = tool("verilator") else {
         return;

@@ -35,6 +35,28 @@ fn every_shipped_pipeline_matches_icarus_on_edge_values() {
     }
 }
 
+#[test]
+fn keywords_and_flattened_names_become_legal_and_distinct() {
+    let Some(iverilog) = tool("iverilog") else {
+        return;
+    };
+    let dir = scratch("iverilog-names");
+    let net = awkward_names(&dir);
+    let text = glint::export::verilog::verilog(&net, &Options::default());
+    assert!(text.contains("module module_ ("), "{text}");
+    for port in ["input_", "wire_", "output_", "begin_", "logic_"] {
+        assert!(
+            text.contains(&format!(" {port} /*")),
+            "no port {port}:\n{text}"
+        );
+    }
+    assert!(text.contains("exp2__mul_2") && text.contains("exp2__mul;"));
+    let stimulus = random::stimulus(&net, 500, 4);
+    let file = export(&net, &dir, &Options::default());
+    check_every_cycle(&net, &stimulus, &dir, &iverilog, &[file], "awkward names");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// What the random pipelines exercised, so that a generator change cannot quietly stop testing
 /// a kind or a mode.
 #[derive(Default)]

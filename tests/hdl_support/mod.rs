@@ -44,6 +44,41 @@ pub fn load_text(dir: &Path, name: &str, text: &str) -> Netlist {
     glint::netlist::load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
+/// A pipeline whose names are Verilog keywords or clash once the hierarchy is flattened
+/// (`exp2.mul` and a top-level `exp2__mul`), written to `dir`.
+pub fn awkward_names(dir: &Path) -> Netlist {
+    std::fs::write(
+        dir.join("inner.ron"),
+        r#"Pipeline(name: "inner", inputs: [(name: "x", format: "s4.4")],
+            outputs: [(name: "y", format: "s4.4", from: "mul")], out_valid: "reg",
+            components: [
+                Const(name: "k", format: "s4.4", value: -1.5),
+                Mul(name: "mul", a: "x", b: "k", format: "s4.4", round: HalfUp, overflow: Saturate),
+                Reg(name: "reg", d: "in_valid"),
+            ])"#,
+    )
+    .unwrap();
+    load_text(
+        dir,
+        "module",
+        r#"Pipeline(name: "module",
+            inputs: [(name: "input", format: "s4.4"), (name: "wire", format: "u1.0")],
+            outputs: [
+                (name: "output", format: "s4.4", from: "exp2__mul"),
+                (name: "begin", format: "s4.4", from: "exp2.y"),
+                (name: "logic", format: "s4.4", from: "case"),
+            ],
+            out_valid: "exp2.out_valid",
+            components: [
+                Instance(name: "exp2", pipeline: "inner.ron", inputs: {"in_valid": "in_valid", "x": "input"}),
+                Add(name: "exp2__mul", a: "input", b: "exp2.y", format: "s4.4", round: Truncate, overflow: Wrap),
+                Reg(name: "always", d: "exp2__mul", en: "wire"),
+                Mux(name: "case", sel: "wire", inputs: ["always", "exp2__mul"]),
+                Const(name: "unused", format: "u2.0", value: 1.0),
+            ])"#,
+    )
+}
+
 /// The tool's path, or `None` (after saying so) when it is not installed. With
 /// `GLINT_REQUIRE_TOOLS=1` a missing tool fails the test instead.
 pub fn tool(name: &str) -> Option<PathBuf> {
