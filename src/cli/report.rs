@@ -198,8 +198,16 @@ fn big(x: u128) -> String {
     out
 }
 
-fn mebibytes(bits: u128) -> String {
-    format!("{:.1} MiB", bits as f64 / 8.0 / 1024.0 / 1024.0)
+/// Bits in bytes, KiB or MiB, whichever reads best.
+fn bytes(bits: u128) -> String {
+    let b = bits as f64 / 8.0;
+    if b < 1024.0 {
+        format!("{b:.0} bytes")
+    } else if b < 1024.0 * 1024.0 {
+        format!("{:.1} KiB", b / 1024.0)
+    } else {
+        format!("{:.1} MiB", b / 1024.0 / 1024.0)
+    }
 }
 
 fn variant_text(v: &Variant) -> String {
@@ -396,7 +404,7 @@ fn variant_text(v: &Variant) -> String {
                 format!(
                     "{} bits ({})",
                     big(r.rom_bits as u128),
-                    mebibytes(r.rom_bits as u128)
+                    bytes(r.rom_bits as u128)
                 ),
                 gates(r.gates),
             ],
@@ -408,8 +416,8 @@ fn variant_text(v: &Variant) -> String {
                     f.exponents,
                     f.entry_bits
                 ),
-                format!("{} bits ({})", big(f.bits), mebibytes(f.bits)),
-                format!("{} (decoding)", gates(f.decode_gates)),
+                format!("{} bits ({})", big(f.bits), bytes(f.bits)),
+                format!("{} (decoding)", big(f.decode_gates.round() as u128)),
             ],
             vec![
                 "table, same accuracy".into(),
@@ -419,8 +427,8 @@ fn variant_text(v: &Variant) -> String {
                     a.exponents,
                     a.entry_bits
                 ),
-                format!("{} bits ({})", big(a.bits), mebibytes(a.bits)),
-                format!("{} (decoding)", gates(a.decode_gates)),
+                format!("{} bits ({})", big(a.bits), bytes(a.bits)),
+                format!("{} (decoding)", big(a.decode_gates.round() as u128)),
             ],
         ];
         out.push_str(&table(&["", "size", "storage", "gates (NAND2)"], &rows));

@@ -9,20 +9,26 @@
 //! | kind | gates (NAND2 eq) | delay (gate levels) |
 //! |---|---|---|
 //! | `Const`, `Slice`, `Concat` | 0 (wiring) | 0 |
-//! | `Add` | ripple-carry: 9 per bit (full adder) over the bits that carry, 4.5 per bit (half adder) against a constant; then [rounding and overflow](requantize) | 2 per bit (1 against a constant) |
-//! | `Mul` | array: 1.5 per partial product (AND2) + 9 per adder cell (partial products − live columns/2), over the live columns; 10.5 per bit of the other factor for each signed factor (the correction subtraction); a constant factor is shift-and-add: 9 per bit per non-zero digit beyond the first; then rounding and overflow | 2·(wa + wb) − 4 |
-//! | `Cmp` | 6.5 per bit of the aligned width (a carry chain), 4.5 per bit for `Eq`/`Ne`; 1.25 per bit that matters against a constant | 2·⌈log2 w⌉ + 3; against a constant ⌈log2 w⌉ + 1 |
-//! | `Mux` | 3 per bit per input beyond the first (a MUX2 tree); constant inputs fold (a MUX2 between constants is a wire or one AND2/OR2) | 1 for 2 inputs, else 2·⌈log2 N⌉ |
-//! | `Rom` | address decoding 1.5·(E + 2^⌈a/2⌉ + 2^⌊a/2⌋) + 0.5·a (two predecoders, then one AND2 per word line); storage E·w bits reported apart | 2 + ⌈log2 a⌉ + ⌈log2 E⌉ |
-//! | `Priority` | 3·(N − 1) (a chain of N stages) | N |
-//! | `Shift` | by a constant: wiring; by a signal of k bits: 2.9·w·k (barrel shifter, k stages of MUX2), then rounding and overflow | k + 1 |
-//! | `Sat` | rounding, then 1.25 per bit per clamp bound compared and 1.5 per output bit | as rounding and overflow |
-//! | `Reg` | 4 per bit (D flip-flop), 7 with an enable (DFF + MUX2) | 0 (an enable adds 1 before D) |
+//! | `Add` (a ± b) | ripple carry over the b bits that carry (from the coarser operand's LSB up to the highest bit the output needs): 9 per full adder × (b − 1) + 4.5 for the LSB's half adder; against a constant 4.5 × (b − 1) | 2·b; against a constant b |
+//! | `Mul` (wa × wb) | array over the live product columns (up to the highest bit the output needs): 1.5 per partial product (AND2) + 9 per adder cell (partial products − columns / 2); each signed factor adds a correction subtraction, 10.5 per bit of the other factor; by a constant, 9 × (ones − 1) × (w + 1) | 2·min(live columns, wa + wb) − 4 |
+//! | `Cmp` | 6.5 per bit of the aligned width where both operands have bits (4.5 for `Eq`, `Ne`), 1.25 per bit where one is zero padding; against a constant, 1.25 per bit from the constant's lowest one bit up | 2·⌈log2 w⌉ + 3; against a constant ⌈log2 w⌉ + 1 |
+//! | `Mux` (N inputs) | a MUX2 tree, 3 per bit per input beyond the first; constant inputs fold (a MUX2 of two constants is a wire or an inverter, of a constant and a signal an AND2/OR2, 1.5) and equal subtrees are shared; the leaves past the last input are 0 | 1 for N = 2, else 2·⌈log2 N⌉ |
+//! | `Rom` (E words, a address bits) | address decoding: 1.5 × (E word lines + 2^⌈a/2⌉ + 2^⌊a/2⌋ predecoded lines + address bits above those E needs) + 0.5·a inverters; the storage, E × w bits, is reported apart | 2 + ⌈log2 a⌉ + ⌈log2 E⌉ |
+//! | `Priority` (N requests) | 3·(N − 1) (a chain of N stages); 0.5 for N = 1 | N |
+//! | `Shift` | by a constant: wiring; by a k-bit signal: a barrel shifter, 2.9 × w × k | k + 1 |
+//! | `Sat` | the conversion's rounding and clamping below | as below |
+//! | `Reg` | 4 per bit (D flip-flop), 7 with an enable (DFF + MUX2) | 0; an enable adds 1 before D |
 //!
-//! Rounding and overflow (`requantize`, shared by `Add`, `Mul`, `Shift` and `Sat`): `HalfUp`
-//! adds an incrementer, 4.5 per kept bit and 2 levels; saturation, where the exact result can
-//! leave the output's range, compares the dropped high bits (3 per bit, both signs) and clamps
-//! (1.5 per output bit), ⌈log2 d⌉ + 2 levels. `Truncate` and `Wrap` cost nothing.
+//! Rounding and clamping (shared by `Add`, `Mul`, `Shift` and `Sat`): `HalfUp` adds an
+//! incrementer, 4.5 per kept bit (2 levels after an adder or a multiplier, whose carry chain it
+//! joins; as many levels as kept bits on its own). Saturation costs only where the exact result
+//! can leave the output's range (from the operands' formats and constants): 3 per dropped high
+//! bit (+1) compared, 1.25 per bit per bound for a `Sat` range, and 1.5 per output bit clamped,
+//! ⌈log2 d⌉ + 2 levels. `Truncate` and `Wrap` cost nothing.
+//!
+//! Measured against Yosys at 16 bits (tests/yosys.rs) the model is within ±17 % for every kind;
+//! it overestimates multiplexers of constants (up to 1.7×, where logic synthesis finds smaller
+//! two-level forms) and the smallest (4-bit) components.
 
 use crate::component::add::AddOp;
 use crate::component::compare::CmpOp;

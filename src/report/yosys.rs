@@ -46,7 +46,7 @@ impl YosysFigures {
 
     /// Every ROM as logic, in NAND2 equivalents.
     pub fn rom_gates(&self) -> f64 {
-        self.roms.iter().map(|(_, g)| g).sum()
+        self.roms.iter().fold(0.0, |total, (_, g)| total + g)
     }
 }
 
