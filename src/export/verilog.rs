@@ -579,175 +579,197 @@ impl<'n> Writer<'n> {
                     ins.iter().map(|(id, _)| Some(self.all(id))).collect();
                 self.assign(&y, &concat(parts));
             }
-            Kind::Cmp(c) => {
-                let frac = c.a.frac.max(c.b.frac);
-                let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
-                let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
-                let a = self.aligned(&ins[0].0, c.a, sa, w);
-                let b = self.aligned(&ins[1].0, c.b, sb, w);
-                self.assign(&y, &format!("$signed({a}) {} $signed({b})", c.op.symbol()));
-            }
-            Kind::Add(c) => {
-                let frac = c.exact_frac();
-                let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
-                let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb) + 1;
-                let sum = self.helper(&y, "exact", w, false);
-                let a = self.aligned(&ins[0].0, c.a, sa, w);
-                let b = self.aligned(&ins[1].0, c.b, sb, w);
-                let op = match c.op {
-                    AddOp::Add => "+",
-                    AddOp::Sub => "-",
-                };
-                self.assign(&sum, &format!("{a} {op} {b}"));
-                self.requantize(&y, &sum, frac, c.out, c.round, Limit::of(c.overflow, c.out));
-            }
-            Kind::Mul(c) => {
-                // The product of the raw codes, corrected for each signed factor: a signed code
-                // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
-                // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
-                let (wa, wb) = (c.a.width, c.b.width);
-                let w = signed_width(c.a) + signed_width(c.b);
-                let product = self.helper(&y, "exact", w, false);
-                let (a, b) = (&ins[0].0, &ins[1].0);
-                let a_zext = self.int_of(a, Format::uint(wa), w);
-                let b_zext = self.int_of(b, Format::uint(wb), w);
-                let mut expr = format!("{a_zext} * {b_zext}");
-                for (signed, sign_of, other, shift) in
-                    [(c.a.signed, a, b, wa), (c.b.signed, b, a, wb)]
-                {
-                    if signed {
-                        let mask = self.sign_copies(sign_of, w).expect("w > 0");
-                        let other_w = self.width(other);
-                        let whole = self.all(other);
-                        let shifted =
-                            concat([zeros(w - other_w - shift), Some(whole), zeros(shift)]);
-                        let _ = write!(expr, " - ({mask} & {shifted})");
-                    }
-                }
-                self.assign(&product, &expr);
-                self.requantize(
-                    &y,
-                    &product,
-                    c.a.frac + c.b.frac,
-                    c.out,
-                    c.round,
-                    Limit::of(c.overflow, c.out),
-                );
-            }
-            Kind::Sat(c) => {
-                let src = self.int_vector(&y, &ins[0].0, c.a);
-                let limit = Limit::Clamp {
-                    min: c.min,
-                    max: c.max,
-                };
-                self.requantize(&y, &src, c.a.frac, c.out, c.round, limit);
-            }
+            Kind::Cmp(c) => self.compare(&y, c, &ins),
+            Kind::Add(c) => self.add(&y, c, &ins),
+            Kind::Mul(c) => self.mul(&y, c, &ins),
+            Kind::Sat(c) => self.saturate(&y, c, &ins),
             Kind::Shift(c) => self.shift(&y, c, &ins),
-            Kind::Mux(c) => {
-                let w = c.format.width;
-                let sel = self.all(&ins[0].0);
-                let sw = ins[0].1.width;
-                let f = self.names.claim(&format!("{y}__select"));
-                let sel_arg = self.names.claim(&format!("{y}__sel"));
-                let data_arg = self.names.claim(&format!("{y}__data"));
-                let mut text = format!(
-                    "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
-                    range(w),
-                    range(sw),
-                    c.count as u32 * w - 1
-                );
-                for i in 0..c.count as u32 {
-                    let part = if w == 1 {
-                        format!("{data_arg}[{i}]")
-                    } else {
-                        format!("{data_arg}[{}:{}]", i * w + w - 1, i * w)
-                    };
-                    let _ = writeln!(text, "                {sw}'d{i}: {f} = {part};");
-                }
-                let _ = writeln!(
-                    text,
-                    "                default: {f} = {};\n            endcase\n        end\n    endfunction",
-                    lit(w, 0)
-                );
-                self.body.push_str(&text);
-                let data: Vec<Option<String>> = ins[1..]
-                    .iter()
-                    .rev()
-                    .map(|(id, _)| Some(self.all(id)))
-                    .collect();
-                self.assign(&y, &format!("{f}({sel}, {})", concat(data)));
+            Kind::Mux(c) => self.mux(&y, c, &ins),
+            Kind::Rom(r) => self.rom(&y, r, node, &ins),
+            Kind::Priority(p) => self.priority(&y, p, &ins),
+            Kind::Reg(r) => self.register(&y, r, &ins),
+        }
+    }
+
+    /// A comparator: both operands aligned to the finer LSB, compared as signed vectors.
+    fn compare(&mut self, y: &str, c: &crate::component::Compare, ins: &[(String, Format)]) {
+        let frac = c.a.frac.max(c.b.frac);
+        let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
+        let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
+        let a = self.aligned(&ins[0].0, c.a, sa, w);
+        let b = self.aligned(&ins[1].0, c.b, sb, w);
+        self.assign(y, &format!("$signed({a}) {} $signed({b})", c.op.symbol()));
+    }
+
+    /// An adder: both operands aligned, summed exactly, then rounded and fitted.
+    fn add(&mut self, y: &str, c: &crate::component::Add, ins: &[(String, Format)]) {
+        let frac = c.exact_frac();
+        let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
+        let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb) + 1;
+        let sum = self.helper(y, "exact", w, false);
+        let a = self.aligned(&ins[0].0, c.a, sa, w);
+        let b = self.aligned(&ins[1].0, c.b, sb, w);
+        let op = match c.op {
+            AddOp::Add => "+",
+            AddOp::Sub => "-",
+        };
+        self.assign(&sum, &format!("{a} {op} {b}"));
+        self.requantize(y, &sum, frac, c.out, c.round, Limit::of(c.overflow, c.out));
+    }
+
+    /// A multiplier: the exact product, then rounded and fitted.
+    fn mul(&mut self, y: &str, c: &crate::component::Mul, ins: &[(String, Format)]) {
+        // The product of the raw codes, corrected for each signed factor: a signed code
+        // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
+        // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
+        let (wa, wb) = (c.a.width, c.b.width);
+        let w = signed_width(c.a) + signed_width(c.b);
+        let product = self.helper(y, "exact", w, false);
+        let (a, b) = (&ins[0].0, &ins[1].0);
+        let a_zext = self.int_of(a, Format::uint(wa), w);
+        let b_zext = self.int_of(b, Format::uint(wb), w);
+        let mut expr = format!("{a_zext} * {b_zext}");
+        for (signed, sign_of, other, shift) in [(c.a.signed, a, b, wa), (c.b.signed, b, a, wb)] {
+            if signed {
+                let mask = self.sign_copies(sign_of, w).expect("w > 0");
+                let other_w = self.width(other);
+                let whole = self.all(other);
+                let shifted = concat([zeros(w - other_w - shift), Some(whole), zeros(shift)]);
+                let _ = write!(expr, " - ({mask} & {shifted})");
             }
-            Kind::Rom(r) => {
-                let addr = self.all(&ins[0].0);
-                if self.options.rom_modules {
-                    let module = rom_module_name(net, node);
-                    let inst = self.names.claim(&format!("{y}__rom"));
-                    let _ = writeln!(
-                        self.body,
-                        "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
-                    );
-                    let _ = write!(
-                        self.submodules,
-                        "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{}    assign data_out = lookup(addr_in);\nendmodule\n",
-                        node.name,
-                        net.name,
-                        r.words.len(),
-                        r.format,
-                        r.bits(),
-                        range(r.addr_width),
-                        range(r.format.width),
-                        rom_function(r, "lookup", "addr"),
-                    );
-                } else {
-                    let f = self.names.claim(&format!("{y}__lookup"));
-                    let arg = self.names.claim(&format!("{y}__addr"));
-                    let text = rom_function(r, &f, &arg);
-                    self.body.push_str(&text);
-                    self.assign(&y, &format!("{f}({addr})"));
-                }
-            }
-            Kind::Priority(p) => {
-                let w = p.format.width;
-                let f = self.names.claim(&format!("{y}__encode"));
-                let arg = self.names.claim(&format!("{y}__requests"));
-                let mut text = format!(
-                    "    function {}{f};\n        input {}{arg};\n        begin\n            {f} = {w}'d{};\n",
-                    range(w),
-                    range(p.count as u32),
-                    p.count
-                );
-                for i in (0..p.count).rev() {
-                    let bit = if p.count == 1 {
-                        arg.clone()
-                    } else {
-                        format!("{arg}[{i}]")
-                    };
-                    let _ = writeln!(text, "            if ({bit}) {f} = {w}'d{i};");
-                }
-                text.push_str("        end\n    endfunction\n");
-                self.body.push_str(&text);
-                let requests: Vec<Option<String>> =
-                    ins.iter().rev().map(|(id, _)| Some(self.all(id))).collect();
-                self.assign(&y, &format!("{f}({})", concat(requests)));
-            }
-            Kind::Reg(r) => {
-                let d = self.all(&ins[0].0);
-                let clk = self.all("clk");
-                let _ = writeln!(
-                    self.body,
-                    "    initial {y} = {};",
-                    lit(r.format.width, r.reset as i128)
-                );
-                if r.has_enable {
-                    let en = self.all(&ins[1].0);
-                    let _ = writeln!(
-                        self.body,
-                        "    always @(posedge {clk}) begin\n        if ({en}) {y} <= {d};\n    end"
-                    );
-                } else {
-                    let _ = writeln!(self.body, "    always @(posedge {clk}) {y} <= {d};");
-                }
-            }
+        }
+        self.assign(&product, &expr);
+        self.requantize(
+            y,
+            &product,
+            c.a.frac + c.b.frac,
+            c.out,
+            c.round,
+            Limit::of(c.overflow, c.out),
+        );
+    }
+
+    /// A saturating conversion: rescaled, then clamped to its range.
+    fn saturate(&mut self, y: &str, c: &crate::component::Saturate, ins: &[(String, Format)]) {
+        let src = self.int_vector(y, &ins[0].0, c.a);
+        let limit = Limit::Clamp {
+            min: c.min,
+            max: c.max,
+        };
+        self.requantize(y, &src, c.a.frac, c.out, c.round, limit);
+    }
+
+    /// A multiplexer: a function with a case statement, 0 past the last input.
+    fn mux(&mut self, y: &str, c: &crate::component::Mux, ins: &[(String, Format)]) {
+        let w = c.format.width;
+        let sel = self.all(&ins[0].0);
+        let sw = ins[0].1.width;
+        let f = self.names.claim(&format!("{y}__select"));
+        let sel_arg = self.names.claim(&format!("{y}__sel"));
+        let data_arg = self.names.claim(&format!("{y}__data"));
+        let mut text = format!(
+            "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
+            range(w),
+            range(sw),
+            c.count as u32 * w - 1
+        );
+        for i in 0..c.count as u32 {
+            let part = if w == 1 {
+                format!("{data_arg}[{i}]")
+            } else {
+                format!("{data_arg}[{}:{}]", i * w + w - 1, i * w)
+            };
+            let _ = writeln!(text, "                {sw}'d{i}: {f} = {part};");
+        }
+        let _ = writeln!(
+            text,
+            "                default: {f} = {};\n            endcase\n        end\n    endfunction",
+            lit(w, 0)
+        );
+        self.body.push_str(&text);
+        let data: Vec<Option<String>> = ins[1..]
+            .iter()
+            .rev()
+            .map(|(id, _)| Some(self.all(id)))
+            .collect();
+        self.assign(y, &format!("{f}({sel}, {})", concat(data)));
+    }
+
+    /// A ROM: a function with a case statement (or a module of its own), 0 past the last word.
+    fn rom(&mut self, y: &str, r: &crate::component::Rom, node: &Node, ins: &[(String, Format)]) {
+        let net = self.net;
+        let addr = self.all(&ins[0].0);
+        if self.options.rom_modules {
+            let module = rom_module_name(net, node);
+            let inst = self.names.claim(&format!("{y}__rom"));
+            let _ = writeln!(
+                self.body,
+                "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
+            );
+            let _ = write!(
+                self.submodules,
+                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{}    assign data_out = lookup(addr_in);\nendmodule\n",
+                node.name,
+                net.name,
+                r.words.len(),
+                r.format,
+                r.bits(),
+                range(r.addr_width),
+                range(r.format.width),
+                rom_function(r, "lookup", "addr"),
+            );
+        } else {
+            let f = self.names.claim(&format!("{y}__lookup"));
+            let arg = self.names.claim(&format!("{y}__addr"));
+            let text = rom_function(r, &f, &arg);
+            self.body.push_str(&text);
+            self.assign(y, &format!("{f}({addr})"));
+        }
+    }
+
+    /// A priority encoder: a function in which the first request set wins.
+    fn priority(&mut self, y: &str, p: &crate::component::Priority, ins: &[(String, Format)]) {
+        let w = p.format.width;
+        let f = self.names.claim(&format!("{y}__encode"));
+        let arg = self.names.claim(&format!("{y}__requests"));
+        let mut text = format!(
+            "    function {}{f};\n        input {}{arg};\n        begin\n            {f} = {w}'d{};\n",
+            range(w),
+            range(p.count as u32),
+            p.count
+        );
+        for i in (0..p.count).rev() {
+            let bit = if p.count == 1 {
+                arg.clone()
+            } else {
+                format!("{arg}[{i}]")
+            };
+            let _ = writeln!(text, "            if ({bit}) {f} = {w}'d{i};");
+        }
+        text.push_str("        end\n    endfunction\n");
+        self.body.push_str(&text);
+        let requests: Vec<Option<String>> =
+            ins.iter().rev().map(|(id, _)| Some(self.all(id))).collect();
+        self.assign(y, &format!("{f}({})", concat(requests)));
+    }
+
+    /// A register: its power-on value, then `d` on each rising edge (when enabled).
+    fn register(&mut self, y: &str, r: &crate::component::Reg, ins: &[(String, Format)]) {
+        let d = self.all(&ins[0].0);
+        let clk = self.all("clk");
+        let _ = writeln!(
+            self.body,
+            "    initial {y} = {};",
+            lit(r.format.width, r.reset as i128)
+        );
+        if r.has_enable {
+            let en = self.all(&ins[1].0);
+            let _ = writeln!(
+                self.body,
+                "    always @(posedge {clk}) begin\n        if ({en}) {y} <= {d};\n    end"
+            );
+        } else {
+            let _ = writeln!(self.body, "    always @(posedge {clk}) {y} <= {d};");
         }
     }
 
