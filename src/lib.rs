@@ -9,12 +9,14 @@ pub mod builtin;
 pub mod cli;
 pub mod component;
 pub mod error;
+pub mod export;
 pub mod format;
 pub mod interrupt;
 pub mod metrics;
 pub mod netlist;
 pub mod output;
 pub mod reference;
+pub mod report;
 pub mod sim;
 pub mod stimulus;
 
