@@ -123,7 +123,7 @@ fn json_report_holds_the_figures_and_they_add_up() {
     ] {
         assert!(!j[key].is_null(), "missing {key}");
     }
-    assert_eq!(j["flip_flops"], 149);
+    assert_eq!(j["flip_flops"], 150);
     assert_eq!(j["rom_bits"], 256 * 12 + 512 * 16);
     assert_eq!(j["latency_cycles"], 5);
     assert!(j["yosys"].is_null());

@@ -21,7 +21,7 @@
 //!
 //! Rounding and clamping (shared by `Add`, `Mul`, `Shift` and `Sat`): `HalfUp` adds an
 //! incrementer, 4.5 per kept bit (2 levels after an adder or a multiplier, whose carry chain it
-//! joins; as many levels as kept bits on its own). Saturation costs only where the exact result
+//! joins; on its own an AND chain synthesis balances, ⌈log2 kept⌉ + 2). Saturation costs only where the exact result
 //! can leave the output's range (from the operands' formats and constants): 3 per dropped high
 //! bit (+1) compared, 1.25 per bit per bound for a `Sat` range, and 1.5 per output bit clamped,
 //! ⌈log2 d⌉ + 2 levels. `Truncate` and `Wrap` cost nothing.
@@ -618,14 +618,18 @@ impl Requantize {
     }
 
     /// The stage's cost; `after_adder` when it follows a carry chain, which the rounding
-    /// increment joins (otherwise it is an incrementer of its own, rippling through the kept
-    /// bits).
+    /// increment joins (otherwise it is an incrementer of its own, whose carries are an AND
+    /// chain that synthesis balances into a tree: ⌈log2 kept⌉ + 1 levels and the final XOR).
     fn cost(&self, after_adder: bool) -> Cost {
         let mut cost = Cost::wiring("");
         if self.round == Round::HalfUp && self.shift > 0 {
             cost = cost.then(Cost::new(
                 gate::HALF_ADDER * self.kept as f64,
-                if after_adder { 2 } else { self.kept },
+                if after_adder {
+                    2
+                } else {
+                    clog2(self.kept.max(1) as u64) + 2
+                },
                 format!("HalfUp rounding, {} bits × half adder 4.5", self.kept),
             ));
         }
