@@ -11,6 +11,7 @@ pub mod component;
 pub mod error;
 pub mod format;
 pub mod interrupt;
+pub mod kernel;
 pub mod metrics;
 pub mod netlist;
 pub mod output;

@@ -1,0 +1,150 @@
+//! The functional evaluator: the kernel's straight-line ops for one input row with every
+//! register turned into a wire, so only the logic that reaches the outputs runs, once per row.
+//! It computes the bits a feed-forward pipeline delivers for each valid input, without
+//! simulating cycles: the speed ceiling the cycle kernel is measured against.
+
+use super::op::{self, Fits, Op, Word};
+use crate::component::Kind;
+use crate::netlist::{Driver, Netlist};
+
+/// Rows evaluated together (one lane each).
+pub const LANES: usize = 16;
+
+/// A netlist's outputs as a function of its inputs.
+#[derive(Clone, Debug)]
+pub struct Functional {
+    signals: usize,
+    inputs: Vec<(u32, u64)>,
+    in_valid: u32,
+    outputs: Vec<u32>,
+    consts: Vec<(u32, u64)>,
+    ops: Vec<Op>,
+    args: Vec<u32>,
+}
+
+impl Functional {
+    /// The function, or `None` when registers feed back into themselves (the outputs then
+    /// depend on history, not only on the row).
+    pub fn new(net: &Netlist) -> Option<Functional> {
+        // A register is a wire from d to q: follow chains of registers to the driving logic.
+        let resolve = |mut s: u32| -> Option<u32> {
+            for _ in 0..=net.registers.len() {
+                match net.signals[s as usize].driver {
+                    Driver::Node(n) if net.nodes[n].kind.is_register() => {
+                        s = net.nodes[n].inputs[0]
+                    }
+                    _ => return Some(s),
+                }
+            }
+            None
+        };
+        let outputs: Vec<u32> = net
+            .outputs
+            .iter()
+            .map(|p| resolve(p.signal))
+            .collect::<Option<_>>()?;
+        // Depth-first from the outputs; a node met again while open is a loop.
+        let mut state = vec![0u8; net.nodes.len()]; // 0 new, 1 open, 2 done
+        let mut order = Vec::new();
+        let mut stack: Vec<(usize, bool)> = Vec::new();
+        for &o in &outputs {
+            if let Driver::Node(n) = net.signals[o as usize].driver {
+                stack.push((n, false));
+            }
+        }
+        while let Some((n, expanded)) = stack.pop() {
+            if expanded {
+                state[n] = 2;
+                order.push(n);
+                continue;
+            }
+            match state[n] {
+                2 => continue,
+                1 => return None,
+                _ => {}
+            }
+            state[n] = 1;
+            stack.push((n, true));
+            for &s in &net.nodes[n].inputs {
+                if let Driver::Node(m) = net.signals[resolve(s)? as usize].driver {
+                    match state[m] {
+                        0 => stack.push((m, false)),
+                        1 => return None,
+                        _ => {}
+                    }
+                }
+            }
+        }
+        let mut consts = Vec::new();
+        let mut ops = Vec::new();
+        let mut args = Vec::new();
+        for n in order {
+            let node = &net.nodes[n];
+            match &node.kind {
+                Kind::Const(c) => consts.push((node.output, c.code)),
+                kind => {
+                    let inputs: Vec<u32> = node
+                        .inputs
+                        .iter()
+                        .map(|&s| resolve(s).expect("resolved above"))
+                        .collect();
+                    ops.push(op::compile(kind, &inputs, node.output, None, &mut args));
+                }
+            }
+        }
+        Some(Functional {
+            signals: net.signals.len(),
+            inputs: net
+                .inputs
+                .iter()
+                .map(|p| (p.signal, p.format.mask()))
+                .collect(),
+            in_valid: net.in_valid,
+            outputs,
+            consts,
+            ops,
+            args,
+        })
+    }
+
+    /// Number of ops evaluated per row.
+    pub fn ops(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// The output codes of every row of `codes` (`rows × inputs`, row-major), appended to
+    /// `out` (`rows × outputs`).
+    pub fn eval_rows(&self, codes: &[u64], out: &mut Vec<u64>) {
+        let width = self.inputs.len();
+        let mut values: Vec<Word<LANES>> = vec![[0; LANES]; self.signals];
+        for &(signal, code) in &self.consts {
+            values[signal as usize] = [code; LANES];
+        }
+        values[self.in_valid as usize] = [1; LANES];
+        let mut no_counters: [Word<LANES>; 0] = [];
+        let mut no_totals: [Word<LANES>; 0] = [];
+        let rows = codes.len().checked_div(width).unwrap_or(0);
+        for start in (0..rows).step_by(LANES) {
+            let lanes = (rows - start).min(LANES);
+            for l in 0..lanes {
+                let row = &codes[(start + l) * width..(start + l + 1) * width];
+                for (&(signal, mask), &code) in self.inputs.iter().zip(row) {
+                    values[signal as usize][l] = code & mask;
+                }
+            }
+            let mut fits = Fits {
+                held: &mut no_counters,
+                total: &mut no_totals,
+                dt: 0,
+            };
+            for op in &self.ops {
+                op.eval(&mut values, &self.args, &mut fits);
+            }
+            let values = &values;
+            out.extend(
+                (0..lanes)
+                    .flat_map(|lane| self.outputs.iter().map(move |&o| values[o as usize][lane])),
+            );
+        }
+    }
+}

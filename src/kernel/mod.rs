@@ -1,0 +1,500 @@
+//! The compiled simulation kernel: the netlist elaborated once into a flat, levelised program
+//! over a dense array of signal words, stepped on `L` independent lanes in lockstep.
+//!
+//! - Every combinational node becomes one specialised [`op::Op`] with its masks, shifts and
+//!   rounding constants precomputed; constants are written once; registers are copied in an
+//!   order that needs no second buffer. A cycle allocates nothing, hashes nothing, looks up no
+//!   name and dispatches on no component trait.
+//! - Values are `values[signal][lane]`, so each op is a loop over lanes the compiler can
+//!   vectorise; each lane is fed its own stimulus stream and gives exactly the results, cycle
+//!   numbers and misfit counts of a run of its own ([`Program::run_batch`] splits many streams
+//!   across cores, results in stream order whatever the thread count).
+//! - Idle work is skipped exactly. Ops are grouped into segments by the sources they depend on
+//!   (the inputs, or a group of registers sharing an enable); a segment is evaluated only when
+//!   one of its sources changed value, so a stage whose valid bit was low (its registers held)
+//!   is not evaluated, and what it would have computed is what it holds: every signal value,
+//!   and so every waveform, is that of the reference simulator. With tracing off, stretches of
+//!   bubble rows reaching a pipeline that has come to rest are counted, not stepped (see
+//!   [`engine`]).
+//!
+//! The semantics are those of [`crate::component`]; [`crate::sim::Simulator`] is the reference
+//! the tests hold the kernel to, on every signal of every cycle.
+
+mod engine;
+pub mod functional;
+pub mod op;
+pub mod range;
+
+pub use engine::Run;
+
+use crate::component::Kind;
+use crate::error::Result;
+use crate::format::Overflow;
+use crate::netlist::{Netlist, NodeId};
+use crate::sim::{FitCounts, Outcome, ResultRow, Trace};
+use crate::stimulus::Stimulus;
+use op::Op;
+
+/// Source group of the inputs and `in_valid`.
+const INPUT_GROUP: u64 = 1;
+/// Most source groups a program tells apart; the rest share the last bit.
+const MAX_GROUPS: usize = 64;
+
+/// Which of a node's misfits a counter counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Misfit {
+    Saturated,
+    Wrapped,
+    Unmapped,
+}
+
+/// A run of ops that depend on the same source groups, evaluated together.
+#[derive(Clone, Debug)]
+struct Segment {
+    ops: std::ops::Range<usize>,
+    /// Source groups (bits) whose change makes the segment's values stale.
+    sources: u64,
+}
+
+/// One register at the clock edge.
+#[derive(Clone, Copy, Debug)]
+struct RegOp {
+    q: u32,
+    d: u32,
+    en: Option<u32>,
+    /// The register's source group.
+    group: u64,
+}
+
+/// How the kernel may skip work; both on by default. Turning them off changes no result.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Evaluate a segment only when one of its sources changed.
+    pub skip_stages: bool,
+    /// With tracing off, count stretches of bubbles into a resting pipeline without stepping.
+    pub skip_stretches: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            skip_stages: true,
+            skip_stretches: true,
+        }
+    }
+}
+
+/// One stimulus stream in the kernel's form: input codes row by row, and the valid bits.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Stream {
+    /// Input codes, `rows × inputs`, row-major, in [`Netlist::inputs`] order.
+    pub codes: Vec<u64>,
+    /// `in_valid` of each row.
+    pub valid: Vec<bool>,
+}
+
+impl Stream {
+    /// The rows of a stimulus.
+    pub fn from_stimulus(stimulus: &Stimulus) -> Stream {
+        Stream {
+            codes: stimulus
+                .rows
+                .iter()
+                .flat_map(|r| r.codes.iter().copied())
+                .collect(),
+            valid: stimulus.rows.iter().map(|r| r.valid).collect(),
+        }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.valid.len()
+    }
+}
+
+/// A netlist compiled for the kernel.
+#[derive(Clone, Debug)]
+pub struct Program {
+    file: String,
+    signals: usize,
+    nodes: usize,
+    inputs: Vec<(u32, u64)>,
+    in_valid: u32,
+    out_valid: u32,
+    outputs: Vec<u32>,
+    consts: Vec<(u32, u64)>,
+    resets: Vec<(u32, u64)>,
+    ops: Vec<Op>,
+    args: Vec<u32>,
+    segments: Vec<Segment>,
+    regs: Vec<RegOp>,
+    /// The registers read one another in a loop: clock through a second buffer.
+    two_phase: bool,
+    /// Node and kind of each misfit counter.
+    counters: Vec<(NodeId, Misfit)>,
+    /// Segment of each misfit counter's op.
+    counter_segment: Vec<usize>,
+    drain_limit: u64,
+    /// Ops (segment, op) to evaluate on each bubble row of a skipped stretch, so that misfits
+    /// on the inputs' side are counted; `None` when the registers' next state may depend on a
+    /// data input while `in_valid` is low, so that no stretch may be skipped.
+    bubble: Option<Vec<(usize, usize)>>,
+}
+
+/// Kind of misfit a node can produce.
+fn misfit_kind(kind: &Kind) -> Misfit {
+    let overflow = |o: Overflow| match o {
+        Overflow::Saturate => Misfit::Saturated,
+        Overflow::Wrap => Misfit::Wrapped,
+    };
+    match kind {
+        Kind::Rom(_) | Kind::Mux(_) => Misfit::Unmapped,
+        Kind::Sat(_) => Misfit::Saturated,
+        Kind::Mul(c) => overflow(c.overflow),
+        Kind::Add(c) => overflow(c.overflow),
+        Kind::Shift(c) => overflow(c.overflow),
+        _ => Misfit::Saturated,
+    }
+}
+
+impl Program {
+    /// Compiles a netlist.
+    pub fn new(net: &Netlist) -> Program {
+        let misfits = range::can_misfit(net);
+        let signals = net.signals.len();
+        // Source groups: bit 0 the inputs; registers grouped by their enable (registers
+        // without one each on their own).
+        let mut group_of_signal = vec![0u64; signals];
+        let mut keys: Vec<(bool, u32)> = Vec::new();
+        for &r in &net.registers {
+            let node = &net.nodes[r];
+            let Kind::Reg(reg) = &node.kind else {
+                unreachable!()
+            };
+            let key = if reg.has_enable {
+                (true, node.inputs[1])
+            } else {
+                (false, node.output)
+            };
+            let index = keys.iter().position(|&k| k == key).unwrap_or_else(|| {
+                keys.push(key);
+                keys.len() - 1
+            });
+            group_of_signal[node.output as usize] = 1 << (1 + index).min(MAX_GROUPS - 1);
+        }
+        group_of_signal[net.in_valid as usize] = INPUT_GROUP;
+        for p in &net.inputs {
+            group_of_signal[p.signal as usize] = INPUT_GROUP;
+        }
+        // Each combinational node's sources, in evaluation order.
+        let mut sources = group_of_signal.clone();
+        let mut consts = Vec::new();
+        let mut comb = Vec::new();
+        for &n in &net.comb_order {
+            let node = &net.nodes[n];
+            if let Kind::Const(c) = &node.kind {
+                consts.push((node.output, c.code));
+                continue;
+            }
+            let mask = node.inputs.iter().fold(0, |m, &s| m | sources[s as usize]);
+            sources[node.output as usize] = mask;
+            comb.push(n);
+        }
+        // A linear extension of "reads": sources grow along every edge, and equal sources
+        // keep their levelised order.
+        comb.sort_by_key(|&n| {
+            let m = sources[net.nodes[n].output as usize];
+            (m.count_ones(), m, net.levels[n])
+        });
+        let mut ops = Vec::new();
+        let mut args = Vec::new();
+        let mut counters = Vec::new();
+        let mut segments: Vec<Segment> = Vec::new();
+        for &n in &comb {
+            let node = &net.nodes[n];
+            let fit = misfits[n].then(|| {
+                counters.push((n, misfit_kind(&node.kind)));
+                counters.len() as u32 - 1
+            });
+            let mask = sources[node.output as usize];
+            let index = ops.len();
+            ops.push(op::compile(
+                &node.kind,
+                &node.inputs,
+                node.output,
+                fit,
+                &mut args,
+            ));
+            match segments.last_mut() {
+                Some(seg) if seg.sources == mask => seg.ops.end = index + 1,
+                _ => segments.push(Segment {
+                    ops: index..index + 1,
+                    sources: mask,
+                }),
+            }
+        }
+        let (regs, two_phase) = clock_order(net, &group_of_signal);
+        let resets = net
+            .registers
+            .iter()
+            .map(|&r| match &net.nodes[r].kind {
+                Kind::Reg(reg) => (net.nodes[r].output, reg.reset),
+                _ => unreachable!(),
+            })
+            .collect();
+        let mut program = Program {
+            file: net.file.clone(),
+            signals,
+            nodes: net.nodes.len(),
+            inputs: net
+                .inputs
+                .iter()
+                .map(|p| (p.signal, p.format.mask()))
+                .collect(),
+            in_valid: net.in_valid,
+            out_valid: net.out_valid,
+            outputs: net.outputs.iter().map(|p| p.signal).collect(),
+            consts,
+            resets,
+            ops,
+            args,
+            segments,
+            regs,
+            two_phase,
+            counter_segment: Vec::new(),
+            counters,
+            drain_limit: net.registers.len() as u64 + 1,
+            bubble: None,
+        };
+        program.counter_segment = vec![0; program.counters.len()];
+        for (s, seg) in program.segments.iter().enumerate() {
+            for op in &program.ops[seg.ops.clone()] {
+                if let Some(c) = op.fit() {
+                    program.counter_segment[c as usize] = s;
+                }
+            }
+        }
+        program.bubble = program.bubble_plan(net);
+        program
+    }
+
+    /// The ops a skipped stretch must still evaluate per row, if stretches may be skipped.
+    fn bubble_plan(&self, net: &Netlist) -> Option<Vec<(usize, usize)>> {
+        // Does a signal depend, through logic, on a data input (not `in_valid`)?
+        let mut on_data = vec![false; self.signals];
+        for p in &net.inputs {
+            on_data[p.signal as usize] = true;
+        }
+        for &n in &net.comb_order {
+            let node = &net.nodes[n];
+            on_data[node.output as usize] = node.inputs.iter().any(|&s| on_data[s as usize]);
+        }
+        if on_data[net.out_valid as usize] {
+            return None;
+        }
+        for reg in &self.regs {
+            let en_data = reg.en.is_some_and(|e| on_data[e as usize]);
+            let gated = reg.en == Some(net.in_valid);
+            if en_data || (on_data[reg.d as usize] && !gated) {
+                return None;
+            }
+        }
+        // Misfit-counting ops on the inputs' side, and the input-side ops they read.
+        let mut needed = vec![false; self.signals];
+        let mut plan = Vec::new();
+        for (s, seg) in self.segments.iter().enumerate().rev() {
+            if seg.sources & INPUT_GROUP == 0 {
+                continue;
+            }
+            for o in seg.ops.clone().rev() {
+                let op = &self.ops[o];
+                if op.fit().is_some() || needed[op.output() as usize] {
+                    plan.push((s, o));
+                    for s in op.reads(&self.args) {
+                        needed[s as usize] = true;
+                    }
+                }
+            }
+        }
+        plan.reverse();
+        Some(plan)
+    }
+
+    /// Number of signals.
+    pub fn signals(&self) -> usize {
+        self.signals
+    }
+
+    /// Number of compiled ops (combinational nodes other than constants).
+    pub fn ops(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// The compiled ops' names, in evaluation order.
+    pub fn op_names(&self) -> Vec<&'static str> {
+        self.ops.iter().map(Op::name).collect()
+    }
+
+    /// Whether the registers are clocked through a second buffer (they read one another in a
+    /// loop).
+    pub fn two_phase(&self) -> bool {
+        self.two_phase
+    }
+
+    /// Number of segments the ops are grouped in.
+    pub fn segments(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Number of misfit counters kept (nodes that can saturate, wrap or read past an end).
+    pub fn counters(&self) -> usize {
+        self.counters.len()
+    }
+
+    /// Whether bubble stretches may be counted without stepping.
+    pub fn can_skip_stretches(&self) -> bool {
+        self.bubble.is_some()
+    }
+
+    /// Simulates one stimulus, with the reference simulator's interface and results: the
+    /// drop-in replacement for [`crate::sim::run`].
+    pub fn run(
+        &self,
+        stimulus: &Stimulus,
+        trace: Option<&mut dyn Trace>,
+        progress: Option<&indicatif::ProgressBar>,
+        options: Options,
+    ) -> Result<Outcome> {
+        let stream = Stream::from_stimulus(stimulus);
+        let run = engine::run_single(self, &stream, trace, progress, options)?;
+        Ok(run.into_outcome(&stream, self.outputs.len()))
+    }
+
+    /// Simulates one stream, compact results.
+    pub fn run_stream(&self, stream: &Stream, options: Options) -> Result<Run> {
+        engine::run_single(self, stream, None, None, options)
+    }
+
+    /// Simulates `L` streams in lockstep on one core, one result per stream.
+    pub fn run_lanes<const L: usize>(
+        &self,
+        streams: &[&Stream],
+        options: Options,
+    ) -> Vec<Result<Run>> {
+        engine::run_lanes::<L>(self, streams, options)
+    }
+
+    /// Simulates many streams, `LANES` at a time per core, over rayon's thread pool; the
+    /// results come back in stream order whatever the number of threads.
+    pub fn run_batch(&self, streams: &[Stream], options: Options) -> Vec<Result<Run>> {
+        use rayon::prelude::*;
+        streams
+            .par_chunks(LANES)
+            .flat_map_iter(|chunk| {
+                let refs: Vec<&Stream> = chunk.iter().collect();
+                engine::run_lanes::<LANES>(self, &refs, options)
+            })
+            .collect()
+    }
+
+    /// Misfit counts per node from counters' totals.
+    fn fit_counts(&self, totals: impl Iterator<Item = u64>) -> Vec<FitCounts> {
+        let mut fits = vec![FitCounts::default(); self.nodes];
+        for (&(node, kind), total) in self.counters.iter().zip(totals) {
+            let f = &mut fits[node];
+            match kind {
+                Misfit::Saturated => f.saturated += total,
+                Misfit::Wrapped => f.wrapped += total,
+                Misfit::Unmapped => f.unmapped += total,
+            }
+        }
+        fits
+    }
+}
+
+/// Lanes per core in [`Program::run_batch`].
+pub const LANES: usize = 16;
+
+/// The clock-edge order: a register is written only after every register reading it has
+/// read. Registers reading one another in a loop need a second buffer.
+fn clock_order(net: &Netlist, group_of_signal: &[u64]) -> (Vec<RegOp>, bool) {
+    let regs: Vec<RegOp> = net
+        .registers
+        .iter()
+        .map(|&r| {
+            let node = &net.nodes[r];
+            let Kind::Reg(reg) = &node.kind else {
+                unreachable!()
+            };
+            RegOp {
+                q: node.output,
+                d: node.inputs[0],
+                en: reg.has_enable.then(|| node.inputs[1]),
+                group: group_of_signal[node.output as usize],
+            }
+        })
+        .collect();
+    // index of the register driving each signal
+    let mut reg_of = vec![usize::MAX; net.signals.len()];
+    for (i, r) in regs.iter().enumerate() {
+        reg_of[r.q as usize] = i;
+    }
+    // readers[i]: registers that read register i's q; i must come after them.
+    let mut pending_readers = vec![0usize; regs.len()];
+    let mut read_by: Vec<Vec<usize>> = vec![Vec::new(); regs.len()];
+    for (i, r) in regs.iter().enumerate() {
+        for s in std::iter::once(r.d).chain(r.en) {
+            let j = reg_of[s as usize];
+            if j != usize::MAX && j != i {
+                pending_readers[j] += 1;
+                read_by[i].push(j);
+            }
+        }
+    }
+    let mut ready: Vec<usize> = (0..regs.len())
+        .filter(|&i| pending_readers[i] == 0)
+        .rev()
+        .collect();
+    let mut order = Vec::new();
+    while let Some(i) = ready.pop() {
+        order.push(regs[i]);
+        for &j in &read_by[i] {
+            pending_readers[j] -= 1;
+            if pending_readers[j] == 0 {
+                ready.push(j);
+            }
+        }
+    }
+    if order.len() < regs.len() {
+        (regs, true)
+    } else {
+        (order, false)
+    }
+}
+
+impl Run {
+    /// The reference simulator's form of the results.
+    pub fn into_outcome(self, stream: &Stream, outputs: usize) -> Outcome {
+        let rows = stream
+            .valid
+            .iter()
+            .enumerate()
+            .filter(|(_, &v)| v)
+            .map(|(r, _)| r);
+        let results = rows
+            .zip(&self.out_cycles)
+            .enumerate()
+            .map(|(k, (row, &out_cycle))| ResultRow {
+                row,
+                in_cycle: row as u64,
+                out_cycle,
+                outputs: self.outputs[k * outputs..(k + 1) * outputs].to_vec(),
+            })
+            .collect();
+        Outcome {
+            results,
+            cycles: self.cycles,
+            fits: self.fits,
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! The kernel against the reference simulator: the same code on every signal at every cycle,
+//! the same results, cycle numbers and misfit counts, on every shipped pipeline and on random
+//! synthetic netlists covering every component kind and every round and overflow mode, with
+//! and without skipping, on stimuli with bubbles.
+
+mod kernel_support;
+
+use glint::kernel::{Options, Program};
+use glint::netlist::{self, Netlist};
+use glint::sim::{self, Outcome};
+use glint::stimulus::Stimulus;
+use kernel_support::{load_synthetic, random_stimulus, Recorder};
+
+const ALL_OFF: Options = Options {
+    skip_stages: false,
+    skip_stretches: false,
+};
+
+fn assert_same_outcome(what: &str, want: &Outcome, got: &Outcome) {
+    assert_eq!(want.cycles, got.cycles, "{what}: cycles");
+    assert_eq!(want.results, got.results, "{what}: results");
+    assert_eq!(want.fits, got.fits, "{what}: misfit counts");
+}
+
+/// Reference and kernel on one stimulus: every signal of every cycle, and the outcomes, with
+/// each skipping option; untraced runs (where stretches are skipped) give the same outcome.
+fn check(net: &Netlist, stimulus: &Stimulus, what: &str) {
+    let mut reference_trace = Recorder::default();
+    let want = sim::run(net, stimulus, &mut reference_trace, None);
+    let program = Program::new(net);
+    for options in [Options::default(), ALL_OFF] {
+        let mut trace = Recorder::default();
+        let got = program.run(stimulus, Some(&mut trace), None, options);
+        match (&want, &got) {
+            (Ok(w), Ok(g)) => assert_same_outcome(what, w, g),
+            (Err(w), Err(g)) => assert_eq!(w, g, "{what}: errors"),
+            _ => panic!("{what}: reference {want:?}, kernel {got:?}"),
+        }
+        assert_eq!(
+            reference_trace.cycles.len(),
+            trace.cycles.len(),
+            "{what}: traced cycles"
+        );
+        for ((c, want_values), (d, got_values)) in reference_trace.cycles.iter().zip(&trace.cycles)
+        {
+            assert_eq!(c, d);
+            if want_values != got_values {
+                let diff: Vec<String> = want_values
+                    .iter()
+                    .zip(got_values)
+                    .enumerate()
+                    .filter(|(_, (a, b))| a != b)
+                    .map(|(s, (a, b))| {
+                        format!(
+                            "{} ({}): reference {a:#x}, kernel {b:#x}",
+                            net.signals[s].name, net.signals[s].format
+                        )
+                    })
+                    .collect();
+                panic!(
+                    "{what}: cycle {c} differs ({options:?}):\n{}",
+                    diff.join("\n")
+                );
+            }
+        }
+        assert_eq!(reference_trace.finished, trace.finished, "{what}: finish");
+        let untraced = program.run(stimulus, None, None, options);
+        match (&want, &untraced) {
+            (Ok(w), Ok(g)) => assert_same_outcome(&format!("{what} untraced"), w, g),
+            (Err(w), Err(g)) => assert_eq!(w, g, "{what}: errors"),
+            _ => panic!("{what} untraced: reference {want:?}, kernel {untraced:?}"),
+        }
+    }
+}
+
+#[test]
+fn every_shipped_pipeline_matches_the_reference_on_every_signal() {
+    for b in glint::builtin::BUILTINS {
+        let net = netlist::load(b.name).unwrap();
+        for seed in 0..4 {
+            let stimulus = random_stimulus(&net, 3000, seed);
+            check(&net, &stimulus, &format!("{} seed {seed}", b.name));
+        }
+        // in-range random rows, all valid, as `glint sim --random` drives them
+        let stimulus = glint::stimulus::random(&net, 3000, 9);
+        check(&net, &stimulus, &format!("{} all valid", b.name));
+        check(&net, &Stimulus::default(), &format!("{} empty", b.name));
+    }
+}
+
+#[test]
+fn synthetic_netlists_match_the_reference_on_every_signal() {
+    for seed in 0..60 {
+        let net = load_synthetic(seed);
+        for run in 0..2 {
+            let stimulus = random_stimulus(&net, 300, seed * 7 + run);
+            check(&net, &stimulus, &format!("synthetic {seed} run {run}"));
+        }
+    }
+}
+
+/// The synthetic corpus reaches every op the kernel has, the register loop that needs a
+/// second buffer, misfit counters, and skipped stretches: a test above that passes without
+/// them would prove less than it says.
+#[test]
+fn the_synthetic_corpus_covers_every_op_and_skip() {
+    let mut seen = std::collections::BTreeSet::new();
+    let (mut two_phase, mut counters, mut skipped) = (false, false, false);
+    for seed in 0..60 {
+        let net = load_synthetic(seed);
+        let program = Program::new(&net);
+        seen.extend(program.op_names());
+        two_phase |= program.two_phase();
+        counters |= program.counters() > 0;
+        let stimulus = random_stimulus(&net, 300, seed * 7);
+        let stream = glint::kernel::Stream::from_stimulus(&stimulus);
+        if let Ok(run) = program.run_stream(&stream, Options::default()) {
+            skipped |= run.stepped < run.cycles;
+        }
+    }
+    let all = [
+        "Slice",
+        "Concat",
+        "Cmp",
+        "AddSub",
+        "Mul",
+        "Convert",
+        "Table",
+        "Mux2",
+        "MuxN",
+        "Priority",
+        "WideAdd",
+        "WideMul",
+        "WideCmp",
+        "WideSat",
+        "WideShift",
+    ];
+    let missing: Vec<&str> = all.iter().copied().filter(|n| !seen.contains(n)).collect();
+    assert!(missing.is_empty(), "ops never compiled: {missing:?}");
+    assert!(
+        two_phase && counters && skipped,
+        "two-phase {two_phase}, counters {counters}, skipped {skipped}"
+    );
+}
