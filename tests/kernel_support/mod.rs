@@ -41,7 +41,7 @@ pub fn random_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
             1 => 1,                       // one bubble
             _ => 1 + rng.next_u64() % 12, // valid rows
         } as usize;
-        let repeat = rng.next_u64() % 2 == 0;
+        let repeat = rng.next_u64().is_multiple_of(2);
         for _ in 0..run.min(rows - codes.len()) {
             let row = match (repeat && kind == 0, codes.last()) {
                 (true, Some(last)) => last.clone(),
