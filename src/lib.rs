@@ -5,6 +5,7 @@
 //! every stage shares; [`format`] holds the fixed-point arithmetic they are built on.
 
 pub mod accuracy;
+pub mod bench;
 pub mod builtin;
 pub mod cli;
 pub mod component;

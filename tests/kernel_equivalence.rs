@@ -5,7 +5,7 @@
 
 mod kernel_support;
 
-use glint::kernel::{Options, Program};
+use glint::kernel::{Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
 use glint::stimulus::Stimulus;
@@ -14,6 +14,7 @@ use kernel_support::{load_synthetic, random_stimulus, Recorder};
 const ALL_OFF: Options = Options {
     skip_stages: false,
     skip_stretches: false,
+    isa: Isa::Baseline,
 };
 
 fn assert_same_outcome(what: &str, want: &Outcome, got: &Outcome) {
@@ -28,7 +29,13 @@ fn check(net: &Netlist, stimulus: &Stimulus, what: &str) {
     let mut reference_trace = Recorder::default();
     let want = sim::run(net, stimulus, &mut reference_trace, None);
     let program = Program::new(net);
-    for options in [Options::default(), ALL_OFF] {
+    // Every instruction set this CPU has, and no skipping at all.
+    let mut all = vec![ALL_OFF];
+    all.extend(Isa::available().into_iter().map(|isa| Options {
+        isa,
+        ..Options::default()
+    }));
+    for options in all {
         let mut trace = Recorder::default();
         let got = program.run(stimulus, Some(&mut trace), None, options);
         match (&want, &got) {

@@ -3,6 +3,7 @@
 //! stderr.
 
 mod accuracy;
+mod bench;
 mod check;
 mod sim;
 
@@ -29,6 +30,8 @@ pub enum Command {
     List(check::ListArgs),
     /// Measure a pipeline's error over every input code; the paper's claims; plots.
     Accuracy(accuracy::AccuracyArgs),
+    /// Measure the kernel's speed on a pipeline against the reference and the bare arithmetic.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs a parsed command line.
@@ -38,6 +41,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Check(args) => check::run(args),
         Command::List(args) => check::list(args),
         Command::Accuracy(args) => accuracy::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

@@ -3,11 +3,15 @@
 use super::{print_json, table};
 use crate::builtin;
 use crate::error::{Error, Result};
+use crate::kernel::{Options, Program};
 use crate::metrics::{ErrorStats, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
-use crate::output::{csv, gtkw, vcd::VcdTrace};
-use crate::sim::{self, NoTrace, Outcome};
+use crate::output::{
+    csv, gtkw,
+    vcd::{VcdOptions, VcdTrace},
+};
+use crate::sim::{self, NoTrace, Outcome, Trace};
 use crate::stimulus::{self, Stimulus};
 use clap::Args;
 use serde_json::json;
@@ -46,9 +50,51 @@ pub struct SimArgs {
     /// Write no waveform.
     #[arg(long)]
     pub no_vcd: bool,
+    /// Keep only these variables in the waveform: comma-separated globs over dotted names below
+    /// the top scope (`exp2.*`, `cos,n,spec`, `*.y`); a glob naming a component or instance keeps
+    /// all its ports. No GTKWave save file is written for a filtered waveform.
+    #[arg(long, value_name = "PATTERN", conflicts_with = "no_vcd")]
+    pub vcd_signals: Option<String>,
+    /// Simulator: the compiled kernel, or the reference simulator it is tested against.
+    #[arg(long, value_enum, default_value_t = Backend::Kernel)]
+    pub backend: Backend,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Which simulator `glint sim` uses; both give the same results, cycles and waveforms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The compiled kernel (`glint::kernel`).
+    Kernel,
+    /// The reference simulator (`glint::sim`).
+    Reference,
+}
+
+impl Backend {
+    fn name(self) -> &'static str {
+        match self {
+            Backend::Kernel => "kernel",
+            Backend::Reference => "reference",
+        }
+    }
+
+    fn run(
+        self,
+        net: &Netlist,
+        stimulus: &Stimulus,
+        trace: Option<&mut dyn Trace>,
+        bar: Option<&indicatif::ProgressBar>,
+    ) -> Result<Outcome> {
+        match (self, trace) {
+            (Backend::Kernel, trace) => {
+                Program::new(net).run(stimulus, trace, bar, Options::default())
+            }
+            (Backend::Reference, Some(trace)) => sim::run(net, stimulus, trace, bar),
+            (Backend::Reference, None) => sim::run(net, stimulus, &mut NoTrace, bar),
+        }
+    }
 }
 
 /// Runs `glint sim`.
@@ -78,10 +124,14 @@ pub fn run(args: SimArgs) -> Result<()> {
     let outcome = match vcd_file.as_mut() {
         Some(file) => {
             let name = file.path().display().to_string();
-            let mut trace = VcdTrace::new(&mut *file, &net, &name)?;
-            sim::run(&net, &stimulus, &mut trace, bar.as_ref())?
+            let options = VcdOptions {
+                signals: args.vcd_signals.clone(),
+            };
+            let mut trace = VcdTrace::with_options(&mut *file, &net, &name, &options)?;
+            args.backend
+                .run(&net, &stimulus, Some(&mut trace), bar.as_ref())?
         }
-        None => sim::run(&net, &stimulus, &mut NoTrace, bar.as_ref())?,
+        None => args.backend.run(&net, &stimulus, None, bar.as_ref())?,
     };
     if let Some(bar) = bar {
         bar.finish_and_clear();
@@ -95,10 +145,13 @@ pub fn run(args: SimArgs) -> Result<()> {
     }
     if let Some(file) = vcd_file.take() {
         file.commit()?;
-        let vcd = vcd_path.as_deref().expect("a waveform path");
-        let mut view = Vec::new();
-        gtkw::write_view(&mut view, &net, &vcd.display().to_string()).expect("writing to memory");
-        atomic::write(&view_path(vcd), &view)?;
+        if args.vcd_signals.is_none() {
+            let vcd = vcd_path.as_deref().expect("a waveform path");
+            let mut view = Vec::new();
+            gtkw::write_view(&mut view, &net, &vcd.display().to_string())
+                .expect("writing to memory");
+            atomic::write(&view_path(vcd), &view)?;
+        }
     }
     let errors = measure(&net, &stimulus, &outcome);
     let summary = Summary {
@@ -109,6 +162,7 @@ pub fn run(args: SimArgs) -> Result<()> {
         errors,
         vcd: vcd_path.as_deref(),
         csv: args.out.as_deref(),
+        backend: args.backend,
     };
     if args.json {
         print_json(&summary.json());
@@ -176,6 +230,7 @@ struct Summary<'a> {
     errors: Option<ErrorStats>,
     vcd: Option<&'a Path>,
     csv: Option<&'a Path>,
+    backend: Backend,
 }
 
 impl Summary<'_> {
@@ -227,6 +282,7 @@ impl Summary<'_> {
         json!({
             "pipeline": self.net.name,
             "file": self.net.file,
+            "backend": self.backend.name(),
             "stimulus": self.stimulus_label,
             "rows": self.stimulus.rows.len(),
             "valid_rows": self.stimulus.valid_rows(),

@@ -18,8 +18,11 @@
 //! next stepped cycle re-evaluates it. Signals on the inputs' side would show the bubble rows'
 //! values in a waveform, so stretches are skipped only when tracing is off.
 
+// Lane loops index every lane array at the same `l`: the form the vectoriser handles.
+#![allow(clippy::needless_range_loop)]
+
 use super::op::{Fits, Word};
-use super::{Options, Program, INPUT_GROUP};
+use super::{Isa, Options, Program, INPUT_GROUP};
 use crate::error::{Error, Result};
 use crate::sim::{FitCounts, Trace};
 
@@ -42,7 +45,6 @@ pub struct Run {
 /// The bookkeeping of one lane.
 struct Lane<'s> {
     stream: &'s Stream,
-    pending: u64,
     idle_after_last: u64,
     out_cycles: Vec<u64>,
     outputs: Vec<u64>,
@@ -62,6 +64,7 @@ struct State<const L: usize> {
 
 impl<const L: usize> State<L> {
     /// Power-on: registers at reset, constants set, inputs 0, every segment evaluated.
+    #[inline(always)]
     fn new(p: &Program) -> State<L> {
         let mut s = State {
             values: vec![[0; L]; p.signals],
@@ -183,7 +186,84 @@ pub fn run_lanes<const L: usize>(
         .collect()
 }
 
+/// Runs the loop compiled for the widest vector instructions this CPU has: the lane loops are
+/// the same source, so the results are the same bits on every machine.
 fn run<const L: usize>(
+    p: &Program,
+    streams: &[&Stream],
+    trace: Option<&mut dyn Trace>,
+    progress: Option<&indicatif::ProgressBar>,
+    options: Options,
+) -> Vec<Result<Run>> {
+    #[cfg(target_arch = "x86_64")]
+    match options.isa.resolve() {
+        // SAFETY: `resolve` picks only instruction sets this CPU has.
+        Isa::Avx512 => return unsafe { run_avx512::<L>(p, streams, trace, progress, options) },
+        // SAFETY: as above.
+        Isa::Avx2 => return unsafe { run_avx2::<L>(p, streams, trace, progress, options) },
+        _ => {}
+    }
+    run_body::<L>(p, streams, trace, progress, options)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,bmi1,bmi2,popcnt,lzcnt")]
+fn run_avx512<const L: usize>(
+    p: &Program,
+    streams: &[&Stream],
+    trace: Option<&mut dyn Trace>,
+    progress: Option<&indicatif::ProgressBar>,
+    options: Options,
+) -> Vec<Result<Run>> {
+    run_body::<L>(p, streams, trace, progress, options)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,bmi1,bmi2,popcnt,lzcnt")]
+fn run_avx2<const L: usize>(
+    p: &Program,
+    streams: &[&Stream],
+    trace: Option<&mut dyn Trace>,
+    progress: Option<&indicatif::ProgressBar>,
+    options: Options,
+) -> Vec<Result<Run>> {
+    run_body::<L>(p, streams, trace, progress, options)
+}
+
+/// The streams' rows interleaved by lane, `codes[row * inputs + port][lane]`, masked to the
+/// ports' widths; past a lane's last row its last codes stay (as a simulator's inputs do) and
+/// its valid bit is 0.
+struct Interleaved<const L: usize> {
+    codes: Vec<Word<L>>,
+    valid: Vec<Word<L>>,
+}
+
+impl<const L: usize> Interleaved<L> {
+    #[inline(always)]
+    fn new(p: &Program, streams: &[&Stream]) -> Interleaved<L> {
+        let width = p.inputs.len();
+        let rows = streams.iter().map(|s| s.rows()).max().unwrap_or(0);
+        let mut codes = vec![[0; L]; rows * width];
+        let mut valid = vec![[0; L]; rows];
+        for (l, stream) in streams.iter().enumerate() {
+            let n = stream.rows();
+            for row in 0..rows {
+                if n == 0 {
+                    break;
+                }
+                let from = row.min(n - 1);
+                for (port, &(_, mask)) in p.inputs.iter().enumerate() {
+                    codes[row * width + port][l] = stream.codes[from * width + port] & mask;
+                }
+                valid[row][l] = (row < n && stream.valid[row]) as u64;
+            }
+        }
+        Interleaved { codes, valid }
+    }
+}
+
+#[inline(always)]
+fn run_body<const L: usize>(
     p: &Program,
     streams: &[&Stream],
     mut trace: Option<&mut dyn Trace>,
@@ -197,13 +277,17 @@ fn run<const L: usize>(
         .iter()
         .map(|&stream| Lane {
             stream,
-            pending: 0,
             idle_after_last: 0,
             out_cycles: Vec::with_capacity(stream.rows()),
             outputs: Vec::with_capacity(stream.rows() * outputs),
             end: None,
         })
         .collect();
+    let input = Interleaved::<L>::new(p, streams);
+    // Rows every lane still has: until then no lane can end by running out of rows.
+    let common_rows = streams.iter().map(|s| s.rows()).min().unwrap_or(0) as u64;
+    let mut pending = [0u64; L];
+    let mut all_running = !lanes.is_empty();
     let mut s = State::<L>::new(p);
     let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
     // Nothing is known to be at rest before the first edge.
@@ -214,56 +298,83 @@ fn run<const L: usize>(
         if skip_stretches && changed & !INPUT_GROUP == 0 {
             let k = restful_stretch(p, &s, &lanes, cycle);
             if k > 0 {
-                skip_stretch(p, &mut s, &lanes, cycle, k);
+                skip_stretch(p, &mut s, &lanes, &input, cycle, k);
                 cycle += k;
                 changed |= INPUT_GROUP;
                 continue;
             }
         }
-        let mut running = 0;
-        for (l, lane) in lanes.iter_mut().enumerate() {
-            if lane.end.is_some() {
-                continue;
+        let row = cycle as usize;
+        if all_running && cycle < common_rows {
+            // Every lane has a row: apply them all, lane loops only.
+            let mut diff = 0;
+            let applied = p
+                .inputs
+                .iter()
+                .map(|&(signal, _)| signal)
+                .chain([p.in_valid]);
+            let fresh = input.codes[row * width..(row + 1) * width]
+                .iter()
+                .chain([&input.valid[row]]);
+            for (signal, new) in applied.zip(fresh) {
+                let slot = &mut s.values[signal as usize];
+                for l in 0..L {
+                    diff |= slot[l] ^ new[l];
+                }
+                *slot = *new;
             }
-            let row = cycle as usize;
-            let valid = if row < lane.stream.rows() {
-                let codes = &lane.stream.codes[row * width..(row + 1) * width];
-                for (&(signal, mask), &code) in p.inputs.iter().zip(codes) {
-                    let slot = &mut s.values[signal as usize][l];
-                    if *slot != code & mask {
-                        *slot = code & mask;
-                        changed |= INPUT_GROUP;
-                    }
-                }
-                let valid = lane.stream.valid[row];
-                lane.pending += valid as u64;
-                valid
-            } else if lane.pending == 0 {
-                lane.end = Some(Ok((cycle, stepped, s.fits_at(p, l, cycle + 1))));
-                continue;
-            } else {
-                lane.idle_after_last += 1;
-                if lane.idle_after_last > p.drain_limit {
-                    let delivered = lane.out_cycles.len() as u64;
-                    lane.end = Some(Err(Error::new(format!(
-                        "the pipeline delivered {delivered} results for {} valid inputs: out_valid did not follow in_valid within {} cycles",
-                        delivered + lane.pending,
-                        p.drain_limit
-                    ))
-                    .in_file(p.file.clone())));
-                    continue;
-                }
-                false
-            };
-            let slot = &mut s.values[p.in_valid as usize][l];
-            if *slot != valid as u64 {
-                *slot = valid as u64;
+            for l in 0..L {
+                pending[l] += input.valid[row][l];
+            }
+            if diff != 0 {
                 changed |= INPUT_GROUP;
             }
-            running += 1;
-        }
-        if running == 0 {
-            break;
+        } else {
+            all_running = false;
+            let mut running = 0;
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.end.is_some() {
+                    continue;
+                }
+                let valid = if row < lane.stream.rows() {
+                    for (port, &(signal, _)) in p.inputs.iter().enumerate() {
+                        let code = input.codes[row * width + port][l];
+                        let slot = &mut s.values[signal as usize][l];
+                        if *slot != code {
+                            *slot = code;
+                            changed |= INPUT_GROUP;
+                        }
+                    }
+                    let valid = lane.stream.valid[row];
+                    pending[l] += valid as u64;
+                    valid
+                } else if pending[l] == 0 {
+                    lane.end = Some(Ok((cycle, stepped, s.fits_at(p, l, cycle + 1))));
+                    continue;
+                } else {
+                    lane.idle_after_last += 1;
+                    if lane.idle_after_last > p.drain_limit {
+                        let delivered = lane.out_cycles.len() as u64;
+                        lane.end = Some(Err(Error::new(format!(
+                            "the pipeline delivered {delivered} results for {} valid inputs: out_valid did not follow in_valid within {} cycles",
+                            delivered + pending[l],
+                            p.drain_limit
+                        ))
+                        .in_file(p.file.clone())));
+                        continue;
+                    }
+                    false
+                };
+                let slot = &mut s.values[p.in_valid as usize][l];
+                if *slot != valid as u64 {
+                    *slot = valid as u64;
+                    changed |= INPUT_GROUP;
+                }
+                running += 1;
+            }
+            if running == 0 {
+                break;
+            }
         }
         stepped += 1;
         s.settle(p, changed, cycle + 1, options.skip_stages);
@@ -275,25 +386,35 @@ fn run<const L: usize>(
             }
         }
         let out_valid = s.values[p.out_valid as usize];
-        for (l, lane) in lanes.iter_mut().enumerate() {
-            if lane.end.is_some() || out_valid[l] == 0 {
-                continue;
+        let mut any = 0;
+        for l in 0..L {
+            any |= out_valid[l];
+        }
+        if any != 0 {
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.end.is_some() || out_valid[l] == 0 {
+                    continue;
+                }
+                if pending[l] == 0 {
+                    lane.end = Some(Err(Error::new(format!(
+                        "out_valid is 1 at cycle {cycle} with no valid input waiting"
+                    ))
+                    .in_file(p.file.clone())));
+                    all_running = false;
+                    continue;
+                }
+                pending[l] -= 1;
+                lane.out_cycles.push(cycle);
+                lane.outputs
+                    .extend(p.outputs.iter().map(|&o| s.values[o as usize][l]));
             }
-            if lane.pending == 0 {
-                lane.end = Some(Err(Error::new(format!(
-                    "out_valid is 1 at cycle {cycle} with no valid input waiting"
-                ))
-                .in_file(p.file.clone())));
-                continue;
-            }
-            lane.pending -= 1;
-            lane.out_cycles.push(cycle);
-            lane.outputs
-                .extend(p.outputs.iter().map(|&o| s.values[o as usize][l]));
         }
         changed = s.clock(p);
-        if let Some(bar) = progress {
-            if cycle.is_multiple_of(65536) {
+        if cycle.is_multiple_of(1 << 16) {
+            if let Err(e) = crate::interrupt::check() {
+                return streams.iter().map(|_| Err(e.clone())).collect();
+            }
+            if let Some(bar) = progress {
                 bar.set_position(cycle);
             }
         }
@@ -355,7 +476,14 @@ fn restful_stretch<const L: usize>(p: &Program, s: &State<L>, lanes: &[Lane], cy
 
 /// Counts `k` bubble cycles from `cycle` without stepping: only the misfit-counting ops on the
 /// inputs' side see each row.
-fn skip_stretch<const L: usize>(p: &Program, s: &mut State<L>, lanes: &[Lane], cycle: u64, k: u64) {
+fn skip_stretch<const L: usize>(
+    p: &Program,
+    s: &mut State<L>,
+    lanes: &[Lane],
+    input: &Interleaved<L>,
+    cycle: u64,
+    k: u64,
+) {
     let plan = p.bubble.as_deref().expect("bubble-safe program");
     if plan.is_empty() {
         return;
@@ -367,9 +495,8 @@ fn skip_stretch<const L: usize>(p: &Program, s: &mut State<L>, lanes: &[Lane], c
             if lane.end.is_some() {
                 continue;
             }
-            let codes = &lane.stream.codes[row * width..(row + 1) * width];
-            for (&(signal, mask), &code) in p.inputs.iter().zip(codes) {
-                s.values[signal as usize][l] = code & mask;
+            for (port, &(signal, _)) in p.inputs.iter().enumerate() {
+                s.values[signal as usize][l] = input.codes[row * width + port][l];
             }
         }
         let time = c + 1;

@@ -76,6 +76,12 @@ impl Functional {
             }
         }
         let mut consts = Vec::new();
+        let mut constants = vec![None; net.signals.len()];
+        for node in &net.nodes {
+            if let Kind::Const(c) = &node.kind {
+                constants[node.output as usize] = Some(c.code);
+            }
+        }
         let mut ops = Vec::new();
         let mut args = Vec::new();
         for n in order {
@@ -88,7 +94,14 @@ impl Functional {
                         .iter()
                         .map(|&s| resolve(s).expect("resolved above"))
                         .collect();
-                    ops.push(op::compile(kind, &inputs, node.output, None, &mut args));
+                    ops.push(op::compile(
+                        kind,
+                        &inputs,
+                        node.output,
+                        None,
+                        &constants,
+                        &mut args,
+                    ));
                 }
             }
         }

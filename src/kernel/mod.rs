@@ -66,13 +66,16 @@ struct RegOp {
     group: u64,
 }
 
-/// How the kernel may skip work; both on by default. Turning them off changes no result.
+/// How the kernel may skip work (both on by default) and which vector instructions its loops
+/// use. No option changes a result.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
     /// Evaluate a segment only when one of its sources changed.
     pub skip_stages: bool,
     /// With tracing off, count stretches of bubbles into a resting pipeline without stepping.
     pub skip_stretches: bool,
+    /// Instruction set of the compiled loops.
+    pub isa: Isa,
 }
 
 impl Default for Options {
@@ -80,6 +83,50 @@ impl Default for Options {
         Options {
             skip_stages: true,
             skip_stretches: true,
+            isa: Isa::Auto,
+        }
+    }
+}
+
+/// The instruction set the kernel's loops are compiled for: the same source each time, so the
+/// same results; chosen at run time from what the CPU has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// The widest this CPU has.
+    Auto,
+    /// The target's baseline (SSE2 on x86-64).
+    Baseline,
+    /// AVX2 with BMI2.
+    Avx2,
+    /// AVX-512 (F, DQ, VL, BW).
+    Avx512,
+}
+
+impl Isa {
+    /// Every instruction set this CPU can run, narrowest first.
+    pub fn available() -> Vec<Isa> {
+        let mut isas = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("bmi1") && has!("bmi2") && has!("popcnt") && has!("lzcnt") {
+                isas.push(Isa::Avx2);
+                if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx512bw") {
+                    isas.push(Isa::Avx512);
+                }
+            }
+        }
+        isas
+    }
+
+    /// The instruction set to use: `Auto` becomes the widest available; one the CPU lacks falls
+    /// back to the baseline.
+    pub fn resolve(self) -> Isa {
+        let available = Isa::available();
+        match self {
+            Isa::Auto => *available.last().expect("the baseline"),
+            isa if available.contains(&isa) => isa,
+            _ => Isa::Baseline,
         }
     }
 }
@@ -206,6 +253,10 @@ impl Program {
             let m = sources[net.nodes[n].output as usize];
             (m.count_ones(), m, net.levels[n])
         });
+        let mut constants = vec![None; signals];
+        for &(signal, code) in &consts {
+            constants[signal as usize] = Some(code);
+        }
         let mut ops = Vec::new();
         let mut args = Vec::new();
         let mut counters = Vec::new();
@@ -223,6 +274,7 @@ impl Program {
                 &node.inputs,
                 node.output,
                 fit,
+                &constants,
                 &mut args,
             ));
             match segments.last_mut() {

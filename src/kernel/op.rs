@@ -7,6 +7,9 @@
 //! definition of its semantics) lane by lane, so that the fast paths never have to be trusted
 //! beyond the formats they were chosen for.
 
+// Lane loops index every lane array at the same `l`: the form the vectoriser handles.
+#![allow(clippy::needless_range_loop)]
+
 use crate::component::{
     add::AddOp, shift::Dir, Add, CmpOp, Compare, Ins, Kind, Mul, Saturate, Shift,
 };
@@ -101,18 +104,6 @@ impl FitTo {
             saturate: overflow == Overflow::Saturate,
         }
     }
-
-    /// The code, and 1 when the value did not fit.
-    #[inline(always)]
-    fn apply(self, y: i64) -> (u64, u64) {
-        let misfit = (y < self.min) | (y > self.max);
-        let kept = if self.saturate {
-            y.clamp(self.min, self.max)
-        } else {
-            y
-        };
-        ((kept as u64) & self.mask, misfit as u64)
-    }
 }
 
 /// A compiled combinational operation. Signal operands are indices into the value array;
@@ -138,6 +129,15 @@ pub enum Op {
         ib: IntOf,
         sa: u32,
         sb: u32,
+        op: CmpOp,
+    },
+    /// Comparison of an aligned integer with a constant one.
+    CmpConst {
+        a: u32,
+        k: i64,
+        y: u32,
+        ia: IntOf,
+        sa: u32,
         op: CmpOp,
     },
     /// Aligned sum or difference, rescaled and fitted.
@@ -263,8 +263,17 @@ fn wide(args: &mut Vec<u32>, inputs: &[u32], y: u32, fit: Option<u32>, kind: Wid
 }
 
 /// Compiles a combinational node. `args` receives variable-length operand lists; `fit` is the
-/// misfit counter to use when the node can misfit.
-pub fn compile(kind: &Kind, inputs: &[u32], y: u32, fit: Option<u32>, args: &mut Vec<u32>) -> Op {
+/// misfit counter to use when the node can misfit; `constants` holds the code of each signal
+/// driven by a constant (folded into the op).
+pub fn compile(
+    kind: &Kind,
+    inputs: &[u32],
+    y: u32,
+    fit: Option<u32>,
+    constants: &[Option<u64>],
+    args: &mut Vec<u32>,
+) -> Op {
+    let constant = |s: u32| constants[s as usize];
     match kind {
         Kind::Const(_) | Kind::Reg(_) => unreachable!("constants and registers are not ops"),
         Kind::Slice(c) => Op::Slice {
@@ -290,6 +299,37 @@ pub fn compile(kind: &Kind, inputs: &[u32], y: u32, fit: Option<u32>, args: &mut
             let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
             let bits = (magnitude_bits(c.a) + sa as i64).max(magnitude_bits(c.b) + sb as i64);
             if bits <= FAST_BITS && readable(c.a) && readable(c.b) {
+                let aligned = |f: Format, code: u64, s: u32| IntOf::new(f).get(code) << s;
+                let mirrored = match c.op {
+                    CmpOp::Lt => CmpOp::Gt,
+                    CmpOp::Le => CmpOp::Ge,
+                    CmpOp::Gt => CmpOp::Lt,
+                    CmpOp::Ge => CmpOp::Le,
+                    other => other,
+                };
+                match (constant(inputs[0]), constant(inputs[1])) {
+                    (_, Some(kb)) => {
+                        return Op::CmpConst {
+                            a: inputs[0],
+                            k: aligned(c.b, kb, sb),
+                            y,
+                            ia: IntOf::new(c.a),
+                            sa,
+                            op: c.op,
+                        }
+                    }
+                    (Some(ka), None) => {
+                        return Op::CmpConst {
+                            a: inputs[1],
+                            k: aligned(c.a, ka, sa),
+                            y,
+                            ia: IntOf::new(c.b),
+                            sa: sb,
+                            op: mirrored,
+                        }
+                    }
+                    (None, None) => {}
+                }
                 Op::Cmp {
                     a: inputs[0],
                     b: inputs[1],
@@ -362,6 +402,8 @@ pub fn compile(kind: &Kind, inputs: &[u32], y: u32, fit: Option<u32>, args: &mut
         }
         Kind::Shift(c) => match c.by {
             Some(by) => {
+                // As the component does: past 192 places every bit of any format is gone.
+                let by = by.min(192);
                 let from = match c.dir {
                     Dir::Left => c.a.frac - by as i32,
                     Dir::Right => c.a.frac + by as i32,
@@ -386,6 +428,12 @@ pub fn compile(kind: &Kind, inputs: &[u32], y: u32, fit: Option<u32>, args: &mut
             a: inputs[0],
             y,
             words: c.words.clone().into_boxed_slice(),
+            fit,
+        },
+        Kind::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
+            a: inputs[0],
+            y,
+            words: inputs[1..].iter().map(|&s| constant(s).unwrap()).collect(),
             fit,
         },
         Kind::Mux(c) if c.count == 2 && fit.is_none() => Op::Mux2 {
@@ -452,18 +500,58 @@ fn map1_fit<const L: usize>(a: &Word<L>, f: impl Fn(u64) -> (u64, u64)) -> (Word
     (y, m)
 }
 
+/// `f` lane by lane, rescaled and fitted: each step its own loop over plain integers, so
+/// that each vectorises.
 #[inline(always)]
-fn map2_fit<const L: usize>(
+fn arith<const L: usize>(
     a: &Word<L>,
     b: &Word<L>,
-    f: impl Fn(u64, u64) -> (u64, u64),
+    f: impl Fn(u64, u64) -> i64,
+    rescale: Rescale,
+    fit_to: FitTo,
 ) -> (Word<L>, Word<L>) {
+    let mut t = [0i64; L];
+    for l in 0..L {
+        t[l] = rescale.apply(f(a[l], b[l]));
+    }
+    let (min, max, mask) = (fit_to.min, fit_to.max, fit_to.mask);
     let mut y = [0; L];
     let mut m = [0; L];
     for l in 0..L {
-        (y[l], m[l]) = f(a[l], b[l]);
+        m[l] = ((t[l] < min) | (t[l] > max)) as u64;
+    }
+    if fit_to.saturate {
+        for l in 0..L {
+            y[l] = (t[l].max(min).min(max) as u64) & mask;
+        }
+    } else {
+        for l in 0..L {
+            y[l] = (t[l] as u64) & mask;
+        }
     }
     (y, m)
+}
+
+/// `x op z` lane by lane, the comparison chosen once outside the lane loop.
+#[inline(always)]
+fn compare<const L: usize>(op: CmpOp, x: &[i64; L], z: &[i64; L]) -> Word<L> {
+    let mut y = [0; L];
+    macro_rules! lanes {
+        ($cmp:tt) => {
+            for l in 0..L {
+                y[l] = (x[l] $cmp z[l]) as u64;
+            }
+        };
+    }
+    match op {
+        CmpOp::Lt => lanes!(<),
+        CmpOp::Le => lanes!(<=),
+        CmpOp::Gt => lanes!(>),
+        CmpOp::Ge => lanes!(>=),
+        CmpOp::Eq => lanes!(==),
+        CmpOp::Ne => lanes!(!=),
+    }
+    y
 }
 
 fn range(args: &[u32], (start, end): (u32, u32)) -> &[u32] {
@@ -477,6 +565,7 @@ impl Op {
             Op::Slice { y, .. }
             | Op::Concat { y, .. }
             | Op::Cmp { y, .. }
+            | Op::CmpConst { y, .. }
             | Op::AddSub { y, .. }
             | Op::Mul { y, .. }
             | Op::Convert { y, .. }
@@ -494,6 +583,7 @@ impl Op {
             Op::Slice { .. } => "Slice",
             Op::Concat { .. } => "Concat",
             Op::Cmp { .. } => "Cmp",
+            Op::CmpConst { .. } => "CmpConst",
             Op::AddSub { .. } => "AddSub",
             Op::Mul { .. } => "Mul",
             Op::Convert { .. } => "Convert",
@@ -523,6 +613,7 @@ impl Op {
             Op::Slice { .. }
             | Op::Concat { .. }
             | Op::Cmp { .. }
+            | Op::CmpConst { .. }
             | Op::Mux2 { .. }
             | Op::Priority { .. } => None,
         }
@@ -531,7 +622,10 @@ impl Op {
     /// The signals the op reads.
     pub fn reads(&self, args: &[u32]) -> Vec<u32> {
         match self {
-            Op::Slice { a, .. } | Op::Convert { a, .. } | Op::Table { a, .. } => vec![*a],
+            Op::Slice { a, .. }
+            | Op::Convert { a, .. }
+            | Op::Table { a, .. }
+            | Op::CmpConst { a, .. } => vec![*a],
             Op::Cmp { a, b, .. } | Op::AddSub { a, b, .. } | Op::Mul { a, b, .. } => vec![*a, *b],
             Op::Mux2 { sel, a, b, .. } => vec![*sel, *a, *b],
             Op::Concat { parts, .. } => range(args, *parts).iter().step_by(2).copied().collect(),
@@ -570,20 +664,28 @@ impl Op {
                 op,
             } => {
                 let (a, b) = (&v[*a as usize], &v[*b as usize]);
-                let mut out = [0; L];
+                let mut x = [0i64; L];
+                let mut z = [0i64; L];
                 for l in 0..L {
-                    let x = ia.get(a[l]) << sa;
-                    let z = ib.get(b[l]) << sb;
-                    out[l] = match op {
-                        CmpOp::Lt => x < z,
-                        CmpOp::Le => x <= z,
-                        CmpOp::Gt => x > z,
-                        CmpOp::Ge => x >= z,
-                        CmpOp::Eq => x == z,
-                        CmpOp::Ne => x != z,
-                    } as u64;
+                    x[l] = ia.get(a[l]) << sa;
+                    z[l] = ib.get(b[l]) << sb;
                 }
-                v[*y as usize] = out;
+                v[*y as usize] = compare(*op, &x, &z);
+            }
+            Op::CmpConst {
+                a,
+                k,
+                y,
+                ia,
+                sa,
+                op,
+            } => {
+                let a = &v[*a as usize];
+                let mut x = [0i64; L];
+                for l in 0..L {
+                    x[l] = ia.get(a[l]) << sa;
+                }
+                v[*y as usize] = compare(*op, &x, &[*k; L]);
             }
             Op::AddSub {
                 a,
@@ -598,11 +700,25 @@ impl Op {
                 fit_to,
                 fit,
             } => {
-                let (out, m) = map2_fit(&v[*a as usize], &v[*b as usize], |a, b| {
-                    let x = ia.get(a) << sa;
-                    let z = ib.get(b) << sb;
-                    fit_to.apply(rescale.apply(if *sub { x - z } else { x + z }))
-                });
+                let (ia, ib, sa, sb) = (*ia, *ib, *sa, *sb);
+                let (a, b) = (&v[*a as usize], &v[*b as usize]);
+                let (out, m) = if *sub {
+                    arith(
+                        a,
+                        b,
+                        |a, b| (ia.get(a) << sa) - (ib.get(b) << sb),
+                        *rescale,
+                        *fit_to,
+                    )
+                } else {
+                    arith(
+                        a,
+                        b,
+                        |a, b| (ia.get(a) << sa) + (ib.get(b) << sb),
+                        *rescale,
+                        *fit_to,
+                    )
+                };
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
             }
@@ -616,9 +732,9 @@ impl Op {
                 fit_to,
                 fit,
             } => {
-                let (out, m) = map2_fit(&v[*a as usize], &v[*b as usize], |a, b| {
-                    fit_to.apply(rescale.apply(ia.get(a) * ib.get(b)))
-                });
+                let (ia, ib) = (*ia, *ib);
+                let (a, b) = (&v[*a as usize], &v[*b as usize]);
+                let (out, m) = arith(a, b, |a, b| ia.get(a) * ib.get(b), *rescale, *fit_to);
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
             }
@@ -630,8 +746,9 @@ impl Op {
                 fit_to,
                 fit,
             } => {
-                let (out, m) =
-                    map1_fit(&v[*a as usize], |a| fit_to.apply(rescale.apply(ia.get(a))));
+                let ia = *ia;
+                let a = &v[*a as usize];
+                let (out, m) = arith(a, a, |a, _| ia.get(a), *rescale, *fit_to);
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
             }

@@ -207,6 +207,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
             }
             Kind::Shift(c) => match c.by {
                 Some(by) => {
+                    let by = by.min(192);
                     let from = match c.dir {
                         Dir::Left => c.a.frac - by as i32,
                         Dir::Right => c.a.frac + by as i32,

@@ -1,4 +1,5 @@
-//! VCD waveforms for GTKWave, written through the `vcd` crate.
+//! VCD waveforms for GTKWave: the header through the `vcd` crate, the value changes by a
+//! buffered emitter of the same format.
 //!
 //! Layout: a top scope named after the pipeline with `clk`, `in_valid`, the ports and
 //! `out_valid`; inside it one scope per component (nested by instance) holding its input ports
@@ -6,16 +7,33 @@
 //! output shares that signal's identifier, so every value is written once. Values are written
 //! only when they change; identifiers follow signal order and there is no date, so the same run
 //! gives the same bytes. One clock period is 10 ns: the rising edge at 10·c starts cycle c.
+//!
+//! The value changes are formatted into a buffer (bits through a byte table, identifiers
+//! formatted once) and handed to the writer in large blocks; a vector is written with all its
+//! bits, as the `vcd` crate writes it. [`VcdOptions::signals`] keeps only the variables whose
+//! names match a pattern (and `clk`).
 
 use crate::error::{Error, Result};
 use crate::netlist::{Netlist, SignalId};
 use crate::sim::Trace;
-use bitvec::prelude::*;
 use std::io::Write;
-use vcd::{IdCode, TimescaleUnit, Value, VarType};
+use vcd::{IdCode, TimescaleUnit, VarType};
 
 /// Nanoseconds per clock cycle in the waveform.
 pub const PERIOD_NS: u64 = 10;
+
+/// Bytes gathered before they are handed to the writer.
+const BLOCK: usize = 1 << 16;
+
+/// What the waveform holds.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct VcdOptions {
+    /// Keep only variables matching this pattern: comma-separated globs (`*` any run of
+    /// characters, `?` one) over dotted names below the top scope, e.g. `exp2.*,cos,*.y`. A
+    /// glob naming a scope keeps everything in it (`exp2` keeps the whole instance). `None`
+    /// keeps every variable.
+    pub signals: Option<String>,
+}
 
 /// A scope of the waveform: its variables (name, signal) and sub-scopes, in insertion order.
 #[derive(Default)]
@@ -38,14 +56,89 @@ impl Scope {
         };
         self.children[index].1.child(rest)
     }
+
+    /// Drops the variables whose dotted path (below the top) `keep` rejects, and the scopes
+    /// left empty.
+    fn retain(&mut self, prefix: &str, keep: &dyn Fn(&str) -> bool) {
+        self.vars
+            .retain(|(name, _)| keep(&format!("{prefix}{name}")));
+        for (name, child) in &mut self.children {
+            child.retain(&format!("{prefix}{name}."), keep);
+        }
+        self.children
+            .retain(|(_, c)| !c.vars.is_empty() || !c.children.is_empty());
+    }
+
+    fn signals(&self, out: &mut Vec<bool>) {
+        for &(_, s) in &self.vars {
+            out[s as usize] = true;
+        }
+        for (_, c) in &self.children {
+            c.signals(out);
+        }
+    }
+}
+
+/// Whether `text` matches the glob `pattern` (`*` any run, `?` one character).
+fn glob(pattern: &[u8], text: &[u8]) -> bool {
+    let (mut p, mut t) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while t < text.len() {
+        if p < pattern.len() && (pattern[p] == b'?' || pattern[p] == text[t]) {
+            p += 1;
+            t += 1;
+        } else if p < pattern.len() && pattern[p] == b'*' {
+            star = Some((p, t));
+            p += 1;
+        } else if let Some((sp, st)) = star {
+            p = sp + 1;
+            t = st + 1;
+            star = Some((sp, st + 1));
+        } else {
+            return false;
+        }
+    }
+    pattern[p..].iter().all(|&c| c == b'*')
+}
+
+/// Whether a variable's dotted path, or a scope above it, matches one of the globs.
+fn selected(globs: &[&str], path: &str) -> bool {
+    let mut prefixes = path
+        .match_indices('.')
+        .map(|(i, _)| &path[..i])
+        .chain([path]);
+    prefixes.any(|p| globs.iter().any(|g| glob(g.as_bytes(), p.as_bytes())))
+}
+
+/// `table[b]` is the byte `b` written as 8 binary digits, most significant first.
+const BITS: [[u8; 8]; 256] = {
+    let mut table = [[0u8; 8]; 256];
+    let mut b = 0;
+    while b < 256 {
+        let mut i = 0;
+        while i < 8 {
+            table[b][i] = b'0' + ((b >> (7 - i)) & 1) as u8;
+            i += 1;
+        }
+        b += 1;
+    }
+    table
+};
+
+/// One traced signal: where its value is, its width and identifier, its last written value.
+struct Var {
+    signal: usize,
+    width: u32,
+    id: Box<[u8]>,
+    previous: u64,
 }
 
 /// Writes a netlist's waveform as it is simulated.
 pub struct VcdTrace<W: Write> {
-    writer: vcd::Writer<W>,
-    widths: Vec<u32>,
-    previous: Vec<u64>,
-    clk: IdCode,
+    out: W,
+    buf: Vec<u8>,
+    vars: Vec<Var>,
+    started: bool,
     error_name: String,
 }
 
@@ -53,12 +146,58 @@ fn id_of(signal: SignalId) -> IdCode {
     IdCode::from(signal as u64 + 1)
 }
 
+fn push_decimal(buf: &mut Vec<u8>, mut n: u64) {
+    let mut digits = [0u8; 20];
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    buf.extend_from_slice(&digits[i..]);
+}
+
+impl Var {
+    #[inline]
+    fn write(&self, buf: &mut Vec<u8>, code: u64) {
+        if self.width == 1 {
+            buf.push(b'0' + (code & 1) as u8);
+        } else {
+            buf.push(b'b');
+            let head = self.width % 8;
+            let mut bytes = self.width / 8;
+            if head != 0 {
+                let byte = (code >> (8 * bytes)) as u8;
+                buf.extend_from_slice(&BITS[byte as usize][8 - head as usize..]);
+            }
+            while bytes > 0 {
+                bytes -= 1;
+                buf.extend_from_slice(&BITS[(code >> (8 * bytes)) as u8 as usize]);
+            }
+            buf.push(b' ');
+        }
+        buf.extend_from_slice(&self.id);
+        buf.push(b'\n');
+    }
+}
+
 impl<W: Write> VcdTrace<W> {
-    /// Writes the header for `netlist` to `out`; `name` labels write errors.
+    /// Writes the header of the full waveform for `netlist` to `out`; `name` labels errors.
     pub fn new(out: W, netlist: &Netlist, name: &str) -> Result<VcdTrace<W>> {
-        let io = |e: std::io::Error| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(name.to_string())
-        };
+        VcdTrace::with_options(out, netlist, name, &VcdOptions::default())
+    }
+
+    /// Writes the header for `netlist` to `out`, keeping the variables `options` selects.
+    /// A pattern that selects no variable is an error.
+    pub fn with_options(
+        out: W,
+        netlist: &Netlist,
+        name: &str,
+        options: &VcdOptions,
+    ) -> Result<VcdTrace<W>> {
         let mut root = Scope::default();
         root.vars.push(("in_valid".into(), netlist.in_valid));
         root.vars
@@ -81,8 +220,23 @@ impl<W: Write> VcdTrace<W> {
                 .vars
                 .push((node.kind.output_port().to_string(), node.output));
         }
-        let mut writer = vcd::Writer::new(out);
-        let header = |w: &mut vcd::Writer<W>| -> std::io::Result<IdCode> {
+        if let Some(pattern) = &options.signals {
+            let globs: Vec<&str> = pattern
+                .split(',')
+                .map(str::trim)
+                .filter(|g| !g.is_empty())
+                .collect();
+            root.retain("", &|path| selected(&globs, path));
+            if root.vars.is_empty() && root.children.is_empty() {
+                return Err(Error::new(format!(
+                    "--vcd-signals `{pattern}` matches no signal of `{}` (names are dotted below the top scope, e.g. `exp2.mul.y`, `cos`, `exp2.*`)",
+                    netlist.name
+                ))
+                .in_file(name.to_string()));
+            }
+        }
+        let mut header = vcd::Writer::new(Vec::new());
+        let write_header = |w: &mut vcd::Writer<Vec<u8>>| -> std::io::Result<()> {
             w.comment(&format!(
                 "glint {}: pipeline {} ({})",
                 env!("CARGO_PKG_VERSION"),
@@ -91,56 +245,46 @@ impl<W: Write> VcdTrace<W> {
             ))?;
             w.timescale(1, TimescaleUnit::NS)?;
             w.add_module(&netlist.name)?;
-            let clk = IdCode::FIRST;
-            w.var_def(VarType::Wire, 1, clk, "clk", None)?;
+            w.var_def(VarType::Wire, 1, IdCode::FIRST, "clk", None)?;
             write_scope(w, &root, netlist)?;
             w.upscope()?;
-            w.enddefinitions()?;
-            Ok(clk)
+            w.enddefinitions()
         };
-        let clk = header(&mut writer).map_err(io)?;
+        write_header(&mut header).expect("writing to memory");
+        let mut traced = vec![false; netlist.signals.len()];
+        root.signals(&mut traced);
+        let vars = traced
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| t)
+            .map(|(s, _)| Var {
+                signal: s,
+                width: netlist.signals[s].format.width,
+                id: id_of(s as SignalId).to_string().into_bytes().into(),
+                previous: 0,
+            })
+            .collect();
+        let mut buf = header.writer().split_off(0);
+        buf.reserve(BLOCK);
         Ok(VcdTrace {
-            writer,
-            widths: netlist.signals.iter().map(|s| s.format.width).collect(),
-            previous: Vec::new(),
-            clk,
+            out,
+            buf,
+            vars,
+            started: false,
             error_name: name.to_string(),
         })
     }
 
-    fn change(&mut self, signal: usize, code: u64) -> std::io::Result<()> {
-        let width = self.widths[signal] as usize;
-        let id = id_of(signal as SignalId);
-        if width == 1 {
-            self.writer.change_scalar(id, code & 1 == 1)
-        } else {
-            let bits = code.view_bits::<Lsb0>();
-            self.writer
-                .change_vector(id, bits[..width].iter().rev().map(|b| Value::from(*b)))
-        }
+    fn error(&self, e: std::io::Error) -> Error {
+        Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
     }
 
-    fn write_cycle(&mut self, cycle: u64, values: &[u64]) -> std::io::Result<()> {
-        self.writer.timestamp(cycle * PERIOD_NS)?;
-        if self.previous.is_empty() {
-            self.writer.begin(vcd::SimulationCommand::Dumpvars)?;
-            self.writer.change_scalar(self.clk, Value::V1)?;
-            for (s, &v) in values.iter().enumerate() {
-                self.change(s, v)?;
-            }
-            self.writer.end()?;
-            self.previous = values.to_vec();
-        } else {
-            self.writer.change_scalar(self.clk, Value::V1)?;
-            for (s, &v) in values.iter().enumerate() {
-                if v != self.previous[s] {
-                    self.change(s, v)?;
-                    self.previous[s] = v;
-                }
-            }
+    fn spill(&mut self) -> Result<()> {
+        if self.buf.len() >= BLOCK {
+            self.out.write_all(&self.buf).map_err(|e| self.error(e))?;
+            self.buf.clear();
         }
-        self.writer.timestamp(cycle * PERIOD_NS + PERIOD_NS / 2)?;
-        self.writer.change_scalar(self.clk, Value::V0)
+        Ok(())
     }
 }
 
@@ -163,18 +307,82 @@ fn write_scope<W: Write>(
 
 impl<W: Write> Trace for VcdTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
-        self.write_cycle(cycle, values).map_err(|e| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
-        })
+        let buf = &mut self.buf;
+        buf.push(b'#');
+        push_decimal(buf, cycle * PERIOD_NS);
+        buf.push(b'\n');
+        if !self.started {
+            self.started = true;
+            buf.extend_from_slice(b"$dumpvars\n1!\n");
+            for var in &mut self.vars {
+                var.previous = values[var.signal];
+                var.write(buf, var.previous);
+            }
+            buf.extend_from_slice(b"$end\n");
+        } else {
+            buf.extend_from_slice(b"1!\n");
+            for var in &mut self.vars {
+                let v = values[var.signal];
+                if v != var.previous {
+                    var.previous = v;
+                    var.write(buf, v);
+                }
+            }
+        }
+        buf.push(b'#');
+        push_decimal(buf, cycle * PERIOD_NS + PERIOD_NS / 2);
+        buf.extend_from_slice(b"\n0!\n");
+        self.spill()
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
-        let end = |w: &mut vcd::Writer<W>| -> std::io::Result<()> {
-            w.timestamp(cycles * PERIOD_NS)?;
-            w.flush()
+        self.buf.push(b'#');
+        push_decimal(&mut self.buf, cycles * PERIOD_NS);
+        self.buf.push(b'\n');
+        let (out, buf) = (&mut self.out, &mut self.buf);
+        let written = out.write_all(buf).and_then(|()| out.flush());
+        buf.clear();
+        written.map_err(|e| self.error(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn globs_and_scopes_select_variables() {
+        assert!(glob(b"exp2.*", b"exp2.mul.y"));
+        assert!(glob(b"*.y", b"exp2.mul.y"));
+        assert!(glob(b"r?_n", b"r1_n"));
+        assert!(!glob(b"r?_n", b"r12_n"));
+        assert!(glob(b"*", b""));
+        assert!(!glob(b"cos", b"cosine"));
+        assert!(
+            selected(&["exp2"], "exp2.mul.a"),
+            "a scope keeps its contents"
+        );
+        assert!(selected(&["exp2.mul"], "exp2.mul.a"));
+        assert!(!selected(&["exp2.mul"], "exp2.mul_a.y"));
+        assert!(selected(&["x", "cos"], "cos"));
+        assert!(!selected(&["d"], "dd.y"));
+    }
+
+    #[test]
+    fn bits_are_written_most_significant_first() {
+        let var = |width| Var {
+            signal: 0,
+            width,
+            id: b"%".to_vec().into(),
+            previous: 0,
         };
-        end(&mut self.writer).map_err(|e| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
-        })
+        let mut buf = Vec::new();
+        var(12).write(&mut buf, 0xA5C);
+        var(1).write(&mut buf, 1);
+        var(64).write(&mut buf, 1 << 63);
+        var(8).write(&mut buf, 3);
+        let text = String::from_utf8(buf).unwrap();
+        let want = format!("b101001011100 %\n1%\nb1{} %\nb00000011 %\n", "0".repeat(63));
+        assert_eq!(text, want);
     }
 }

@@ -1,0 +1,259 @@
+//! Speed measurements of one pipeline, all in the same run so that their ratios mean
+//! something on a shared, noisy machine: the reference simulator, the kernel on one lane, the
+//! kernel on many lanes over every core, the kernel writing a VCD, the functional evaluator and
+//! (for the shipped Fig. 2 and Fig. 5) a hand-written Rust function of the same bits. Each is
+//! timed several times and the median kept.
+//!
+//! Other simulators (Verilator on glint's exported Verilog, once the exporter exists) slot in
+//! as further [`Baseline`]s measured on the same stimulus.
+
+pub mod plain;
+
+use crate::error::Result;
+use crate::kernel::functional::Functional;
+use crate::kernel::{Options, Program, Stream};
+use crate::netlist::Netlist;
+use crate::output::vcd::{VcdOptions, VcdTrace};
+use crate::sim::{self, NoTrace};
+use crate::stimulus;
+use plain::Plain;
+use std::io::Write;
+use std::time::Instant;
+
+/// How much to measure.
+#[derive(Clone, Copy, Debug)]
+pub struct Plan {
+    /// Rows per measurement of the kernel (the reference and VCD runs use a tenth).
+    pub rows: usize,
+    /// Timed repetitions of each measurement; the median is reported.
+    pub reps: usize,
+    /// Seed of the random stimulus.
+    pub seed: u64,
+}
+
+/// One measured rate: the median of its repetitions, and the repetitions themselves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rate {
+    /// Median per second.
+    pub median: f64,
+    /// Each repetition's rate per second.
+    pub reps: Vec<f64>,
+}
+
+impl Rate {
+    fn of(mut reps: Vec<f64>) -> Rate {
+        reps.sort_by(f64::total_cmp);
+        let n = reps.len();
+        let median = if n % 2 == 1 {
+            reps[n / 2]
+        } else {
+            (reps[n / 2 - 1] + reps[n / 2]) / 2.0
+        };
+        Rate { median, reps }
+    }
+}
+
+/// Another simulator's speed on the same pipeline and stimulus.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Baseline {
+    /// What was measured, e.g. "reference simulator".
+    pub name: String,
+    /// Cycles per second.
+    pub cycles_per_s: Rate,
+}
+
+/// Everything `glint bench` reports.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Pipeline name.
+    pub pipeline: String,
+    /// Rows per kernel measurement.
+    pub rows: usize,
+    /// Repetitions.
+    pub reps: usize,
+    /// Threads the many-lane and functional measurements used.
+    pub threads: usize,
+    /// Lanes simulated in lockstep per core.
+    pub lanes: usize,
+    /// Kernel, one lane: cycles per second.
+    pub cycles_per_s: Rate,
+    /// Kernel, many lanes, one thread: results per second.
+    pub lane_results_per_s_one_thread: Rate,
+    /// Kernel, many lanes, every thread: results per second.
+    pub lane_results_per_s: Rate,
+    /// Kernel, one lane, writing a VCD of every signal: cycles per second.
+    pub vcd_cycles_per_s: Rate,
+    /// Bytes of VCD per cycle.
+    pub vcd_bytes_per_cycle: f64,
+    /// Functional evaluator (registers as wires), one thread: results per second.
+    pub functional_results_per_s_one_thread: Option<Rate>,
+    /// Functional evaluator, every thread: results per second.
+    pub functional_results_per_s: Option<Rate>,
+    /// Hand-written Rust function, one thread: results per second.
+    pub plain_results_per_s_one_thread: Option<Rate>,
+    /// Hand-written Rust function, every thread: results per second.
+    pub plain_results_per_s: Option<Rate>,
+    /// Other simulators on the same stimulus (the reference simulator always).
+    pub baselines: Vec<Baseline>,
+}
+
+/// Counts the bytes written to it and keeps none: VCD encoding measured without the disk.
+#[derive(Default)]
+struct Counter(u64);
+
+impl Write for Counter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0 += buf.len() as u64;
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Runs `f` `reps` times after one warm-up, returning `work / seconds` of each repetition.
+fn time(reps: usize, work: f64, mut f: impl FnMut()) -> Rate {
+    f();
+    Rate::of(
+        (0..reps)
+            .map(|_| {
+                let start = Instant::now();
+                f();
+                work / start.elapsed().as_secs_f64()
+            })
+            .collect(),
+    )
+}
+
+/// Splits `codes` (`rows × width`) into streams of `per` rows each.
+fn streams_of(codes: &[u64], width: usize, per: usize) -> Vec<Stream> {
+    let rows = codes.len() / width.max(1);
+    (0..rows)
+        .step_by(per)
+        .map(|start| {
+            let end = (start + per).min(rows);
+            Stream {
+                codes: codes[start * width..end * width].to_vec(),
+                valid: vec![true; end - start],
+            }
+        })
+        .collect()
+}
+
+/// Measures a pipeline.
+pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
+    let program = Program::new(net);
+    let width = net.inputs.len();
+    let stimulus = stimulus::random(net, plan.rows, plan.seed);
+    let stream = Stream::from_stimulus(&stimulus);
+    let small = stimulus::Stimulus {
+        rows: stimulus.rows[..plan.rows.div_ceil(10)].to_vec(),
+        clamped: 0,
+    };
+    let small_stream = Stream::from_stimulus(&small);
+    let threads = rayon::current_num_threads();
+    let options = Options::default();
+
+    // The reference simulator, on a tenth of the rows.
+    let ref_cycles = sim::run(net, &small, &mut NoTrace, None)?.cycles as f64;
+    let reference = time(plan.reps, ref_cycles, || {
+        sim::run(net, &small, &mut NoTrace, None).expect("the reference runs");
+    });
+
+    // One lane.
+    let cycles = program.run_stream(&stream, options)?.cycles as f64;
+    let cycles_per_s = time(plan.reps, cycles, || {
+        program.run_stream(&stream, options).expect("runs");
+    });
+
+    // Many lanes: the same rows split into streams, LANES per core in lockstep.
+    let per_stream = 4096;
+    let streams = streams_of(&stream.codes, width, per_stream);
+    let results = plan.rows as f64;
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a thread pool");
+    let lane_results_per_s_one_thread = time(plan.reps, results, || {
+        one.install(|| program.run_batch(&streams, options));
+    });
+    let lane_results_per_s = time(plan.reps, results, || {
+        program.run_batch(&streams, options);
+    });
+
+    // One lane writing a VCD of every signal, on a tenth of the rows.
+    let mut vcd_bytes = 0;
+    let small_cycles = program.run_stream(&small_stream, options)?.cycles as f64;
+    let vcd_cycles_per_s = time(plan.reps, small_cycles, || {
+        let mut sink = Counter::default();
+        let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &VcdOptions::default())
+            .expect("header");
+        program
+            .run(&small, Some(&mut trace), None, options)
+            .expect("runs");
+        drop(trace);
+        vcd_bytes = sink.0;
+    });
+
+    // The functional evaluator and the hand-written function.
+    let functional = Functional::new(net);
+    let chunk = 1 << 14;
+    let (functional_one, functional_all) = match &functional {
+        Some(f) => {
+            let mut out = Vec::with_capacity(plan.rows * net.outputs.len());
+            let one_thread = time(plan.reps, results, || {
+                out.clear();
+                f.eval_rows(&stream.codes, &mut out);
+            });
+            let all = time(plan.reps, results, || {
+                par_rows(&stream.codes, width, chunk, |codes| {
+                    let mut out = Vec::with_capacity(chunk);
+                    f.eval_rows(codes, &mut out);
+                });
+            });
+            (Some(one_thread), Some(all))
+        }
+        None => (None, None),
+    };
+    let plain = Plain::of(net);
+    let (plain_one, plain_all) = match &plain {
+        Some(p) => {
+            let mut out = vec![0; plan.rows];
+            let one_thread = time(plan.reps, results, || p.eval_rows(&stream.codes, &mut out));
+            let all = time(plan.reps, results, || {
+                par_rows(&stream.codes, width, chunk, |codes| {
+                    let mut out = vec![0; codes.len() / width.max(1)];
+                    p.eval_rows(codes, &mut out);
+                });
+            });
+            (Some(one_thread), Some(all))
+        }
+        None => (None, None),
+    };
+    Ok(Report {
+        pipeline: net.name.clone(),
+        rows: plan.rows,
+        reps: plan.reps,
+        threads,
+        lanes: crate::kernel::LANES,
+        cycles_per_s,
+        lane_results_per_s_one_thread,
+        lane_results_per_s,
+        vcd_cycles_per_s,
+        vcd_bytes_per_cycle: vcd_bytes as f64 / small_cycles,
+        functional_results_per_s_one_thread: functional_one,
+        functional_results_per_s: functional_all,
+        plain_results_per_s_one_thread: plain_one,
+        plain_results_per_s: plain_all,
+        baselines: vec![Baseline {
+            name: "reference simulator".into(),
+            cycles_per_s: reference,
+        }],
+    })
+}
+
+/// Runs `f` on chunks of `chunk` rows over rayon's pool.
+fn par_rows(codes: &[u64], width: usize, chunk: usize, f: impl Fn(&[u64]) + Sync + Send) {
+    use rayon::prelude::*;
+    codes.par_chunks(chunk * width.max(1)).for_each(f);
+}
