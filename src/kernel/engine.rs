@@ -232,24 +232,46 @@ fn run_avx2<const L: usize>(
 
 /// The streams' rows interleaved by lane, `codes[row * inputs + port][lane]`, masked to the
 /// ports' widths; past a lane's last row its last codes stay (as a simulator's inputs do) and
-/// its valid bit is 0.
-struct Interleaved<const L: usize> {
+/// its valid bit is 0. A single lane reads its stream directly instead.
+struct Interleaved<'s, const L: usize> {
     codes: Vec<Word<L>>,
     valid: Vec<Word<L>>,
+    streams: &'s [&'s Stream],
+    masks: Vec<u64>,
 }
 
-impl<const L: usize> Interleaved<L> {
+impl<'s, const L: usize> Interleaved<'s, L> {
+    /// The (masked) code of input `port` of lane `l` at `row`, a row the lane has.
     #[inline(always)]
-    fn new(p: &Program, streams: &[&Stream]) -> Interleaved<L> {
+    fn code(&self, row: usize, port: usize, l: usize) -> u64 {
+        if L == 1 {
+            let width = self.masks.len();
+            self.streams[0].codes[row * width + port] & self.masks[port]
+        } else {
+            self.codes[row * self.masks.len() + port][l]
+        }
+    }
+
+    #[inline(always)]
+    fn new(p: &Program, streams: &'s [&'s Stream]) -> Interleaved<'s, L> {
         let width = p.inputs.len();
+        if L == 1 {
+            // One lane reads its stream as it is.
+            return Interleaved {
+                codes: Vec::new(),
+                valid: Vec::new(),
+                streams,
+                masks: p.inputs.iter().map(|&(_, m)| m).collect(),
+            };
+        }
         let rows = streams.iter().map(|s| s.rows()).max().unwrap_or(0);
         let mut codes = vec![[0; L]; rows * width];
         let mut valid = vec![[0; L]; rows];
-        for (l, stream) in streams.iter().enumerate() {
-            let n = stream.rows();
-            for row in 0..rows {
+        for row in 0..rows {
+            for (l, stream) in streams.iter().enumerate() {
+                let n = stream.rows();
                 if n == 0 {
-                    break;
+                    continue;
                 }
                 let from = row.min(n - 1);
                 for (port, &(_, mask)) in p.inputs.iter().enumerate() {
@@ -258,7 +280,12 @@ impl<const L: usize> Interleaved<L> {
                 valid[row][l] = (row < n && stream.valid[row]) as u64;
             }
         }
-        Interleaved { codes, valid }
+        Interleaved {
+            codes,
+            valid,
+            streams,
+            masks: p.inputs.iter().map(|&(_, m)| m).collect(),
+        }
     }
 }
 
@@ -305,7 +332,24 @@ fn run_body<const L: usize>(
             }
         }
         let row = cycle as usize;
-        if all_running && cycle < common_rows {
+        if L == 1 && all_running && cycle < common_rows {
+            // One lane with a row: its codes straight from the stream.
+            let mut diff = 0;
+            for (port, &(signal, _)) in p.inputs.iter().enumerate() {
+                let code = input.code(row, port, 0);
+                let slot = &mut s.values[signal as usize][0];
+                diff |= *slot ^ code;
+                *slot = code;
+            }
+            let valid = streams[0].valid[row] as u64;
+            let slot = &mut s.values[p.in_valid as usize][0];
+            diff |= *slot ^ valid;
+            *slot = valid;
+            pending[0] += valid;
+            if diff != 0 {
+                changed |= INPUT_GROUP;
+            }
+        } else if all_running && cycle < common_rows {
             // Every lane has a row: apply them all, lane loops only.
             let mut diff = 0;
             let applied = p
@@ -338,7 +382,7 @@ fn run_body<const L: usize>(
                 }
                 let valid = if row < lane.stream.rows() {
                     for (port, &(signal, _)) in p.inputs.iter().enumerate() {
-                        let code = input.codes[row * width + port][l];
+                        let code = input.code(row, port, l);
                         let slot = &mut s.values[signal as usize][l];
                         if *slot != code {
                             *slot = code;
@@ -495,8 +539,8 @@ fn skip_stretch<const L: usize>(
             if lane.end.is_some() {
                 continue;
             }
-            for (port, &(signal, _)) in p.inputs.iter().enumerate() {
-                s.values[signal as usize][l] = input.codes[row * width + port][l];
+            for port in 0..width {
+                s.values[p.inputs[port].0 as usize][l] = input.code(row, port, l);
             }
         }
         let time = c + 1;

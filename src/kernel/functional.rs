@@ -4,6 +4,7 @@
 //! simulating cycles: the speed ceiling the cycle kernel is measured against.
 
 use super::op::{self, Fits, Op, Word};
+use super::Isa;
 use crate::component::Kind;
 use crate::netlist::{Driver, Netlist};
 
@@ -126,8 +127,33 @@ impl Functional {
     }
 
     /// The output codes of every row of `codes` (`rows × inputs`, row-major), appended to
-    /// `out` (`rows × outputs`).
+    /// `out` (`rows × outputs`), with the widest vector instructions this CPU has.
     pub fn eval_rows(&self, codes: &[u64], out: &mut Vec<u64>) {
+        #[cfg(target_arch = "x86_64")]
+        match Isa::Auto.resolve() {
+            // SAFETY: `resolve` picks only instruction sets this CPU has.
+            Isa::Avx512 => return unsafe { self.eval_rows_avx512(codes, out) },
+            // SAFETY: as above.
+            Isa::Avx2 => return unsafe { self.eval_rows_avx2(codes, out) },
+            _ => {}
+        }
+        self.eval_rows_body(codes, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,bmi1,bmi2,popcnt,lzcnt")]
+    fn eval_rows_avx512(&self, codes: &[u64], out: &mut Vec<u64>) {
+        self.eval_rows_body(codes, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,popcnt,lzcnt")]
+    fn eval_rows_avx2(&self, codes: &[u64], out: &mut Vec<u64>) {
+        self.eval_rows_body(codes, out)
+    }
+
+    #[inline(always)]
+    fn eval_rows_body(&self, codes: &[u64], out: &mut Vec<u64>) {
         let width = self.inputs.len();
         let mut values: Vec<Word<LANES>> = vec![[0; LANES]; self.signals];
         for &(signal, code) in &self.consts {
