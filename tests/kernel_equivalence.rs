@@ -97,7 +97,7 @@ fn every_shipped_pipeline_matches_the_reference_on_every_signal() {
 
 #[test]
 fn synthetic_netlists_match_the_reference_on_every_signal() {
-    for seed in 0..60 {
+    for seed in 0..200 {
         let net = load_synthetic(seed);
         for run in 0..2 {
             let stimulus = random_stimulus(&net, 300, seed * 7 + run);

@@ -34,6 +34,9 @@ pub struct Run {
     pub cycles: u64,
     /// Cycles stepped one by one (the rest were bubble stretches counted without stepping).
     pub stepped: u64,
+    /// Ops evaluated over the run, power-on included (the rest were skipped as unchanged):
+    /// at most `ops × (stepped + 1)`. Shared by the lanes of a lockstep group.
+    pub ops_evaluated: u64,
     /// Cycle each result came out.
     pub out_cycles: Vec<u64>,
     /// Output codes, `results × outputs`, row-major.
@@ -60,6 +63,7 @@ struct State<const L: usize> {
     total: Vec<Word<L>>,
     seg_last: Vec<u64>,
     scratch: Vec<Word<L>>,
+    ops_evaluated: u64,
 }
 
 impl<const L: usize> State<L> {
@@ -72,6 +76,7 @@ impl<const L: usize> State<L> {
             total: vec![[0; L]; p.counters.len()],
             seg_last: vec![0; p.segments.len()],
             scratch: vec![[0; L]; if p.two_phase { p.regs.len() } else { 0 }],
+            ops_evaluated: 0,
         };
         for &(signal, code) in p.consts.iter().chain(&p.resets) {
             s.values[signal as usize] = [code; L];
@@ -89,9 +94,11 @@ impl<const L: usize> State<L> {
             total: &mut self.total,
             dt: time - self.seg_last[seg],
         };
-        for op in &p.ops[p.segments[seg].ops.clone()] {
+        let ops = &p.ops[p.segments[seg].ops.clone()];
+        for op in ops {
             op.eval(&mut self.values, &p.args, &mut fits);
         }
+        self.ops_evaluated += ops.len() as u64;
         self.seg_last[seg] = time;
     }
 
@@ -478,6 +485,7 @@ fn run_body<const L: usize>(
             Ok(Run {
                 cycles,
                 stepped,
+                ops_evaluated: s.ops_evaluated,
                 out_cycles: lane.out_cycles,
                 outputs: lane.outputs,
                 fits,
@@ -552,6 +560,7 @@ fn skip_stretch<const L: usize>(
             };
             p.ops[o].eval(&mut s.values, &p.args, &mut fits);
         }
+        s.ops_evaluated += plan.len() as u64;
         // Every misfit-counting op on the inputs' side is in the plan, so every such segment
         // has now been counted up to `time`.
         for (seg, info) in p.segments.iter().enumerate() {

@@ -453,15 +453,10 @@ impl Gen {
     }
 }
 
-/// Loads a synthetic netlist through a temporary file.
+/// Elaborates a synthetic netlist from memory.
 pub fn load_synthetic(seed: u64) -> Netlist {
     let text = synthetic(seed);
-    let dir = std::env::temp_dir().join(format!("glint-synth-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("synth{seed}.ron"));
-    std::fs::write(&path, &text).unwrap();
-    let net = glint::netlist::load(path.to_str().unwrap())
-        .unwrap_or_else(|e| panic!("synthetic netlist {seed} does not elaborate: {e}\n{text}"));
-    let _ = std::fs::remove_file(&path);
-    net
+    let source = glint::netlist::PipelineSource::Text(format!("synth{seed}.ron"));
+    glint::netlist::load_source(&text, &source)
+        .unwrap_or_else(|e| panic!("synthetic netlist {seed} does not elaborate: {e}\n{text}"))
 }
