@@ -26,11 +26,12 @@ fn single_runs(program: &Program, streams: &[Stream]) -> Vec<glint::Result<Run>>
         .collect()
 }
 
+/// Cycles, out cycles, output codes and misfit counts of a run, or its error.
+type Essence = Result<(u64, Vec<u64>, Vec<u64>, Vec<glint::sim::FitCounts>), String>;
+
 /// The parts of a run a lane must reproduce: `stepped` is shared bookkeeping of the lockstep
 /// group (stretches are skipped only when every lane rests), so it is left out.
-fn essence(
-    r: &glint::Result<Run>,
-) -> Result<(u64, Vec<u64>, Vec<u64>, Vec<glint::sim::FitCounts>), String> {
+fn essence(r: &glint::Result<Run>) -> Essence {
     r.as_ref()
         .map(|r| {
             (
