@@ -85,6 +85,10 @@ pub struct Report {
     pub vcd_cycles_per_s: Rate,
     /// Bytes of VCD per cycle.
     pub vcd_bytes_per_cycle: f64,
+    /// Kernel, one lane, writing a VCD of the ports and the registers only: cycles per second.
+    pub vcd_registers_cycles_per_s: Rate,
+    /// Bytes of that VCD per cycle.
+    pub vcd_registers_bytes_per_cycle: f64,
     /// Functional evaluator (registers as wires), one thread: results per second.
     pub functional_results_per_s_one_thread: Option<Rate>,
     /// Functional evaluator, every thread: results per second.
@@ -189,10 +193,27 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &VcdOptions::default())
             .expect("header");
         program
-            .run(&small, Some(&mut trace), None, options)
+            .trace_stream(&small_stream, &mut trace, options)
             .expect("runs");
         drop(trace);
         vcd_bytes = sink.0;
+    });
+
+    // The same with only the ports and the registers' outputs, as an RTL designer's trace of
+    // the pipeline's state.
+    let registers_only = VcdOptions {
+        signals: Some(registers_pattern(net)),
+    };
+    let mut register_vcd_bytes = 0;
+    let vcd_registers_cycles_per_s = time(plan.reps, small_cycles, || {
+        let mut sink = Counter::default();
+        let mut trace =
+            VcdTrace::with_options(&mut sink, net, "bench", &registers_only).expect("header");
+        program
+            .trace_stream(&small_stream, &mut trace, options)
+            .expect("runs");
+        drop(trace);
+        register_vcd_bytes = sink.0;
     });
 
     // The functional evaluator and the hand-written function.
@@ -241,6 +262,8 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         lane_results_per_s,
         vcd_cycles_per_s,
         vcd_bytes_per_cycle: vcd_bytes as f64 / small_cycles,
+        vcd_registers_cycles_per_s,
+        vcd_registers_bytes_per_cycle: register_vcd_bytes as f64 / small_cycles,
         functional_results_per_s_one_thread: functional_one,
         functional_results_per_s: functional_all,
         plain_results_per_s_one_thread: plain_one,
@@ -250,6 +273,19 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
             cycles_per_s: reference,
         }],
     })
+}
+
+/// The `--vcd-signals` pattern of the ports, the valid bits and every register's output.
+pub fn registers_pattern(net: &Netlist) -> String {
+    let mut names = vec!["in_valid".to_string(), "out_valid".to_string()];
+    names.extend(
+        net.inputs
+            .iter()
+            .chain(&net.outputs)
+            .map(|p| p.name.clone()),
+    );
+    names.push("*.q".into());
+    names.join(",")
 }
 
 /// Runs `f` on chunks of `chunk` rows over rayon's pool.

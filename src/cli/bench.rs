@@ -90,6 +90,8 @@ fn to_json(r: &Report) -> serde_json::Value {
         "lane_results_per_s_one_thread": r.lane_results_per_s_one_thread.median,
         "vcd_cycles_per_s": r.vcd_cycles_per_s.median,
         "vcd_bytes_per_cycle": r.vcd_bytes_per_cycle,
+        "vcd_registers_cycles_per_s": r.vcd_registers_cycles_per_s.median,
+        "vcd_registers_bytes_per_cycle": r.vcd_registers_bytes_per_cycle,
         "functional_results_per_s": opt(&r.functional_results_per_s),
         "functional_results_per_s_one_thread": opt(&r.functional_results_per_s_one_thread),
         "plain_results_per_s": opt(&r.plain_results_per_s),
@@ -110,6 +112,7 @@ fn to_json(r: &Report) -> serde_json::Value {
             "lane_results_per_s": rate_json(&r.lane_results_per_s),
             "lane_results_per_s_one_thread": rate_json(&r.lane_results_per_s_one_thread),
             "vcd_cycles_per_s": rate_json(&r.vcd_cycles_per_s),
+            "vcd_registers_cycles_per_s": rate_json(&r.vcd_registers_cycles_per_s),
             "functional_results_per_s": r.functional_results_per_s.as_ref().map(rate_json),
             "plain_results_per_s": r.plain_results_per_s.as_ref().map(rate_json),
         },
@@ -169,6 +172,15 @@ fn text(r: &Report) -> String {
             "{:.0} bytes/cycle, {:.2} of VCD off",
             r.vcd_bytes_per_cycle,
             r.vcd_cycles_per_s.median / r.cycles_per_s.median
+        ),
+    );
+    row(
+        "kernel, one lane, VCD of ports and registers".into(),
+        format!("{}cycles/s", si(r.vcd_registers_cycles_per_s.median)),
+        format!(
+            "{:.0} bytes/cycle, {:.2} of VCD off",
+            r.vcd_registers_bytes_per_cycle,
+            r.vcd_registers_cycles_per_s.median / r.cycles_per_s.median
         ),
     );
     for (what, one, all) in [

@@ -427,6 +427,16 @@ impl Program {
         engine::run_single(self, stream, None, None, options)
     }
 
+    /// Simulates one stream, telling `trace` about every cycle; compact results.
+    pub fn trace_stream(
+        &self,
+        stream: &Stream,
+        trace: &mut dyn Trace,
+        options: Options,
+    ) -> Result<Run> {
+        engine::run_single(self, stream, Some(trace), None, options)
+    }
+
     /// Simulates `L` streams in lockstep on one core, one result per stream.
     pub fn run_lanes<const L: usize>(
         &self,

@@ -13,8 +13,9 @@
 //! bits, as the `vcd` crate writes it. [`VcdOptions::signals`] keeps only the variables whose
 //! names match a pattern (and `clk`).
 
+use crate::component::Kind;
 use crate::error::{Error, Result};
-use crate::netlist::{Netlist, SignalId};
+use crate::netlist::{Driver, Netlist, SignalId};
 use crate::sim::Trace;
 use std::io::Write;
 use vcd::{IdCode, TimescaleUnit, VarType};
@@ -125,19 +126,61 @@ const BITS: [[u8; 8]; 256] = {
     table
 };
 
-/// One traced signal: where its value is, its width and identifier, its last written value.
+/// One traced signal: where its value is, its width, what follows its bits on a change line
+/// (` <id>\n` for a vector, `<id>\n` for a bit), its last written value.
 struct Var {
     signal: usize,
     width: u32,
-    id: Box<[u8]>,
+    tail: [u8; 8],
+    tail_len: usize,
     previous: u64,
+}
+
+/// The bytes being gathered: a buffer allocated once, filled by index up to `pos`. Writes are
+/// whole 8-byte words that advance `pos` by the bytes that count; the rest is overwritten by
+/// what follows (the buffer has a cycle's worth of room past the block, and 8 bytes more).
+struct Block {
+    bytes: Vec<u8>,
+    pos: usize,
+}
+
+impl Block {
+    #[inline]
+    fn word(&mut self, word: &[u8; 8], advance: usize) {
+        self.bytes[self.pos..self.pos + 8].copy_from_slice(word);
+        self.pos += advance;
+    }
+
+    #[inline]
+    fn put(&mut self, data: &[u8]) {
+        self.bytes[self.pos..self.pos + data.len()].copy_from_slice(data);
+        self.pos += data.len();
+    }
+
+    /// `#<time>` and a newline.
+    #[inline]
+    fn timestamp(&mut self, time: u64) {
+        let digits = time.checked_ilog10().unwrap_or(0) as usize + 1;
+        self.bytes[self.pos] = b'#';
+        let mut n = time;
+        for k in (1..=digits).rev() {
+            self.bytes[self.pos + k] = b'0' + (n % 10) as u8;
+            n /= 10;
+        }
+        self.bytes[self.pos + digits + 1] = b'\n';
+        self.pos += digits + 2;
+    }
 }
 
 /// Writes a netlist's waveform as it is simulated.
 pub struct VcdTrace<W: Write> {
     out: W,
-    buf: Vec<u8>,
+    block: Block,
+    /// The traced signals, constants first (written once, at the first cycle).
     vars: Vec<Var>,
+    constants: usize,
+    /// Index into `vars` of each traced signal in signal order, as the first cycle dumps them.
+    dump_order: Vec<usize>,
     started: bool,
     error_name: String,
 }
@@ -146,41 +189,53 @@ fn id_of(signal: SignalId) -> IdCode {
     IdCode::from(signal as u64 + 1)
 }
 
-fn push_decimal(buf: &mut Vec<u8>, mut n: u64) {
-    let mut digits = [0u8; 20];
-    let mut i = digits.len();
-    loop {
-        i -= 1;
-        digits[i] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
+impl Var {
+    fn new(signal: usize, width: u32) -> Var {
+        let id = id_of(signal as SignalId).to_string();
+        let tail = if width == 1 {
+            format!("{id}\n")
+        } else {
+            format!(" {id}\n")
+        };
+        assert!(tail.len() <= 8, "identifiers of at most 6 characters");
+        let mut bytes = [0u8; 8];
+        bytes[..tail.len()].copy_from_slice(tail.as_bytes());
+        Var {
+            signal,
+            width,
+            tail: bytes,
+            tail_len: tail.len(),
+            previous: 0,
         }
     }
-    buf.extend_from_slice(&digits[i..]);
-}
 
-impl Var {
+    /// Longest change line.
+    fn max_line(&self) -> usize {
+        2 + self.width as usize + self.tail_len
+    }
+
+    /// Appends the change line for `code`.
     #[inline]
-    fn write(&self, buf: &mut Vec<u8>, code: u64) {
+    fn write(&self, block: &mut Block, code: u64) {
         if self.width == 1 {
-            buf.push(b'0' + (code & 1) as u8);
+            block.bytes[block.pos] = b'0' + (code & 1) as u8;
+            block.pos += 1;
         } else {
-            buf.push(b'b');
+            block.bytes[block.pos] = b'b';
+            block.pos += 1;
             let head = self.width % 8;
-            let mut bytes = self.width / 8;
+            let mut full = self.width / 8;
             if head != 0 {
-                let byte = (code >> (8 * bytes)) as u8;
-                buf.extend_from_slice(&BITS[byte as usize][8 - head as usize..]);
+                // The head's bits at the top of a byte: its first `head` digits are theirs.
+                let byte = ((code >> (8 * full)) << (8 - head)) as u8;
+                block.word(&BITS[byte as usize], head as usize);
             }
-            while bytes > 0 {
-                bytes -= 1;
-                buf.extend_from_slice(&BITS[(code >> (8 * bytes)) as u8 as usize]);
+            while full > 0 {
+                full -= 1;
+                block.word(&BITS[(code >> (8 * full)) as u8 as usize], 8);
             }
-            buf.push(b' ');
         }
-        buf.extend_from_slice(&self.id);
-        buf.push(b'\n');
+        block.word(&self.tail, self.tail_len);
     }
 }
 
@@ -253,26 +308,45 @@ impl<W: Write> VcdTrace<W> {
         write_header(&mut header).expect("writing to memory");
         let mut traced = vec![false; netlist.signals.len()];
         root.signals(&mut traced);
-        let vars = traced
+        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Kind::Const(_)));
+        let mut vars: Vec<Var> = traced
             .iter()
             .enumerate()
             .filter(|(_, &t)| t)
-            .map(|(s, _)| Var {
-                signal: s,
-                width: netlist.signals[s].format.width,
-                id: id_of(s as SignalId).to_string().into_bytes().into(),
-                previous: 0,
-            })
+            .map(|(s, _)| Var::new(s, netlist.signals[s].format.width))
             .collect();
-        let mut buf = header.writer().split_off(0);
-        buf.reserve(BLOCK);
-        Ok(VcdTrace {
+        // The first cycle dumps them in signal order; after it only the others are compared.
+        let mut order: Vec<usize> = (0..vars.len()).collect();
+        order.sort_by_key(|&i| !constant(vars[i].signal));
+        let constants = order
+            .iter()
+            .take_while(|&&i| constant(vars[i].signal))
+            .count();
+        // Room for one more cycle past the block: both timestamps, the clock, every variable.
+        let cycle_bytes = 128 + vars.iter().map(Var::max_line).sum::<usize>();
+        let mut dump_order = vec![0; order.len()];
+        for (at, &i) in order.iter().enumerate() {
+            dump_order[i] = at;
+        }
+        vars = order
+            .iter()
+            .map(|&i| Var::new(vars[i].signal, vars[i].width))
+            .collect();
+        let mut trace = VcdTrace {
             out,
-            buf,
+            block: Block {
+                bytes: vec![0; BLOCK + cycle_bytes],
+                pos: 0,
+            },
             vars,
+            constants,
+            dump_order,
             started: false,
             error_name: name.to_string(),
-        })
+        };
+        let header = header.writer().split_off(0);
+        trace.out.write_all(&header).map_err(|e| trace.error(e))?;
+        Ok(trace)
     }
 
     fn error(&self, e: std::io::Error) -> Error {
@@ -280,9 +354,10 @@ impl<W: Write> VcdTrace<W> {
     }
 
     fn spill(&mut self) -> Result<()> {
-        if self.buf.len() >= BLOCK {
-            self.out.write_all(&self.buf).map_err(|e| self.error(e))?;
-            self.buf.clear();
+        if self.block.pos >= BLOCK {
+            let written = self.out.write_all(&self.block.bytes[..self.block.pos]);
+            self.block.pos = 0;
+            written.map_err(|e| self.error(e))?;
         }
         Ok(())
     }
@@ -307,41 +382,39 @@ fn write_scope<W: Write>(
 
 impl<W: Write> Trace for VcdTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
-        let buf = &mut self.buf;
-        buf.push(b'#');
-        push_decimal(buf, cycle * PERIOD_NS);
-        buf.push(b'\n');
+        let block = &mut self.block;
+        block.timestamp(cycle * PERIOD_NS);
         if !self.started {
             self.started = true;
-            buf.extend_from_slice(b"$dumpvars\n1!\n");
-            for var in &mut self.vars {
+            block.put(b"$dumpvars\n1!\n");
+            for &i in &self.dump_order {
+                let var = &mut self.vars[i];
                 var.previous = values[var.signal];
-                var.write(buf, var.previous);
+                var.write(block, var.previous);
             }
-            buf.extend_from_slice(b"$end\n");
+            block.put(b"$end\n");
         } else {
-            buf.extend_from_slice(b"1!\n");
-            for var in &mut self.vars {
+            block.put(b"1!\n");
+            for var in &mut self.vars[self.constants..] {
                 let v = values[var.signal];
                 if v != var.previous {
                     var.previous = v;
-                    var.write(buf, v);
+                    var.write(block, v);
                 }
             }
         }
-        buf.push(b'#');
-        push_decimal(buf, cycle * PERIOD_NS + PERIOD_NS / 2);
-        buf.extend_from_slice(b"\n0!\n");
+        block.timestamp(cycle * PERIOD_NS + PERIOD_NS / 2);
+        block.put(b"0!\n");
         self.spill()
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
-        self.buf.push(b'#');
-        push_decimal(&mut self.buf, cycles * PERIOD_NS);
-        self.buf.push(b'\n');
-        let (out, buf) = (&mut self.out, &mut self.buf);
-        let written = out.write_all(buf).and_then(|()| out.flush());
-        buf.clear();
+        self.block.timestamp(cycles * PERIOD_NS);
+        let written = self
+            .out
+            .write_all(&self.block.bytes[..self.block.pos])
+            .and_then(|()| self.out.flush());
+        self.block.pos = 0;
         written.map_err(|e| self.error(e))
     }
 }
@@ -370,18 +443,15 @@ mod tests {
 
     #[test]
     fn bits_are_written_most_significant_first() {
-        let var = |width| Var {
-            signal: 0,
-            width,
-            id: b"%".to_vec().into(),
-            previous: 0,
+        let mut block = Block {
+            bytes: vec![0; 256],
+            pos: 0,
         };
-        let mut buf = Vec::new();
-        var(12).write(&mut buf, 0xA5C);
-        var(1).write(&mut buf, 1);
-        var(64).write(&mut buf, 1 << 63);
-        var(8).write(&mut buf, 3);
-        let text = String::from_utf8(buf).unwrap();
+        Var::new(3, 12).write(&mut block, 0xA5C);
+        Var::new(3, 1).write(&mut block, 1);
+        Var::new(3, 64).write(&mut block, 1 << 63);
+        Var::new(3, 8).write(&mut block, 3);
+        let text = String::from_utf8(block.bytes[..block.pos].to_vec()).unwrap();
         let want = format!("b101001011100 %\n1%\nb1{} %\nb00000011 %\n", "0".repeat(63));
         assert_eq!(text, want);
     }
