@@ -532,6 +532,17 @@ fn arith<const L: usize>(
     (y, m)
 }
 
+/// `words[a]` lane by lane, 0 (and a misfit) past the end. Never inlined, so it keeps the
+/// baseline instruction set: scalar loads beat vector gathers on CPUs whose gathers are
+/// microcoded (Intel's mitigation of Gather Data Sampling makes them several times slower).
+#[inline(never)]
+fn lookup<const L: usize>(words: &[u64], a: &Word<L>) -> (Word<L>, Word<L>) {
+    map1_fit(a, |a| match words.get(a as usize) {
+        Some(&w) => (w, 0),
+        None => (0, 1),
+    })
+}
+
 /// `x op z` lane by lane, the comparison chosen once outside the lane loop.
 #[inline(always)]
 fn compare<const L: usize>(op: CmpOp, x: &[i64; L], z: &[i64; L]) -> Word<L> {
@@ -753,10 +764,7 @@ impl Op {
                 fits.record(*fit, &m);
             }
             Op::Table { a, y, words, fit } => {
-                let (out, m) = map1_fit(&v[*a as usize], |a| match words.get(a as usize) {
-                    Some(&w) => (w, 0),
-                    None => (0, 1),
-                });
+                let (out, m) = lookup(words, &v[*a as usize]);
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
             }
