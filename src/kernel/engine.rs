@@ -21,7 +21,7 @@
 // Lane loops index every lane array at the same `l`: the form the vectoriser handles.
 #![allow(clippy::needless_range_loop)]
 
-use super::op::{Fits, Word};
+use super::op::{select, Fits, Word};
 use super::{Isa, Options, Program, INPUT_GROUP};
 use crate::error::{Error, Result};
 use crate::sim::{FitCounts, Trace};
@@ -161,7 +161,7 @@ fn next_q<const L: usize>(v: &[Word<L>], q: u32, d: u32, en: Option<u32>) -> Wor
             let e = &v[e as usize];
             let mut next = [0; L];
             for l in 0..L {
-                next[l] = if e[l] != 0 { d[l] } else { q[l] };
+                next[l] = select(e[l], d[l], q[l]);
             }
             next
         }
@@ -272,9 +272,26 @@ impl<'s, const L: usize> Interleaved<'s, L> {
             };
         }
         let rows = streams.iter().map(|s| s.rows()).max().unwrap_or(0);
+        let common = streams.iter().map(|s| s.rows()).min().unwrap_or(0);
+        let masks: Vec<u64> = p.inputs.iter().map(|&(_, m)| m).collect();
         let mut codes = vec![[0; L]; rows * width];
         let mut valid = vec![[0; L]; rows];
-        for row in 0..rows {
+        // Rows every stream has, without per-element checks.
+        for (row, (dst, valid)) in codes
+            .chunks_exact_mut(width.max(1))
+            .zip(valid.iter_mut())
+            .take(common)
+            .enumerate()
+        {
+            for (l, stream) in streams.iter().enumerate() {
+                let src = &stream.codes[row * width..(row + 1) * width];
+                for ((d, &c), &m) in dst.iter_mut().zip(src).zip(&masks) {
+                    d[l] = c & m;
+                }
+                valid[l] = stream.valid[row] as u64;
+            }
+        }
+        for row in common..rows {
             for (l, stream) in streams.iter().enumerate() {
                 let n = stream.rows();
                 if n == 0 {

@@ -532,6 +532,14 @@ fn arith<const L: usize>(
     (y, m)
 }
 
+/// `yes` where `flag` is nonzero, else `no`, by masks: a select of values, which the compiler
+/// would otherwise turn into a select of addresses and a scalar load per lane.
+#[inline(always)]
+pub fn select(flag: u64, yes: u64, no: u64) -> u64 {
+    let take = ((flag != 0) as u64).wrapping_neg();
+    (yes & take) | (no & !take)
+}
+
 /// `words[a]` lane by lane, 0 (and a misfit) past the end. Never inlined, so it keeps the
 /// baseline instruction set: scalar loads beat vector gathers on CPUs whose gathers are
 /// microcoded (Intel's mitigation of Gather Data Sampling makes them several times slower).
@@ -772,7 +780,7 @@ impl Op {
                 let (s, a, b) = (&v[*sel as usize], &v[*a as usize], &v[*b as usize]);
                 let mut out = [0; L];
                 for l in 0..L {
-                    out[l] = if s[l] != 0 { b[l] } else { a[l] };
+                    out[l] = select(s[l], b[l], a[l]);
                 }
                 v[*y as usize] = out;
             }
