@@ -772,7 +772,14 @@ impl Op {
                 fits.record(*fit, &m);
             }
             Op::Table { a, y, words, fit } => {
-                let (out, m) = lookup(words, &v[*a as usize]);
+                let (out, m) = if L == 1 {
+                    map1_fit(&v[*a as usize], |a| match words.get(a as usize) {
+                        Some(&w) => (w, 0),
+                        None => (0, 1),
+                    })
+                } else {
+                    lookup(words, &v[*a as usize])
+                };
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
             }
