@@ -97,10 +97,10 @@ fn every_shipped_pipeline_matches_the_reference_on_every_signal() {
 
 #[test]
 fn synthetic_netlists_match_the_reference_on_every_signal() {
-    for seed in 0..200 {
+    for seed in 0..400 {
         let net = load_synthetic(seed);
         for run in 0..2 {
-            let stimulus = random_stimulus(&net, 300, seed * 7 + run);
+            let stimulus = random_stimulus(&net, 400, seed * 7 + run);
             check(&net, &stimulus, &format!("synthetic {seed} run {run}"));
         }
     }
@@ -121,9 +121,11 @@ fn the_synthetic_corpus_covers_every_op_and_skip() {
         counters |= program.counters() > 0;
         let stimulus = random_stimulus(&net, 300, seed * 7);
         let stream = glint::kernel::Stream::from_stimulus(&stimulus);
-        if let Ok(run) = program.run_stream(&stream, Options::default()) {
-            skipped |= run.stepped < run.cycles;
-        }
+        let run = program
+            .run_stream(&stream, Options::default())
+            .expect("synthetic netlists deliver every result");
+        assert!(run.cycles >= 300, "the whole stimulus ran");
+        skipped |= run.stepped < run.cycles;
     }
     let all = [
         "Slice",
