@@ -237,79 +237,96 @@ fn run_avx2<const L: usize>(
     run_body::<L>(p, streams, trace, progress, options)
 }
 
-/// The streams' rows interleaved by lane, `codes[row * inputs + port][lane]`, masked to the
-/// ports' widths; past a lane's last row its last codes stay (as a simulator's inputs do) and
-/// its valid bit is 0. A single lane reads its stream directly instead.
+/// Rows interleaved at a time: a window small enough to stay in cache and never to need a
+/// fresh mapping of memory.
+const WINDOW: usize = 256;
+
+/// The streams' rows interleaved by lane, a window of rows at a time,
+/// `codes[(row − start) * inputs + port][lane]`, masked to the ports' widths; past a lane's
+/// last row its last codes stay (as a simulator's inputs do) and its valid bit is 0. A single
+/// lane reads its stream directly instead.
 struct Interleaved<'s, const L: usize> {
     codes: Vec<Word<L>>,
     valid: Vec<Word<L>>,
+    start: usize,
+    end: usize,
+    rows: usize,
+    common: usize,
     streams: &'s [&'s Stream],
     masks: Vec<u64>,
 }
 
 impl<'s, const L: usize> Interleaved<'s, L> {
-    /// The (masked) code of input `port` of lane `l` at `row`, a row the lane has.
-    #[inline(always)]
-    fn code(&self, row: usize, port: usize, l: usize) -> u64 {
-        if L == 1 {
-            let width = self.masks.len();
-            self.streams[0].codes[row * width + port] & self.masks[port]
-        } else {
-            self.codes[row * self.masks.len() + port][l]
-        }
-    }
-
     #[inline(always)]
     fn new(p: &Program, streams: &'s [&'s Stream]) -> Interleaved<'s, L> {
         let width = p.inputs.len();
-        if L == 1 {
-            // One lane reads its stream as it is.
-            return Interleaved {
-                codes: Vec::new(),
-                valid: Vec::new(),
-                streams,
-                masks: p.inputs.iter().map(|&(_, m)| m).collect(),
-            };
-        }
-        let rows = streams.iter().map(|s| s.rows()).max().unwrap_or(0);
-        let common = streams.iter().map(|s| s.rows()).min().unwrap_or(0);
-        let masks: Vec<u64> = p.inputs.iter().map(|&(_, m)| m).collect();
-        let mut codes = vec![[0; L]; rows * width];
-        let mut valid = vec![[0; L]; rows];
-        // Rows every stream has, without per-element checks.
-        for (row, (dst, valid)) in codes
-            .chunks_exact_mut(width.max(1))
-            .zip(valid.iter_mut())
-            .take(common)
-            .enumerate()
-        {
-            for (l, stream) in streams.iter().enumerate() {
-                let src = &stream.codes[row * width..(row + 1) * width];
-                for ((d, &c), &m) in dst.iter_mut().zip(src).zip(&masks) {
-                    d[l] = c & m;
-                }
-                valid[l] = stream.valid[row] as u64;
-            }
-        }
-        for row in common..rows {
-            for (l, stream) in streams.iter().enumerate() {
-                let n = stream.rows();
-                if n == 0 {
-                    continue;
-                }
-                let from = row.min(n - 1);
-                for (port, &(_, mask)) in p.inputs.iter().enumerate() {
-                    codes[row * width + port][l] = stream.codes[from * width + port] & mask;
-                }
-                valid[row][l] = (row < n && stream.valid[row]) as u64;
-            }
-        }
+        let window = if L == 1 { 0 } else { WINDOW };
         Interleaved {
-            codes,
-            valid,
+            codes: vec![[0; L]; window * width],
+            valid: vec![[0; L]; window],
+            start: 0,
+            end: 0,
+            rows: streams.iter().map(|s| s.rows()).max().unwrap_or(0),
+            common: streams.iter().map(|s| s.rows()).min().unwrap_or(0),
             streams,
             masks: p.inputs.iter().map(|&(_, m)| m).collect(),
         }
+    }
+
+    /// Makes `row` readable (rows are read in increasing order).
+    #[inline(always)]
+    fn load(&mut self, row: usize) {
+        if L == 1 || row < self.end || row >= self.rows {
+            return;
+        }
+        let width = self.masks.len();
+        self.start = row;
+        self.end = (row + WINDOW).min(self.rows);
+        for (at, r) in (self.start..self.end).enumerate() {
+            let dst = &mut self.codes[at * width..(at + 1) * width];
+            let valid = &mut self.valid[at];
+            for (l, stream) in self.streams.iter().enumerate() {
+                let n = stream.rows();
+                if r < self.common {
+                    // every stream has this row: no checks per element
+                    let src = &stream.codes[r * width..(r + 1) * width];
+                    for ((d, &c), &m) in dst.iter_mut().zip(src).zip(&self.masks) {
+                        d[l] = c & m;
+                    }
+                    valid[l] = stream.valid[r] as u64;
+                } else if n > 0 {
+                    let from = r.min(n - 1);
+                    for (port, d) in dst.iter_mut().enumerate() {
+                        d[l] = stream.codes[from * width + port] & self.masks[port];
+                    }
+                    valid[l] = (r < n && stream.valid[r]) as u64;
+                }
+            }
+        }
+    }
+
+    /// The (masked) code of input `port` of lane `l` at `row`, a loaded row the lane has.
+    #[inline(always)]
+    fn code(&self, row: usize, port: usize, l: usize) -> u64 {
+        let width = self.masks.len();
+        if L == 1 {
+            self.streams[0].codes[row * width + port] & self.masks[port]
+        } else {
+            self.codes[(row - self.start) * width + port][l]
+        }
+    }
+
+    /// Every lane's codes at a loaded `row`, in port order.
+    #[inline(always)]
+    fn row(&self, row: usize) -> &[Word<L>] {
+        let width = self.masks.len();
+        &self.codes[(row - self.start) * width..(row - self.start + 1) * width]
+    }
+
+    /// Every lane's valid bit at a loaded `row`.
+    #[inline(always)]
+    fn valid(&self, row: usize) -> &Word<L> {
+        &self.valid[row - self.start]
     }
 }
 
@@ -322,7 +339,6 @@ fn run_body<const L: usize>(
     options: Options,
 ) -> Vec<Result<Run>> {
     assert!(streams.len() <= L, "at most {L} streams on {L} lanes");
-    let width = p.inputs.len();
     let outputs = p.outputs.len();
     let mut lanes: Vec<Lane> = streams
         .iter()
@@ -334,7 +350,7 @@ fn run_body<const L: usize>(
             end: None,
         })
         .collect();
-    let input = Interleaved::<L>::new(p, streams);
+    let mut input = Interleaved::<L>::new(p, streams);
     // Rows every lane still has: until then no lane can end by running out of rows.
     let common_rows = streams.iter().map(|s| s.rows()).min().unwrap_or(0) as u64;
     let mut pending = [0u64; L];
@@ -349,7 +365,7 @@ fn run_body<const L: usize>(
         if skip_stretches && changed & !INPUT_GROUP == 0 {
             let k = restful_stretch(p, &s, &lanes, cycle);
             if k > 0 {
-                skip_stretch(p, &mut s, &lanes, &input, cycle, k);
+                skip_stretch(p, &mut s, &lanes, &mut input, cycle, k);
                 cycle += k;
                 changed |= INPUT_GROUP;
                 continue;
@@ -381,9 +397,8 @@ fn run_body<const L: usize>(
                 .iter()
                 .map(|&(signal, _)| signal)
                 .chain([p.in_valid]);
-            let fresh = input.codes[row * width..(row + 1) * width]
-                .iter()
-                .chain([&input.valid[row]]);
+            input.load(row);
+            let fresh = input.row(row).iter().chain([input.valid(row)]);
             for (signal, new) in applied.zip(fresh) {
                 let slot = &mut s.values[signal as usize];
                 for l in 0..L {
@@ -391,14 +406,16 @@ fn run_body<const L: usize>(
                 }
                 *slot = *new;
             }
+            let valid = input.valid(row);
             for l in 0..L {
-                pending[l] += input.valid[row][l];
+                pending[l] += valid[l];
             }
             if diff != 0 {
                 changed |= INPUT_GROUP;
             }
         } else {
             all_running = false;
+            input.load(row);
             let mut running = 0;
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if lane.end.is_some() {
@@ -549,7 +566,7 @@ fn skip_stretch<const L: usize>(
     p: &Program,
     s: &mut State<L>,
     lanes: &[Lane],
-    input: &Interleaved<L>,
+    input: &mut Interleaved<L>,
     cycle: u64,
     k: u64,
 ) {
@@ -560,6 +577,7 @@ fn skip_stretch<const L: usize>(
     let width = p.inputs.len();
     for c in cycle..cycle + k {
         let row = c as usize;
+        input.load(row);
         for (l, lane) in lanes.iter().enumerate() {
             if lane.end.is_some() {
                 continue;
