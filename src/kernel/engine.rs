@@ -490,8 +490,9 @@ fn run_body<const L: usize>(
                 }
                 pending[l] -= 1;
                 lane.out_cycles.push(cycle);
-                lane.outputs
-                    .extend(p.outputs.iter().map(|&o| s.values[o as usize][l]));
+                for &o in &p.outputs {
+                    lane.outputs.push(s.values[o as usize][l]);
+                }
             }
         }
         changed = s.clock(p);

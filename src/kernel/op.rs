@@ -544,11 +544,13 @@ pub fn select(flag: u64, yes: u64, no: u64) -> u64 {
 /// baseline instruction set: scalar loads beat vector gathers on CPUs whose gathers are
 /// microcoded (Intel's mitigation of Gather Data Sampling makes them several times slower).
 #[inline(never)]
-fn lookup<const L: usize>(words: &[u64], a: &Word<L>) -> (Word<L>, Word<L>) {
-    map1_fit(a, |a| match words.get(a as usize) {
-        Some(&w) => (w, 0),
-        None => (0, 1),
-    })
+fn lookup<const L: usize>(words: &[u64], a: &Word<L>, out: &mut Word<L>, misfit: &mut Word<L>) {
+    for l in 0..L {
+        (out[l], misfit[l]) = match words.get(a[l] as usize) {
+            Some(&w) => (w, 0),
+            None => (0, 1),
+        };
+    }
 }
 
 /// `x op z` lane by lane, the comparison chosen once outside the lane loop.
@@ -778,7 +780,11 @@ impl Op {
                         None => (0, 1),
                     })
                 } else {
-                    lookup(words, &v[*a as usize])
+                    let addr = v[*a as usize];
+                    let mut m = [0; L];
+                    lookup(words, &addr, &mut v[*y as usize], &mut m);
+                    fits.record(*fit, &m);
+                    return;
                 };
                 v[*y as usize] = out;
                 fits.record(*fit, &m);
