@@ -221,17 +221,15 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
     let chunk = 1 << 14;
     let (functional_one, functional_all) = match &functional {
         Some(f) => {
-            let mut out = Vec::with_capacity(plan.rows * net.outputs.len());
-            let one_thread = time(plan.reps, results, || {
-                out.clear();
-                f.eval_rows(&stream.codes, &mut out);
-            });
-            let all = time(plan.reps, results, || {
+            // The same chunks of rows on one thread and on every thread.
+            let run = || {
                 par_rows(&stream.codes, width, chunk, |codes| {
-                    let mut out = Vec::with_capacity(chunk);
+                    let mut out = Vec::with_capacity(chunk * net.outputs.len());
                     f.eval_rows(codes, &mut out);
                 });
-            });
+            };
+            let one_thread = time(plan.reps, results, || one.install(run));
+            let all = time(plan.reps, results, run);
             (Some(one_thread), Some(all))
         }
         None => (None, None),
@@ -239,14 +237,14 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
     let plain = Plain::of(net);
     let (plain_one, plain_all) = match &plain {
         Some(p) => {
-            let mut out = vec![0; plan.rows];
-            let one_thread = time(plan.reps, results, || p.eval_rows(&stream.codes, &mut out));
-            let all = time(plan.reps, results, || {
+            let run = || {
                 par_rows(&stream.codes, width, chunk, |codes| {
                     let mut out = vec![0; codes.len() / width.max(1)];
                     p.eval_rows(codes, &mut out);
                 });
-            });
+            };
+            let one_thread = time(plan.reps, results, || one.install(run));
+            let all = time(plan.reps, results, run);
             (Some(one_thread), Some(all))
         }
         None => (None, None),
