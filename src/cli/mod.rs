@@ -3,6 +3,7 @@
 //! stderr.
 
 mod accuracy;
+mod bench;
 mod check;
 mod export;
 mod report;
@@ -35,6 +36,8 @@ pub enum Command {
     Export(export::ExportArgs),
     /// Area, latency and timing by glint's cost model (and Yosys's, when installed).
     Report(report::ReportArgs),
+    /// Measure the kernel's speed on a pipeline against the reference and the bare arithmetic.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs a parsed command line.
@@ -46,6 +49,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Accuracy(args) => accuracy::run(args),
         Command::Export(args) => export::run(args),
         Command::Report(args) => report::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

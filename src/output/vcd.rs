@@ -1,4 +1,5 @@
-//! VCD waveforms for GTKWave, written through the `vcd` crate.
+//! VCD waveforms for GTKWave: the header through the `vcd` crate, the value changes by a
+//! buffered emitter of the same format.
 //!
 //! Layout: a top scope named after the pipeline with `clk`, `in_valid`, the ports and
 //! `out_valid`; inside it one scope per component (nested by instance) holding its input ports
@@ -6,16 +7,34 @@
 //! output shares that signal's identifier, so every value is written once. Values are written
 //! only when they change; identifiers follow signal order and there is no date, so the same run
 //! gives the same bytes. One clock period is 10 ns: the rising edge at 10·c starts cycle c.
+//!
+//! The value changes are formatted into a buffer (bits through a byte table, identifiers
+//! formatted once) and handed to the writer in large blocks; a vector is written with all its
+//! bits, as the `vcd` crate writes it. [`VcdOptions::signals`] keeps only the variables whose
+//! names match a pattern (and `clk`).
 
+use crate::component::Kind;
 use crate::error::{Error, Result};
-use crate::netlist::{Netlist, SignalId};
+use crate::netlist::{Driver, Netlist, SignalId};
 use crate::sim::Trace;
-use bitvec::prelude::*;
 use std::io::Write;
-use vcd::{IdCode, TimescaleUnit, Value, VarType};
+use vcd::{IdCode, TimescaleUnit, VarType};
 
 /// Nanoseconds per clock cycle in the waveform.
 pub const PERIOD_NS: u64 = 10;
+
+/// Bytes gathered before they are handed to the writer.
+const BLOCK: usize = 1 << 16;
+
+/// What the waveform holds.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct VcdOptions {
+    /// Keep only variables matching this pattern: comma-separated globs (`*` any run of
+    /// characters, `?` one) over dotted names below the top scope, e.g. `exp2.*,cos,*.y`. A
+    /// glob naming a scope keeps everything in it (`exp2` keeps the whole instance). `None`
+    /// keeps every variable.
+    pub signals: Option<String>,
+}
 
 /// A scope of the waveform: its variables (name, signal) and sub-scopes, in insertion order.
 #[derive(Default)]
@@ -38,14 +57,131 @@ impl Scope {
         };
         self.children[index].1.child(rest)
     }
+
+    /// Drops the variables whose dotted path (below the top) `keep` rejects, and the scopes
+    /// left empty.
+    fn retain(&mut self, prefix: &str, keep: &dyn Fn(&str) -> bool) {
+        self.vars
+            .retain(|(name, _)| keep(&format!("{prefix}{name}")));
+        for (name, child) in &mut self.children {
+            child.retain(&format!("{prefix}{name}."), keep);
+        }
+        self.children
+            .retain(|(_, c)| !c.vars.is_empty() || !c.children.is_empty());
+    }
+
+    fn signals(&self, out: &mut Vec<bool>) {
+        for &(_, s) in &self.vars {
+            out[s as usize] = true;
+        }
+        for (_, c) in &self.children {
+            c.signals(out);
+        }
+    }
+}
+
+/// Whether `text` matches the glob `pattern` (`*` any run, `?` one character).
+fn glob(pattern: &[u8], text: &[u8]) -> bool {
+    let (mut p, mut t) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while t < text.len() {
+        if p < pattern.len() && (pattern[p] == b'?' || pattern[p] == text[t]) {
+            p += 1;
+            t += 1;
+        } else if p < pattern.len() && pattern[p] == b'*' {
+            star = Some((p, t));
+            p += 1;
+        } else if let Some((sp, st)) = star {
+            p = sp + 1;
+            t = st + 1;
+            star = Some((sp, st + 1));
+        } else {
+            return false;
+        }
+    }
+    pattern[p..].iter().all(|&c| c == b'*')
+}
+
+/// Whether a variable's dotted path, or a scope above it, matches one of the globs.
+fn selected(globs: &[&str], path: &str) -> bool {
+    let mut prefixes = path
+        .match_indices('.')
+        .map(|(i, _)| &path[..i])
+        .chain([path]);
+    prefixes.any(|p| globs.iter().any(|g| glob(g.as_bytes(), p.as_bytes())))
+}
+
+/// `table[b]` is the byte `b` written as 8 binary digits, most significant first.
+const BITS: [[u8; 8]; 256] = {
+    let mut table = [[0u8; 8]; 256];
+    let mut b = 0;
+    while b < 256 {
+        let mut i = 0;
+        while i < 8 {
+            table[b][i] = b'0' + ((b >> (7 - i)) & 1) as u8;
+            i += 1;
+        }
+        b += 1;
+    }
+    table
+};
+
+/// One traced signal: where its value is, its width, what follows its bits on a change line
+/// (` <id>\n` for a vector, `<id>\n` for a bit), its last written value.
+struct Var {
+    signal: usize,
+    width: u32,
+    tail: [u8; 8],
+    tail_len: usize,
+    previous: u64,
+}
+
+/// The bytes being gathered: a buffer allocated once, filled by index up to `pos`. Writes are
+/// whole 8-byte words that advance `pos` by the bytes that count; the rest is overwritten by
+/// what follows (the buffer has a cycle's worth of room past the block, and 8 bytes more).
+struct Block {
+    bytes: Vec<u8>,
+    pos: usize,
+}
+
+impl Block {
+    #[inline]
+    fn word(&mut self, word: &[u8; 8], advance: usize) {
+        self.bytes[self.pos..self.pos + 8].copy_from_slice(word);
+        self.pos += advance;
+    }
+
+    #[inline]
+    fn put(&mut self, data: &[u8]) {
+        self.bytes[self.pos..self.pos + data.len()].copy_from_slice(data);
+        self.pos += data.len();
+    }
+
+    /// `#<time>` and a newline.
+    #[inline]
+    fn timestamp(&mut self, time: u64) {
+        let digits = time.checked_ilog10().unwrap_or(0) as usize + 1;
+        self.bytes[self.pos] = b'#';
+        let mut n = time;
+        for k in (1..=digits).rev() {
+            self.bytes[self.pos + k] = b'0' + (n % 10) as u8;
+            n /= 10;
+        }
+        self.bytes[self.pos + digits + 1] = b'\n';
+        self.pos += digits + 2;
+    }
 }
 
 /// Writes a netlist's waveform as it is simulated.
 pub struct VcdTrace<W: Write> {
-    writer: vcd::Writer<W>,
-    widths: Vec<u32>,
-    previous: Vec<u64>,
-    clk: IdCode,
+    out: W,
+    block: Block,
+    /// The traced signals, constants first (written once, at the first cycle).
+    vars: Vec<Var>,
+    constants: usize,
+    /// Index into `vars` of each traced signal in signal order, as the first cycle dumps them.
+    dump_order: Vec<usize>,
+    started: bool,
     error_name: String,
 }
 
@@ -53,12 +189,70 @@ fn id_of(signal: SignalId) -> IdCode {
     IdCode::from(signal as u64 + 1)
 }
 
-impl<W: Write> VcdTrace<W> {
-    /// Writes the header for `netlist` to `out`; `name` labels write errors.
-    pub fn new(out: W, netlist: &Netlist, name: &str) -> Result<VcdTrace<W>> {
-        let io = |e: std::io::Error| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(name.to_string())
+impl Var {
+    fn new(signal: usize, width: u32) -> Var {
+        let id = id_of(signal as SignalId).to_string();
+        let tail = if width == 1 {
+            format!("{id}\n")
+        } else {
+            format!(" {id}\n")
         };
+        assert!(tail.len() <= 8, "identifiers of at most 6 characters");
+        let mut bytes = [0u8; 8];
+        bytes[..tail.len()].copy_from_slice(tail.as_bytes());
+        Var {
+            signal,
+            width,
+            tail: bytes,
+            tail_len: tail.len(),
+            previous: 0,
+        }
+    }
+
+    /// Longest change line.
+    fn max_line(&self) -> usize {
+        2 + self.width as usize + self.tail_len
+    }
+
+    /// Appends the change line for `code`.
+    #[inline]
+    fn write(&self, block: &mut Block, code: u64) {
+        if self.width == 1 {
+            block.bytes[block.pos] = b'0' + (code & 1) as u8;
+            block.pos += 1;
+        } else {
+            block.bytes[block.pos] = b'b';
+            block.pos += 1;
+            let head = self.width % 8;
+            let mut full = self.width / 8;
+            if head != 0 {
+                // The head's bits at the top of a byte: its first `head` digits are theirs.
+                let byte = ((code >> (8 * full)) << (8 - head)) as u8;
+                block.word(&BITS[byte as usize], head as usize);
+            }
+            while full > 0 {
+                full -= 1;
+                block.word(&BITS[(code >> (8 * full)) as u8 as usize], 8);
+            }
+        }
+        block.word(&self.tail, self.tail_len);
+    }
+}
+
+impl<W: Write> VcdTrace<W> {
+    /// Writes the header of the full waveform for `netlist` to `out`; `name` labels errors.
+    pub fn new(out: W, netlist: &Netlist, name: &str) -> Result<VcdTrace<W>> {
+        VcdTrace::with_options(out, netlist, name, &VcdOptions::default())
+    }
+
+    /// Writes the header for `netlist` to `out`, keeping the variables `options` selects.
+    /// A pattern that selects no variable is an error.
+    pub fn with_options(
+        out: W,
+        netlist: &Netlist,
+        name: &str,
+        options: &VcdOptions,
+    ) -> Result<VcdTrace<W>> {
         let mut root = Scope::default();
         root.vars.push(("in_valid".into(), netlist.in_valid));
         root.vars
@@ -81,8 +275,23 @@ impl<W: Write> VcdTrace<W> {
                 .vars
                 .push((node.kind.output_port().to_string(), node.output));
         }
-        let mut writer = vcd::Writer::new(out);
-        let header = |w: &mut vcd::Writer<W>| -> std::io::Result<IdCode> {
+        if let Some(pattern) = &options.signals {
+            let globs: Vec<&str> = pattern
+                .split(',')
+                .map(str::trim)
+                .filter(|g| !g.is_empty())
+                .collect();
+            root.retain("", &|path| selected(&globs, path));
+            if root.vars.is_empty() && root.children.is_empty() {
+                return Err(Error::new(format!(
+                    "--vcd-signals `{pattern}` matches no signal of `{}` (names are dotted below the top scope, e.g. `exp2.mul.y`, `cos`, `exp2.*`)",
+                    netlist.name
+                ))
+                .in_file(name.to_string()));
+            }
+        }
+        let mut header = vcd::Writer::new(Vec::new());
+        let write_header = |w: &mut vcd::Writer<Vec<u8>>| -> std::io::Result<()> {
             w.comment(&format!(
                 "glint {}: pipeline {} ({})",
                 env!("CARGO_PKG_VERSION"),
@@ -91,56 +300,66 @@ impl<W: Write> VcdTrace<W> {
             ))?;
             w.timescale(1, TimescaleUnit::NS)?;
             w.add_module(&netlist.name)?;
-            let clk = IdCode::FIRST;
-            w.var_def(VarType::Wire, 1, clk, "clk", None)?;
+            w.var_def(VarType::Wire, 1, IdCode::FIRST, "clk", None)?;
             write_scope(w, &root, netlist)?;
             w.upscope()?;
-            w.enddefinitions()?;
-            Ok(clk)
+            w.enddefinitions()
         };
-        let clk = header(&mut writer).map_err(io)?;
-        Ok(VcdTrace {
-            writer,
-            widths: netlist.signals.iter().map(|s| s.format.width).collect(),
-            previous: Vec::new(),
-            clk,
+        write_header(&mut header).expect("writing to memory");
+        let mut traced = vec![false; netlist.signals.len()];
+        root.signals(&mut traced);
+        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Kind::Const(_)));
+        let mut vars: Vec<Var> = traced
+            .iter()
+            .enumerate()
+            .filter(|(_, &t)| t)
+            .map(|(s, _)| Var::new(s, netlist.signals[s].format.width))
+            .collect();
+        // The first cycle dumps them in signal order; after it only the others are compared.
+        let mut order: Vec<usize> = (0..vars.len()).collect();
+        order.sort_by_key(|&i| !constant(vars[i].signal));
+        let constants = order
+            .iter()
+            .take_while(|&&i| constant(vars[i].signal))
+            .count();
+        // Room for one more cycle past the block: both timestamps, the clock, every variable.
+        let cycle_bytes = 128 + vars.iter().map(Var::max_line).sum::<usize>();
+        let mut dump_order = vec![0; order.len()];
+        for (at, &i) in order.iter().enumerate() {
+            dump_order[i] = at;
+        }
+        vars = order
+            .iter()
+            .map(|&i| Var::new(vars[i].signal, vars[i].width))
+            .collect();
+        let mut trace = VcdTrace {
+            out,
+            block: Block {
+                bytes: vec![0; BLOCK + cycle_bytes],
+                pos: 0,
+            },
+            vars,
+            constants,
+            dump_order,
+            started: false,
             error_name: name.to_string(),
-        })
+        };
+        let header = header.writer().split_off(0);
+        trace.out.write_all(&header).map_err(|e| trace.error(e))?;
+        Ok(trace)
     }
 
-    fn change(&mut self, signal: usize, code: u64) -> std::io::Result<()> {
-        let width = self.widths[signal] as usize;
-        let id = id_of(signal as SignalId);
-        if width == 1 {
-            self.writer.change_scalar(id, code & 1 == 1)
-        } else {
-            let bits = code.view_bits::<Lsb0>();
-            self.writer
-                .change_vector(id, bits[..width].iter().rev().map(|b| Value::from(*b)))
-        }
+    fn error(&self, e: std::io::Error) -> Error {
+        Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
     }
 
-    fn write_cycle(&mut self, cycle: u64, values: &[u64]) -> std::io::Result<()> {
-        self.writer.timestamp(cycle * PERIOD_NS)?;
-        if self.previous.is_empty() {
-            self.writer.begin(vcd::SimulationCommand::Dumpvars)?;
-            self.writer.change_scalar(self.clk, Value::V1)?;
-            for (s, &v) in values.iter().enumerate() {
-                self.change(s, v)?;
-            }
-            self.writer.end()?;
-            self.previous = values.to_vec();
-        } else {
-            self.writer.change_scalar(self.clk, Value::V1)?;
-            for (s, &v) in values.iter().enumerate() {
-                if v != self.previous[s] {
-                    self.change(s, v)?;
-                    self.previous[s] = v;
-                }
-            }
+    fn spill(&mut self) -> Result<()> {
+        if self.block.pos >= BLOCK {
+            let written = self.out.write_all(&self.block.bytes[..self.block.pos]);
+            self.block.pos = 0;
+            written.map_err(|e| self.error(e))?;
         }
-        self.writer.timestamp(cycle * PERIOD_NS + PERIOD_NS / 2)?;
-        self.writer.change_scalar(self.clk, Value::V0)
+        Ok(())
     }
 }
 
@@ -163,18 +382,77 @@ fn write_scope<W: Write>(
 
 impl<W: Write> Trace for VcdTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
-        self.write_cycle(cycle, values).map_err(|e| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
-        })
+        let block = &mut self.block;
+        block.timestamp(cycle * PERIOD_NS);
+        if !self.started {
+            self.started = true;
+            block.put(b"$dumpvars\n1!\n");
+            for &i in &self.dump_order {
+                let var = &mut self.vars[i];
+                var.previous = values[var.signal];
+                var.write(block, var.previous);
+            }
+            block.put(b"$end\n");
+        } else {
+            block.put(b"1!\n");
+            for var in &mut self.vars[self.constants..] {
+                let v = values[var.signal];
+                if v != var.previous {
+                    var.previous = v;
+                    var.write(block, v);
+                }
+            }
+        }
+        block.timestamp(cycle * PERIOD_NS + PERIOD_NS / 2);
+        block.put(b"0!\n");
+        self.spill()
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
-        let end = |w: &mut vcd::Writer<W>| -> std::io::Result<()> {
-            w.timestamp(cycles * PERIOD_NS)?;
-            w.flush()
+        self.block.timestamp(cycles * PERIOD_NS);
+        let written = self
+            .out
+            .write_all(&self.block.bytes[..self.block.pos])
+            .and_then(|()| self.out.flush());
+        self.block.pos = 0;
+        written.map_err(|e| self.error(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn globs_and_scopes_select_variables() {
+        assert!(glob(b"exp2.*", b"exp2.mul.y"));
+        assert!(glob(b"*.y", b"exp2.mul.y"));
+        assert!(glob(b"r?_n", b"r1_n"));
+        assert!(!glob(b"r?_n", b"r12_n"));
+        assert!(glob(b"*", b""));
+        assert!(!glob(b"cos", b"cosine"));
+        assert!(
+            selected(&["exp2"], "exp2.mul.a"),
+            "a scope keeps its contents"
+        );
+        assert!(selected(&["exp2.mul"], "exp2.mul.a"));
+        assert!(!selected(&["exp2.mul"], "exp2.mul_a.y"));
+        assert!(selected(&["x", "cos"], "cos"));
+        assert!(!selected(&["d"], "dd.y"));
+    }
+
+    #[test]
+    fn bits_are_written_most_significant_first() {
+        let mut block = Block {
+            bytes: vec![0; 256],
+            pos: 0,
         };
-        end(&mut self.writer).map_err(|e| {
-            Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
-        })
+        Var::new(3, 12).write(&mut block, 0xA5C);
+        Var::new(3, 1).write(&mut block, 1);
+        Var::new(3, 64).write(&mut block, 1 << 63);
+        Var::new(3, 8).write(&mut block, 3);
+        let text = String::from_utf8(block.bytes[..block.pos].to_vec()).unwrap();
+        let want = format!("b101001011100 %\n1%\nb1{} %\nb00000011 %\n", "0".repeat(63));
+        assert_eq!(text, want);
     }
 }
