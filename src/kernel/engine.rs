@@ -21,7 +21,8 @@
 // Lane loops index every lane array at the same `l`: the form the vectoriser handles.
 #![allow(clippy::needless_range_loop)]
 
-use super::op::{select, Fits, Word};
+use super::op::{select, Fits, Op, Word};
+use super::word::Elem;
 use super::{Isa, Options, Program, INPUT_GROUP};
 use crate::error::{Error, Result};
 use crate::sim::{FitCounts, Trace};
@@ -57,29 +58,32 @@ struct Lane<'s> {
 use super::Stream;
 
 /// Values, misfit counters and segment times of `L` lanes.
-struct State<const L: usize> {
-    values: Vec<Word<L>>,
-    held: Vec<Word<L>>,
-    total: Vec<Word<L>>,
+struct State<'p, E: Elem, const L: usize> {
+    values: Vec<Word<E, L>>,
+    held: Vec<Word<E, L>>,
+    total: Vec<[u64; L]>,
     seg_last: Vec<u64>,
-    scratch: Vec<Word<L>>,
+    scratch: Vec<Word<E, L>>,
     ops_evaluated: u64,
+    /// The program's ops compiled for `E`.
+    ops: &'p [Op],
 }
 
-impl<const L: usize> State<L> {
+impl<'p, E: Elem, const L: usize> State<'p, E, L> {
     /// Power-on: registers at reset, constants set, inputs 0, every segment evaluated.
     #[inline(always)]
-    fn new(p: &Program) -> State<L> {
+    fn new(p: &Program, ops: &'p [Op]) -> State<'p, E, L> {
         let mut s = State {
-            values: vec![[0; L]; p.signals],
-            held: vec![[0; L]; p.counters.len()],
+            values: vec![[E::ZERO; L]; p.signals],
+            held: vec![[E::ZERO; L]; p.counters.len()],
             total: vec![[0; L]; p.counters.len()],
             seg_last: vec![0; p.segments.len()],
-            scratch: vec![[0; L]; if p.two_phase { p.regs.len() } else { 0 }],
+            scratch: vec![[E::ZERO; L]; if p.two_phase { p.regs.len() } else { 0 }],
             ops_evaluated: 0,
+            ops,
         };
         for &(signal, code) in p.consts.iter().chain(&p.resets) {
-            s.values[signal as usize] = [code; L];
+            s.values[signal as usize] = [E::of(code); L];
         }
         for seg in 0..p.segments.len() {
             s.eval_segment(p, seg, 0);
@@ -94,7 +98,7 @@ impl<const L: usize> State<L> {
             total: &mut self.total,
             dt: time - self.seg_last[seg],
         };
-        let ops = &p.ops[p.segments[seg].ops.clone()];
+        let ops = &self.ops[p.segments[seg].ops.clone()];
         for op in ops {
             op.eval(&mut self.values, &p.args, &mut fits);
         }
@@ -130,11 +134,11 @@ impl<const L: usize> State<L> {
             for r in &p.regs {
                 let next = next_q(&self.values, r.q, r.d, r.en);
                 let q = &mut self.values[r.q as usize];
-                let mut diff = 0;
+                let mut diff = E::ZERO;
                 for l in 0..L {
-                    diff |= next[l] ^ q[l];
+                    diff = diff | (next[l] ^ q[l]);
                 }
-                if diff != 0 {
+                if diff != E::ZERO {
                     changed |= r.group;
                 }
                 *q = next;
@@ -147,19 +151,24 @@ impl<const L: usize> State<L> {
     fn fits_at(&self, p: &Program, l: usize, time: u64) -> Vec<FitCounts> {
         p.fit_counts((0..p.counters.len()).map(|c| {
             let dt = time - self.seg_last[p.counter_segment[c]];
-            self.total[c][l] + self.held[c][l] * dt
+            self.total[c][l] + self.held[c][l].get() * dt
         }))
     }
 }
 
 #[inline(always)]
-fn next_q<const L: usize>(v: &[Word<L>], q: u32, d: u32, en: Option<u32>) -> Word<L> {
+fn next_q<E: Elem, const L: usize>(
+    v: &[Word<E, L>],
+    q: u32,
+    d: u32,
+    en: Option<u32>,
+) -> Word<E, L> {
     let (q, d) = (&v[q as usize], &v[d as usize]);
     match en {
         None => *d,
         Some(e) => {
             let e = &v[e as usize];
-            let mut next = [0; L];
+            let mut next = [E::ZERO; L];
             for l in 0..L {
                 next[l] = select(e[l], d[l], q[l]);
             }
@@ -168,7 +177,8 @@ fn next_q<const L: usize>(v: &[Word<L>], q: u32, d: u32, en: Option<u32>) -> Wor
     }
 }
 
-/// One stream on one lane, optionally traced.
+/// One stream on one lane of `u64` words (for programs too large for the single-lane
+/// engine), optionally traced.
 pub fn run_single(
     p: &Program,
     stream: &Stream,
@@ -176,27 +186,33 @@ pub fn run_single(
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
 ) -> Result<Run> {
-    run::<1>(p, &[stream], trace, progress, options)
+    run::<u64, 1>(p, &p.ops, &[stream], trace, progress, options)
         .pop()
         .expect("one lane")
 }
 
-/// Up to `L` streams in lockstep; one result per stream, in order.
+/// Up to `L` streams in lockstep, in the narrowest lane word the program allows; one result
+/// per stream, in order.
 pub fn run_lanes<const L: usize>(
     p: &Program,
     streams: &[&Stream],
     options: Options,
 ) -> Vec<Result<Run>> {
-    streams
-        .chunks(L)
-        .flat_map(|chunk| run::<L>(p, chunk, None, None, options))
-        .collect()
+    let mut runs = Vec::with_capacity(streams.len());
+    for chunk in streams.chunks(L) {
+        runs.extend(match &p.narrow {
+            Some(ops) => run::<u32, L>(p, ops, chunk, None, None, options),
+            None => run::<u64, L>(p, &p.ops, chunk, None, None, options),
+        });
+    }
+    runs
 }
 
 /// Runs the loop compiled for the widest vector instructions this CPU has: the lane loops are
 /// the same source, so the results are the same bits on every machine.
-fn run<const L: usize>(
+fn run<E: Elem, const L: usize>(
     p: &Program,
+    ops: &[Op],
     streams: &[&Stream],
     trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
@@ -205,36 +221,40 @@ fn run<const L: usize>(
     #[cfg(target_arch = "x86_64")]
     match options.isa.resolve() {
         // SAFETY: `resolve` picks only instruction sets this CPU has.
-        Isa::Avx512 => return unsafe { run_avx512::<L>(p, streams, trace, progress, options) },
+        Isa::Avx512 => {
+            return unsafe { run_avx512::<E, L>(p, ops, streams, trace, progress, options) }
+        }
         // SAFETY: as above.
-        Isa::Avx2 => return unsafe { run_avx2::<L>(p, streams, trace, progress, options) },
+        Isa::Avx2 => return unsafe { run_avx2::<E, L>(p, ops, streams, trace, progress, options) },
         _ => {}
     }
-    run_body::<L>(p, streams, trace, progress, options)
+    run_body::<E, L>(p, ops, streams, trace, progress, options)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,avx2,bmi1,bmi2,popcnt,lzcnt")]
-fn run_avx512<const L: usize>(
+fn run_avx512<E: Elem, const L: usize>(
     p: &Program,
+    ops: &[Op],
     streams: &[&Stream],
     trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
 ) -> Vec<Result<Run>> {
-    run_body::<L>(p, streams, trace, progress, options)
+    run_body::<E, L>(p, ops, streams, trace, progress, options)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,bmi1,bmi2,popcnt,lzcnt")]
-fn run_avx2<const L: usize>(
+fn run_avx2<E: Elem, const L: usize>(
     p: &Program,
+    ops: &[Op],
     streams: &[&Stream],
     trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
 ) -> Vec<Result<Run>> {
-    run_body::<L>(p, streams, trace, progress, options)
+    run_body::<E, L>(p, ops, streams, trace, progress, options)
 }
 
 /// Rows interleaved at a time: a window small enough to stay in cache and never to need a
@@ -243,11 +263,10 @@ const WINDOW: usize = 256;
 
 /// The streams' rows interleaved by lane, a window of rows at a time,
 /// `codes[(row − start) * inputs + port][lane]`, masked to the ports' widths; past a lane's
-/// last row its last codes stay (as a simulator's inputs do) and its valid bit is 0. A single
-/// lane reads its stream directly instead.
-struct Interleaved<'s, const L: usize> {
-    codes: Vec<Word<L>>,
-    valid: Vec<Word<L>>,
+/// last row its last codes stay (as a simulator's inputs do) and its valid bit is 0.
+struct Interleaved<'s, E: Elem, const L: usize> {
+    codes: Vec<Word<E, L>>,
+    valid: Vec<Word<E, L>>,
     start: usize,
     end: usize,
     rows: usize,
@@ -256,14 +275,13 @@ struct Interleaved<'s, const L: usize> {
     masks: Vec<u64>,
 }
 
-impl<'s, const L: usize> Interleaved<'s, L> {
+impl<'s, E: Elem, const L: usize> Interleaved<'s, E, L> {
     #[inline(always)]
-    fn new(p: &Program, streams: &'s [&'s Stream]) -> Interleaved<'s, L> {
+    fn new(p: &Program, streams: &'s [&'s Stream]) -> Interleaved<'s, E, L> {
         let width = p.inputs.len();
-        let window = if L == 1 { 0 } else { WINDOW };
         Interleaved {
-            codes: vec![[0; L]; window * width],
-            valid: vec![[0; L]; window],
+            codes: vec![[E::ZERO; L]; WINDOW * width],
+            valid: vec![[E::ZERO; L]; WINDOW],
             start: 0,
             end: 0,
             rows: streams.iter().map(|s| s.rows()).max().unwrap_or(0),
@@ -276,63 +294,68 @@ impl<'s, const L: usize> Interleaved<'s, L> {
     /// Makes `row` readable (rows are read in increasing order).
     #[inline(always)]
     fn load(&mut self, row: usize) {
-        if L == 1 || row < self.end || row >= self.rows {
+        if row < self.end || row >= self.rows {
             return;
         }
         let width = self.masks.len();
         self.start = row;
         self.end = (row + WINDOW).min(self.rows);
-        for (at, r) in (self.start..self.end).enumerate() {
-            let dst = &mut self.codes[at * width..(at + 1) * width];
-            let valid = &mut self.valid[at];
-            for (l, stream) in self.streams.iter().enumerate() {
-                let n = stream.rows();
-                if r < self.common {
-                    // every stream has this row: no checks per element
-                    let src = &stream.codes[r * width..(r + 1) * width];
-                    for ((d, &c), &m) in dst.iter_mut().zip(src).zip(&self.masks) {
-                        d[l] = c & m;
+        let common_end = self.end.min(self.common);
+        for (l, stream) in self.streams.iter().enumerate() {
+            let n = stream.rows();
+            if self.start < common_end {
+                // every stream has these rows: no checks per element
+                let rows = self.start..common_end;
+                let src = &stream.codes[rows.start * width..rows.end * width];
+                for (at, codes) in src.chunks_exact(width).enumerate() {
+                    let dst = &mut self.codes[at * width..(at + 1) * width];
+                    for ((d, &c), &m) in dst.iter_mut().zip(codes).zip(&self.masks) {
+                        d[l] = E::of(c & m);
                     }
-                    valid[l] = stream.valid[r] as u64;
-                } else if n > 0 {
-                    let from = r.min(n - 1);
-                    for (port, d) in dst.iter_mut().enumerate() {
-                        d[l] = stream.codes[from * width + port] & self.masks[port];
-                    }
-                    valid[l] = (r < n && stream.valid[r]) as u64;
                 }
+                for (at, &v) in stream.valid[rows].iter().enumerate() {
+                    self.valid[at][l] = E::bit(v);
+                }
+            }
+            if n == 0 {
+                continue;
+            }
+            for r in common_end.max(self.start)..self.end {
+                let at = r - self.start;
+                let from = r.min(n - 1);
+                for port in 0..width {
+                    self.codes[at * width + port][l] =
+                        E::of(stream.codes[from * width + port] & self.masks[port]);
+                }
+                self.valid[at][l] = E::bit(r < n && stream.valid[r]);
             }
         }
     }
 
-    /// The (masked) code of input `port` of lane `l` at `row`, a loaded row the lane has.
+    /// The (masked) code of input `port` of lane `l` at a loaded `row`.
     #[inline(always)]
-    fn code(&self, row: usize, port: usize, l: usize) -> u64 {
-        let width = self.masks.len();
-        if L == 1 {
-            self.streams[0].codes[row * width + port] & self.masks[port]
-        } else {
-            self.codes[(row - self.start) * width + port][l]
-        }
+    fn code(&self, row: usize, port: usize, l: usize) -> E {
+        self.codes[(row - self.start) * self.masks.len() + port][l]
     }
 
     /// Every lane's codes at a loaded `row`, in port order.
     #[inline(always)]
-    fn row(&self, row: usize) -> &[Word<L>] {
+    fn row(&self, row: usize) -> &[Word<E, L>] {
         let width = self.masks.len();
         &self.codes[(row - self.start) * width..(row - self.start + 1) * width]
     }
 
     /// Every lane's valid bit at a loaded `row`.
     #[inline(always)]
-    fn valid(&self, row: usize) -> &Word<L> {
+    fn valid(&self, row: usize) -> &Word<E, L> {
         &self.valid[row - self.start]
     }
 }
 
 #[inline(always)]
-fn run_body<const L: usize>(
+fn run_body<E: Elem, const L: usize>(
     p: &Program,
+    ops: &[Op],
     streams: &[&Stream],
     mut trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
@@ -350,12 +373,13 @@ fn run_body<const L: usize>(
             end: None,
         })
         .collect();
-    let mut input = Interleaved::<L>::new(p, streams);
+    let mut input = Interleaved::<E, L>::new(p, streams);
     // Rows every lane still has: until then no lane can end by running out of rows.
     let common_rows = streams.iter().map(|s| s.rows()).min().unwrap_or(0) as u64;
     let mut pending = [0u64; L];
     let mut all_running = !lanes.is_empty();
-    let mut s = State::<L>::new(p);
+    let mut s = State::<E, L>::new(p, ops);
+    let mut values_u64 = Vec::new();
     let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
     // Nothing is known to be at rest before the first edge.
     let mut changed = u64::MAX;
@@ -372,26 +396,9 @@ fn run_body<const L: usize>(
             }
         }
         let row = cycle as usize;
-        if L == 1 && all_running && cycle < common_rows {
-            // One lane with a row: its codes straight from the stream.
-            let mut diff = 0;
-            for (port, &(signal, _)) in p.inputs.iter().enumerate() {
-                let code = input.code(row, port, 0);
-                let slot = &mut s.values[signal as usize][0];
-                diff |= *slot ^ code;
-                *slot = code;
-            }
-            let valid = streams[0].valid[row] as u64;
-            let slot = &mut s.values[p.in_valid as usize][0];
-            diff |= *slot ^ valid;
-            *slot = valid;
-            pending[0] += valid;
-            if diff != 0 {
-                changed |= INPUT_GROUP;
-            }
-        } else if all_running && cycle < common_rows {
+        if all_running && cycle < common_rows {
             // Every lane has a row: apply them all, lane loops only.
-            let mut diff = 0;
+            let mut diff = E::ZERO;
             let applied = p
                 .inputs
                 .iter()
@@ -402,15 +409,15 @@ fn run_body<const L: usize>(
             for (signal, new) in applied.zip(fresh) {
                 let slot = &mut s.values[signal as usize];
                 for l in 0..L {
-                    diff |= slot[l] ^ new[l];
+                    diff = diff | (slot[l] ^ new[l]);
                 }
                 *slot = *new;
             }
             let valid = input.valid(row);
             for l in 0..L {
-                pending[l] += valid[l];
+                pending[l] += valid[l].get();
             }
-            if diff != 0 {
+            if diff != E::ZERO {
                 changed |= INPUT_GROUP;
             }
         } else {
@@ -451,8 +458,8 @@ fn run_body<const L: usize>(
                     false
                 };
                 let slot = &mut s.values[p.in_valid as usize][l];
-                if *slot != valid as u64 {
-                    *slot = valid as u64;
+                if *slot != E::bit(valid) {
+                    *slot = E::bit(valid);
                     changed |= INPUT_GROUP;
                 }
                 running += 1;
@@ -465,19 +472,21 @@ fn run_body<const L: usize>(
         s.settle(p, changed, cycle + 1, options.skip_stages);
         if let Some(t) = trace.as_deref_mut() {
             if L == 1 {
-                if let Err(e) = t.cycle(cycle, s.values.as_flattened()) {
+                values_u64.clear();
+                values_u64.extend(s.values.iter().map(|w| w[0].get()));
+                if let Err(e) = t.cycle(cycle, &values_u64) {
                     return vec![Err(e)];
                 }
             }
         }
         let out_valid = s.values[p.out_valid as usize];
-        let mut any = 0;
+        let mut any = E::ZERO;
         for l in 0..L {
-            any |= out_valid[l];
+            any = any | out_valid[l];
         }
-        if any != 0 {
+        if any != E::ZERO {
             for (l, lane) in lanes.iter_mut().enumerate() {
-                if lane.end.is_some() || out_valid[l] == 0 {
+                if lane.end.is_some() || out_valid[l] == E::ZERO {
                     continue;
                 }
                 if pending[l] == 0 {
@@ -491,7 +500,7 @@ fn run_body<const L: usize>(
                 pending[l] -= 1;
                 lane.out_cycles.push(cycle);
                 for &o in &p.outputs {
-                    lane.outputs.push(s.values[o as usize][l]);
+                    lane.outputs.push(s.values[o as usize][l].get());
                 }
             }
         }
@@ -531,14 +540,21 @@ fn run_body<const L: usize>(
 
 /// Cycles from `cycle` on that every running lane spends on bubbles into a pipeline at rest
 /// (0 when the stretch cannot be skipped).
-fn restful_stretch<const L: usize>(p: &Program, s: &State<L>, lanes: &[Lane], cycle: u64) -> u64 {
+fn restful_stretch<E: Elem, const L: usize>(
+    p: &Program,
+    s: &State<E, L>,
+    lanes: &[Lane],
+    cycle: u64,
+) -> u64 {
     let mut k = u64::MAX;
     let row = cycle as usize;
     for (l, lane) in lanes.iter().enumerate() {
         if lane.end.is_some() {
             continue;
         }
-        if s.values[p.in_valid as usize][l] != 0 || s.values[p.out_valid as usize][l] != 0 {
+        if s.values[p.in_valid as usize][l] != E::ZERO
+            || s.values[p.out_valid as usize][l] != E::ZERO
+        {
             return 0;
         }
         let valid = &lane.stream.valid;
@@ -563,11 +579,11 @@ fn restful_stretch<const L: usize>(p: &Program, s: &State<L>, lanes: &[Lane], cy
 
 /// Counts `k` bubble cycles from `cycle` without stepping: only the misfit-counting ops on the
 /// inputs' side see each row.
-fn skip_stretch<const L: usize>(
+fn skip_stretch<E: Elem, const L: usize>(
     p: &Program,
-    s: &mut State<L>,
+    s: &mut State<E, L>,
     lanes: &[Lane],
-    input: &mut Interleaved<L>,
+    input: &mut Interleaved<E, L>,
     cycle: u64,
     k: u64,
 ) {
@@ -594,7 +610,7 @@ fn skip_stretch<const L: usize>(
                 total: &mut s.total,
                 dt: time - s.seg_last[seg],
             };
-            p.ops[o].eval(&mut s.values, &p.args, &mut fits);
+            s.ops[o].eval(&mut s.values, &p.args, &mut fits);
         }
         s.ops_evaluated += plan.len() as u64;
         // Every misfit-counting op on the inputs' side is in the plan, so every such segment

@@ -4,12 +4,13 @@
 //! simulating cycles: the speed ceiling the cycle kernel is measured against.
 
 use super::op::{self, Fits, Op, Word};
+use super::word::Elem;
 use super::Isa;
 use crate::component::Kind;
 use crate::netlist::{Driver, Netlist};
 
 /// Rows evaluated together (one lane each).
-pub const LANES: usize = 16;
+pub const LANES: usize = 64;
 
 /// A netlist's outputs as a function of its inputs.
 #[derive(Clone, Debug)]
@@ -20,6 +21,8 @@ pub struct Functional {
     outputs: Vec<u32>,
     consts: Vec<(u32, u64)>,
     ops: Vec<Op>,
+    /// `ops` are compiled for `u32` lane words.
+    narrow: bool,
     args: Vec<u32>,
 }
 
@@ -83,29 +86,53 @@ impl Functional {
                 constants[node.output as usize] = Some(c.code);
             }
         }
-        let mut ops = Vec::new();
-        let mut args = Vec::new();
-        for n in order {
-            let node = &net.nodes[n];
-            match &node.kind {
-                Kind::Const(c) => consts.push((node.output, c.code)),
-                kind => {
-                    let inputs: Vec<u32> = node
-                        .inputs
-                        .iter()
-                        .map(|&s| resolve(s).expect("resolved above"))
-                        .collect();
-                    ops.push(op::compile(
-                        kind,
-                        &inputs,
-                        node.output,
-                        None,
-                        &constants,
-                        &mut args,
-                    ));
+        let misfits = super::range::can_misfit(net);
+        let formats: Vec<crate::format::Format> = net.signals.iter().map(|s| s.format).collect();
+        let compile_all = |bits: u32| {
+            let mut ops = Vec::new();
+            let mut args = Vec::new();
+            for &n in &order {
+                let node = &net.nodes[n];
+                if matches!(node.kind, Kind::Const(_)) {
+                    continue;
                 }
+                let inputs: Vec<u32> = node
+                    .inputs
+                    .iter()
+                    .map(|&s| resolve(s).expect("resolved above"))
+                    .collect();
+                let c = op::Compile {
+                    y: node.output,
+                    fit: None,
+                    may_misfit: misfits[n],
+                    constants: &constants,
+                    formats: &formats,
+                    bits,
+                };
+                ops.push(op::compile(&node.kind, &inputs, c, &mut args));
+            }
+            (ops, args)
+        };
+        for &n in &order {
+            if let Kind::Const(c) = &net.nodes[n].kind {
+                consts.push((net.nodes[n].output, c.code));
             }
         }
+        let (wide_ops, wide_args) = compile_all(64);
+        let (ops, args, narrow) = if formats.iter().all(|f| f.width <= 32) {
+            let (narrow_ops, narrow_args) = compile_all(32);
+            let same = narrow_ops
+                .iter()
+                .zip(&wide_ops)
+                .all(|(n, w)| n.is_wide() == w.is_wide());
+            if same {
+                (narrow_ops, narrow_args, true)
+            } else {
+                (wide_ops, wide_args, false)
+            }
+        } else {
+            (wide_ops, wide_args, false)
+        };
         Some(Functional {
             signals: net.signals.len(),
             inputs: net
@@ -117,6 +144,7 @@ impl Functional {
             outputs,
             consts,
             ops,
+            narrow,
             args,
         })
     }
@@ -154,21 +182,30 @@ impl Functional {
 
     #[inline(always)]
     fn eval_rows_body(&self, codes: &[u64], out: &mut Vec<u64>) {
-        let width = self.inputs.len();
-        let mut values: Vec<Word<LANES>> = vec![[0; LANES]; self.signals];
-        for &(signal, code) in &self.consts {
-            values[signal as usize] = [code; LANES];
+        if self.narrow {
+            self.eval_rows_in::<u32>(codes, out)
+        } else {
+            self.eval_rows_in::<u64>(codes, out)
         }
-        values[self.in_valid as usize] = [1; LANES];
-        let mut no_counters: [Word<LANES>; 0] = [];
-        let mut no_totals: [Word<LANES>; 0] = [];
+    }
+
+    #[inline(always)]
+    fn eval_rows_in<E: Elem>(&self, codes: &[u64], out: &mut Vec<u64>) {
+        let width = self.inputs.len();
+        let mut values: Vec<Word<E, LANES>> = vec![[E::ZERO; LANES]; self.signals];
+        for &(signal, code) in &self.consts {
+            values[signal as usize] = [E::of(code); LANES];
+        }
+        values[self.in_valid as usize] = [E::of(1); LANES];
+        let mut no_counters: [Word<E, LANES>; 0] = [];
+        let mut no_totals: [[u64; LANES]; 0] = [];
         let rows = codes.len().checked_div(width).unwrap_or(0);
         for start in (0..rows).step_by(LANES) {
             let lanes = (rows - start).min(LANES);
             for l in 0..lanes {
                 let row = &codes[(start + l) * width..(start + l + 1) * width];
                 for (&(signal, mask), &code) in self.inputs.iter().zip(row) {
-                    values[signal as usize][l] = code & mask;
+                    values[signal as usize][l] = E::of(code & mask);
                 }
             }
             let mut fits = Fits {
@@ -180,10 +217,11 @@ impl Functional {
                 op.eval(&mut values, &self.args, &mut fits);
             }
             let values = &values;
-            out.extend(
-                (0..lanes)
-                    .flat_map(|lane| self.outputs.iter().map(move |&o| values[o as usize][lane])),
-            );
+            out.extend((0..lanes).flat_map(|lane| {
+                self.outputs
+                    .iter()
+                    .map(move |&o| values[o as usize][lane].get())
+            }));
         }
     }
 }

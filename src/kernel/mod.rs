@@ -24,6 +24,8 @@ mod engine;
 pub mod functional;
 pub mod op;
 pub mod range;
+mod scalar;
+pub mod word;
 
 pub use engine::Run;
 
@@ -171,7 +173,13 @@ pub struct Program {
     outputs: Vec<u32>,
     consts: Vec<(u32, u64)>,
     resets: Vec<(u32, u64)>,
+    /// The ops on `u64` lane words.
     ops: Vec<Op>,
+    /// The same ops on `u32` lane words, when every signal fits 32 bits and no op needs a wide
+    /// path there that it does not need on `u64`.
+    narrow: Option<Vec<Op>>,
+    /// The single-lane form of the ops (absent when the values exceed its slot space).
+    scalar: Option<scalar::Scalar>,
     args: Vec<u32>,
     segments: Vec<Segment>,
     regs: Vec<RegOp>,
@@ -257,7 +265,11 @@ impl Program {
         for &(signal, code) in &consts {
             constants[signal as usize] = Some(code);
         }
+        let formats: Vec<crate::format::Format> = net.signals.iter().map(|s| s.format).collect();
+        let narrow_signals = formats.iter().all(|f| f.width <= 32);
         let mut ops = Vec::new();
+        let mut narrow = Vec::new();
+        let mut narrow_args = Vec::new();
         let mut args = Vec::new();
         let mut counters = Vec::new();
         let mut segments: Vec<Segment> = Vec::new();
@@ -269,14 +281,21 @@ impl Program {
             });
             let mask = sources[node.output as usize];
             let index = ops.len();
-            ops.push(op::compile(
-                &node.kind,
-                &node.inputs,
-                node.output,
-                fit,
-                &constants,
-                &mut args,
-            ));
+            let compile = |bits: u32, args: &mut Vec<u32>| {
+                let c = op::Compile {
+                    y: node.output,
+                    fit,
+                    may_misfit: misfits[n],
+                    constants: &constants,
+                    formats: &formats,
+                    bits,
+                };
+                op::compile(&node.kind, &node.inputs, c, args)
+            };
+            ops.push(compile(64, &mut args));
+            if narrow_signals {
+                narrow.push(compile(32, &mut narrow_args));
+            }
             match segments.last_mut() {
                 Some(seg) if seg.sources == mask => seg.ops.end = index + 1,
                 _ => segments.push(Segment {
@@ -308,6 +327,8 @@ impl Program {
             outputs: net.outputs.iter().map(|p| p.signal).collect(),
             consts,
             resets,
+            narrow: None,
+            scalar: None,
             ops,
             args,
             segments,
@@ -327,7 +348,26 @@ impl Program {
             }
         }
         program.bubble = program.bubble_plan(net);
+        // Narrow lanes only where they cost no op a wide path (the operand lists are the same).
+        let same_paths = narrow.len() == program.ops.len()
+            && narrow
+                .iter()
+                .zip(&program.ops)
+                .all(|(n, w)| n.is_wide() == w.is_wide());
+        if narrow_signals && same_paths && narrow_args == program.args {
+            program.narrow = Some(narrow);
+        }
+        program.scalar = scalar::Scalar::new(&program);
         program
+    }
+
+    /// The lane word many lanes run on: 32 or 64 bits.
+    pub fn lane_bits(&self) -> u32 {
+        if self.narrow.is_some() {
+            32
+        } else {
+            64
+        }
     }
 
     /// The ops a skipped stretch must still evaluate per row, if stretches may be skipped.
@@ -418,13 +458,28 @@ impl Program {
         options: Options,
     ) -> Result<Outcome> {
         let stream = Stream::from_stimulus(stimulus);
-        let run = engine::run_single(self, &stream, trace, progress, options)?;
+        let run = self.run_single(&stream, trace, progress, options)?;
         Ok(run.into_outcome(&stream, self.outputs.len()))
+    }
+
+    /// One stream on one lane: the single-lane engine, or the lane engine on one lane where
+    /// the values do not fit the former's slots.
+    fn run_single(
+        &self,
+        stream: &Stream,
+        trace: Option<&mut dyn Trace>,
+        progress: Option<&indicatif::ProgressBar>,
+        options: Options,
+    ) -> Result<Run> {
+        match &self.scalar {
+            Some(sc) => scalar::run(self, sc, stream, trace, progress, options),
+            None => engine::run_single(self, stream, trace, progress, options),
+        }
     }
 
     /// Simulates one stream, compact results.
     pub fn run_stream(&self, stream: &Stream, options: Options) -> Result<Run> {
-        engine::run_single(self, stream, None, None, options)
+        self.run_single(stream, None, None, options)
     }
 
     /// Simulates one stream, telling `trace` about every cycle; compact results.
@@ -434,7 +489,7 @@ impl Program {
         trace: &mut dyn Trace,
         options: Options,
     ) -> Result<Run> {
-        engine::run_single(self, stream, Some(trace), None, options)
+        self.run_single(stream, Some(trace), None, options)
     }
 
     /// Simulates `L` streams in lockstep on one core, one result per stream.
