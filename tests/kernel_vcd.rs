@@ -76,8 +76,8 @@ fn the_kernel_writes_the_reference_waveform_byte_for_byte() {
     }
 }
 
-/// The value changes as the `vcd` crate's writer puts them, value by value: the format the
-/// fast emitter must keep.
+/// The value changes as the `vcd` crate's writer puts them, value by value, each vector given
+/// its significant bits only: the format the fast emitter must keep.
 fn crate_written_changes(net: &Netlist, cycles: &[(u64, Vec<u64>)], total: u64) -> Vec<u8> {
     use vcd::{IdCode, Value};
     let mut w = vcd::Writer::new(Vec::new());
@@ -87,7 +87,9 @@ fn crate_written_changes(net: &Netlist, cycles: &[(u64, Vec<u64>)], total: u64) 
         if width == 1 {
             w.change_scalar(id(s), code & 1 == 1).unwrap();
         } else {
-            let bits = (0..width).rev().map(|i| Value::from((code >> i) & 1 == 1));
+            // The significant bits only: leading zeros left out, one digit kept.
+            let digits = (64 - (code | 1).leading_zeros()).min(width);
+            let bits = (0..digits).rev().map(|i| Value::from((code >> i) & 1 == 1));
             w.change_vector(id(s), bits).unwrap();
         }
     };

@@ -9,9 +9,10 @@
 //! gives the same bytes. One clock period is 10 ns: the rising edge at 10·c starts cycle c.
 //!
 //! The value changes are formatted into a buffer (bits through a byte table, identifiers
-//! formatted once) and handed to the writer in large blocks; a vector is written with all its
-//! bits, as the `vcd` crate writes it. [`VcdOptions::signals`] keeps only the variables whose
-//! names match a pattern (and `clk`).
+//! formatted once) and handed to the writer in large blocks. A vector is written without its
+//! leading zeros (IEEE 1364 §18.2.1: a reader extends a value shorter than its variable with
+//! 0s; one digit is kept), as the `vcd` crate's writer writes the significant bits alone.
+//! [`VcdOptions::signals`] keeps only the variables whose names match a pattern (and `clk`).
 
 use crate::component::Kind;
 use crate::error::{Error, Result};
@@ -223,8 +224,10 @@ impl Var {
         } else {
             block.bytes[block.pos] = b'b';
             block.pos += 1;
-            let head = self.width % 8;
-            let mut full = self.width / 8;
+            // Leading zeros left out (a reader extends a short vector with 0s), one digit kept.
+            let digits = (u64::BITS - (code | 1).leading_zeros()).min(self.width);
+            let head = digits % 8;
+            let mut full = digits / 8;
             if head != 0 {
                 // The head's bits at the top of a byte: its first `head` digits are theirs.
                 let byte = ((code >> (8 * full)) << (8 - head)) as u8;
@@ -451,8 +454,13 @@ mod tests {
         Var::new(3, 1).write(&mut block, 1);
         Var::new(3, 64).write(&mut block, 1 << 63);
         Var::new(3, 8).write(&mut block, 3);
+        Var::new(3, 16).write(&mut block, 0);
+        Var::new(3, 12).write(&mut block, 0x05C);
         let text = String::from_utf8(block.bytes[..block.pos].to_vec()).unwrap();
-        let want = format!("b101001011100 %\n1%\nb1{} %\nb00000011 %\n", "0".repeat(63));
+        let want = format!(
+            "b101001011100 %\n1%\nb1{} %\nb11 %\nb0 %\nb1011100 %\n",
+            "0".repeat(63)
+        );
         assert_eq!(text, want);
     }
 }
