@@ -1,10 +1,12 @@
 //! The kernel against the reference simulator: the same code on every signal at every cycle,
 //! the same results, cycle numbers and misfit counts, on every shipped pipeline and on random
 //! synthetic netlists covering every component kind and every round and overflow mode, with
-//! and without skipping, on stimuli with bubbles.
+//! and without skipping, on stimuli with bubbles; and the kernel as the accuracy sweeps'
+//! backend, giving the reference backend's codes row for row.
 
 mod kernel_support;
 
+use glint::accuracy::{self, Backend, KernelBackend, SimBackend};
 use glint::kernel::{Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
@@ -93,6 +95,54 @@ fn every_shipped_pipeline_matches_the_reference_on_every_signal() {
         check(&net, &stimulus, &format!("{} all valid", b.name));
         check(&net, &Stimulus::default(), &format!("{} empty", b.name));
     }
+}
+
+/// The kernel's backend against the reference's on the rows accuracy sweeps send (every row
+/// valid, one per clock): the same codes, or both an error.
+fn check_backend(net: &Netlist, rows: usize, seed: u64, what: &str) {
+    let codes: Vec<u64> = random_stimulus(net, rows, seed)
+        .rows
+        .into_iter()
+        .flat_map(|r| r.codes)
+        .collect();
+    match (
+        SimBackend.eval(net, &codes),
+        KernelBackend.eval(net, &codes),
+    ) {
+        (Ok(want), Ok(got)) => {
+            assert_eq!(want.len(), rows * net.outputs.len(), "{what}: results");
+            assert_eq!(want, got, "{what}: codes");
+        }
+        (Err(_), Err(_)) => {}
+        (want, got) => panic!("{what}: reference backend {want:?}, kernel backend {got:?}"),
+    }
+}
+
+#[test]
+fn the_kernel_backend_gives_the_reference_backends_codes() {
+    for b in glint::builtin::BUILTINS {
+        let net = netlist::load(b.name).unwrap();
+        check_backend(&net, 5000, 1, b.name);
+        check_backend(&net, 0, 1, &format!("{} no rows", b.name));
+    }
+    for seed in 0..200 {
+        check_backend(
+            &load_synthetic(seed),
+            300,
+            seed,
+            &format!("synthetic {seed}"),
+        );
+    }
+    // A whole sweep: the same report through either backend.
+    let net = netlist::load("fig5_exp2").unwrap();
+    let options = accuracy::Options::default();
+    let report = |backend: &dyn Backend| {
+        format!(
+            "{:?}",
+            accuracy::measure(&net, backend, &options, None).unwrap()
+        )
+    };
+    assert_eq!(report(&SimBackend), report(&KernelBackend));
 }
 
 #[test]

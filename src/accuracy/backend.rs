@@ -1,8 +1,9 @@
 //! The simulation backend accuracy sweeps call: a function from batches of input codes to
-//! output codes. The reference simulator is one; a faster kernel can be another, as long as it
-//! is bit-exact.
+//! output codes. The reference simulator is one; the compiled kernel is another, bit-exact
+//! (tested against the reference on every shipped pipeline and on random netlists).
 
 use crate::error::{Error, Result};
+use crate::kernel::{Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::sim::Simulator;
 
@@ -63,6 +64,24 @@ impl Backend for SimBackend {
     }
 }
 
+/// The compiled kernel ([`crate::kernel`]) on one lane: the rows enter one per clock with
+/// `in_valid`, as in [`SimBackend`], and the results are the same codes. The netlist is
+/// compiled on each call (a small cost beside simulating a batch of rows).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KernelBackend;
+
+impl Backend for KernelBackend {
+    fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>> {
+        let rows = codes.len() / netlist.inputs.len().max(1);
+        let stream = Stream {
+            codes: codes.to_vec(),
+            valid: vec![true; rows],
+        };
+        let run = Program::new(netlist).run_stream(&stream, Options::default())?;
+        Ok(run.outputs)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,6 +97,8 @@ mod tests {
         let got = SimBackend.eval(&net, &codes).unwrap();
         let want: Vec<u64> = outcome.results.iter().map(|r| r.outputs[0]).collect();
         assert_eq!(got, want);
+        assert_eq!(KernelBackend.eval(&net, &codes).unwrap(), want);
         assert!(SimBackend.eval(&net, &[]).unwrap().is_empty());
+        assert!(KernelBackend.eval(&net, &[]).unwrap().is_empty());
     }
 }

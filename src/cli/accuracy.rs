@@ -1,9 +1,10 @@
 //! `glint accuracy`: a pipeline's error against its exact function over every input code, its
 //! monotonicity, the paper's claims beside glint's measurements, and plots.
 
+use super::sim::Backend;
 use super::{print_json, table};
 use crate::accuracy::claims::{claims, Claim};
-use crate::accuracy::{self, plot, Options, Report, SimBackend, Violation, Worst};
+use crate::accuracy::{self, plot, KernelBackend, Options, Report, SimBackend, Violation, Worst};
 use crate::builtin;
 use crate::error::Result;
 use crate::netlist;
@@ -29,16 +30,28 @@ pub struct AccuracyArgs {
     /// Write plots (PNG and SVG) into this folder.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Simulator: the compiled kernel, or the reference simulator it is tested against (the
+    /// same codes, so the same report).
+    #[arg(long, value_enum, default_value_t = Backend::Kernel)]
+    pub backend: Backend,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The rows-to-codes backend of a simulator.
+fn rows_backend(backend: Backend) -> &'static dyn accuracy::Backend {
+    match backend {
+        Backend::Kernel => &KernelBackend,
+        Backend::Reference => &SimBackend,
+    }
 }
 
 /// Runs `glint accuracy`.
 pub fn run(args: AccuracyArgs) -> Result<()> {
     if args.claims {
         let bar = progress_bar(32769 * 1001, "claims: sweeping fig2_cosn");
-        let rows = claims(&SimBackend, bar.as_ref())?;
+        let rows = claims(rows_backend(args.backend), bar.as_ref())?;
         if let Some(bar) = bar {
             bar.finish_and_clear();
         }
@@ -67,7 +80,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         })
         .product();
     let bar = progress_bar(total, &format!("measuring {}", net.name));
-    let report = accuracy::measure(&net, &SimBackend, &options, bar.as_ref())?;
+    let report = accuracy::measure(&net, rows_backend(args.backend), &options, bar.as_ref())?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
