@@ -4,6 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::netlist::Netlist;
+use crate::sim::observe::{Observed, Observer};
 use crate::sim::Simulator;
 
 /// Evaluates a pipeline on rows of input codes, bit-exactly.
@@ -11,6 +12,18 @@ pub trait Backend: Sync {
     /// `codes` holds rows of `netlist.inputs.len()` input codes, row after row; the result holds
     /// rows of `netlist.outputs.len()` output codes in the same order.
     fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>>;
+
+    /// Like [`Backend::eval`], and adds to `seen` what every component computed (its range of
+    /// codes, its saturations and wraps: see [`crate::sim::observe`]). A backend that cannot see
+    /// inside the pipeline leaves this to the reference simulator.
+    fn eval_observed(
+        &self,
+        netlist: &Netlist,
+        codes: &[u64],
+        seen: &mut Observed,
+    ) -> Result<Vec<u64>> {
+        SimBackend.eval_observed(netlist, codes, seen)
+    }
 }
 
 /// The reference cycle simulator: one row enters per clock with `in_valid`, results are taken
@@ -20,8 +33,25 @@ pub struct SimBackend;
 
 impl Backend for SimBackend {
     fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>> {
+        simulate(netlist, codes, None)
+    }
+
+    fn eval_observed(
+        &self,
+        netlist: &Netlist,
+        codes: &[u64],
+        seen: &mut Observed,
+    ) -> Result<Vec<u64>> {
+        simulate(netlist, codes, Some(seen))
+    }
+}
+
+/// Runs the rows through the reference simulator, observing every cycle when asked.
+fn simulate(netlist: &Netlist, codes: &[u64], mut seen: Option<&mut Observed>) -> Result<Vec<u64>> {
+    {
         let inputs = netlist.inputs.len().max(1);
         let rows = codes.len() / inputs;
+        let mut observer = seen.is_some().then(|| Observer::new(netlist, rows));
         let mut sim = Simulator::new(netlist);
         let mut out = Vec::with_capacity(rows * netlist.outputs.len());
         let drain_limit = rows + netlist.registers.len() + 1;
@@ -39,7 +69,13 @@ impl Backend for SimBackend {
             } else {
                 sim.set_valid(false);
             }
+            if let Some(o) = observer.as_mut() {
+                o.before_settle(&sim);
+            }
             sim.settle();
+            if let (Some(o), Some(seen)) = (observer.as_mut(), seen.as_deref_mut()) {
+                o.after_settle(&sim, cycle as u64, codes, seen);
+            }
             if sim.value(netlist.out_valid) != 0 {
                 if delivered >= (cycle + 1).min(rows) {
                     return Err(Error::new(format!(

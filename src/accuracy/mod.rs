@@ -48,6 +48,9 @@ pub struct Options {
     /// Most evaluations an exhaustive sweep may take (default [`EXHAUSTIVE_LIMIT`]); above it,
     /// a strided grid of about that many.
     pub limit: Option<u64>,
+    /// Above the limit, instead of a strided grid: each axis's edges (its first and last two
+    /// codes, and 0 and 1 where in range) and seeded random codes, about `limit` evaluations.
+    pub sample_seed: Option<u64>,
 }
 
 /// The worst case of one error measure.
@@ -212,9 +215,27 @@ pub struct Report {
     /// Slices kept for plots.
     #[serde(skip)]
     pub kept: Vec<KeptSlice>,
+    /// The inner input's integer codes visited, in sweep order (increasing).
+    #[serde(skip)]
+    pub inner_ints: Vec<i128>,
+    /// The outer input's integer codes visited, in sweep order (increasing), if there is one.
+    #[serde(skip)]
+    pub outer_ints: Option<Vec<i128>>,
 }
 
 impl Report {
+    /// Position in the sweep (rows numbered slice by slice, inner codes in order) of the row at
+    /// these integer codes (inner, outer), if the sweep visited it.
+    pub fn row_of(&self, inner: i128, outer: Option<i128>) -> Option<u64> {
+        let i = self.inner_ints.binary_search(&inner).ok()? as u64;
+        let s = match (&self.outer_ints, outer) {
+            (Some(ints), Some(o)) => ints.binary_search(&o).ok()? as u64,
+            (None, None) => 0,
+            _ => return None,
+        };
+        Some(s * self.inner_ints.len() as u64 + i)
+    }
+
     /// The slices with the largest highlight errors, largest first (ties in outer order).
     pub fn worst_slices(&self) -> Vec<&SliceWorst> {
         let mut order: Vec<&SliceWorst> = self
@@ -260,6 +281,31 @@ impl Axis {
         int as f64 * self.lsb
     }
 
+    /// The edges (first and last two codes, and 0 and 1 where in range) and random codes, about
+    /// `count` in all, increasing.
+    fn sampled(mut self, count: usize, rng: &mut crate::stimulus::SplitMix64) -> Axis {
+        let n = self.ints.len();
+        if count >= n {
+            return self;
+        }
+        let mut keep: Vec<i128> = vec![self.ints[0], self.ints[1.min(n - 1)]];
+        keep.extend([self.ints[n - 2.min(n)], self.ints[n - 1]]);
+        let scale = crate::format::pow2(-self.lsb.log2() as i32);
+        for v in [0.0, 1.0] {
+            let int = (v * scale) as i128;
+            if self.ints[0] <= int && int <= self.ints[n - 1] {
+                keep.push(int);
+            }
+        }
+        while keep.len() < count {
+            keep.push(self.ints[(rng.next_u64() % n as u64) as usize]);
+        }
+        keep.sort_unstable();
+        keep.dedup();
+        self.ints = keep;
+        self
+    }
+
     fn strided(mut self, stride: usize) -> Axis {
         if stride > 1 {
             let last = *self.ints.last().expect("non-empty axis");
@@ -279,9 +325,44 @@ struct ChunkResult {
     over_reals: Stats,
     violations: u64,
     kept_violations: Vec<Violation>,
+    /// Where in `kept_violations` those against the slice before the chunk belong (after the
+    /// first slice's own).
+    boundary_at: usize,
+    /// Output reals of the chunk's first and last slices, for the check across chunks.
+    first_outputs: Vec<f64>,
+    last_outputs: Vec<f64>,
     slices: Vec<SliceWorst>,
     heat: Vec<HeatRow>,
     kept: Vec<KeptSlice>,
+}
+
+/// One swept slice (every inner code at one outer value), as a [`SliceVisitor`] sees it.
+pub struct SliceView<'a> {
+    /// Position in the sweep of the slice's first row (rows numbered slice by slice).
+    pub first_row: u64,
+    /// Input codes, row after row (`netlist.inputs.len()` a row).
+    pub codes: &'a [u64],
+    /// Output codes, row after row (`netlist.outputs.len()` a row).
+    pub outputs: &'a [u64],
+}
+
+/// Looks at every swept slice beside the accuracy measurement (e.g. `glint stress`'s checks).
+pub trait SliceVisitor: Sync {
+    /// What it finds in one chunk of slices; chunks come back in sweep order.
+    type Found: Send;
+    /// Nothing found yet.
+    fn start(&self) -> Self::Found;
+    /// Looks at one slice.
+    fn visit(&self, slice: &SliceView, found: &mut Self::Found);
+}
+
+/// A visitor that looks at nothing.
+struct NoVisitor;
+
+impl SliceVisitor for NoVisitor {
+    type Found = ();
+    fn start(&self) {}
+    fn visit(&self, _: &SliceView, _: &mut ()) {}
 }
 
 /// Sweeps `net` through `backend` and measures it against its reference.
@@ -291,6 +372,18 @@ pub fn measure(
     options: &Options,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
+    Ok(measure_visiting(net, backend, options, progress, &NoVisitor)?.0)
+}
+
+/// [`measure`], showing every slice to `visitor` too; its findings come back one per chunk of
+/// slices, in sweep order, whatever the number of threads.
+pub fn measure_visiting<V: SliceVisitor>(
+    net: &Netlist,
+    backend: &dyn Backend,
+    options: &Options,
+    progress: Option<&indicatif::ProgressBar>,
+    visitor: &V,
+) -> Result<(Report, Vec<V::Found>)> {
     let err = |m: String| Error::new(m).in_file(net.file.clone());
     let reference = net.reference.as_ref().ok_or_else(|| {
         err("the pipeline names no exact function (`reference`) to measure against".into())
@@ -339,6 +432,20 @@ pub fn measure(
             ),
             None => format!("every code: {} {}", inner.ints.len(), name(&inner)),
         }
+    } else if let Some(seed) = options.sample_seed {
+        let mut rng = crate::stimulus::SplitMix64::new(seed);
+        outer = outer.map(|o| o.sampled(1024, &mut rng));
+        let kept_outer = outer.as_ref().map_or(1, |o| o.ints.len()) as u64;
+        inner = inner.sampled((limit / kept_outer).max(8) as usize, &mut rng);
+        format!(
+            "sample (seed {seed}): {} {} codes{}",
+            inner.ints.len(),
+            name(&inner),
+            outer
+                .as_ref()
+                .map(|o| format!(" × {} {} codes", o.ints.len(), name(o)))
+                .unwrap_or_default()
+        )
     } else {
         let outer_stride = outer_count.div_ceil(1024) as usize;
         outer = outer.map(|o| o.strided(outer_stride));
@@ -380,10 +487,10 @@ pub fn measure(
         out_port,
         out_format,
     };
-    let results: Vec<Result<ChunkResult>> = chunks
+    let results: Vec<Result<(ChunkResult, V::Found)>> = chunks
         .par_iter()
         .map(|&(a, b)| {
-            let r = sweep.chunk(&outer_ints, a, b, &keep);
+            let r = sweep.chunk(&outer_ints, a, b, &keep, visitor);
             if let Some(bar) = progress {
                 bar.inc(((b - a) * inner.ints.len()) as u64);
             }
@@ -405,9 +512,28 @@ pub fn measure(
         slices: Vec::new(),
         heat: Vec::new(),
         kept: Vec::new(),
+        inner_ints: inner.ints.clone(),
+        outer_ints: outer.as_ref().map(|o| o.ints.clone()),
     };
+    let mut found = Vec::with_capacity(results.len());
+    let mut previous: Option<(usize, Vec<f64>)> = None;
     for result in results {
-        let r = result?;
+        let (mut r, f) = result?;
+        found.push(f);
+        if let Some((s, prev)) = previous.take() {
+            let boundary = sweep.outer_violations(&outer_ints, s, &prev, &r.first_outputs);
+            r.violations += r
+                .first_outputs
+                .iter()
+                .zip(&prev)
+                .filter(|(y, p)| y > p)
+                .count() as u64;
+            let tail = r
+                .kept_violations
+                .split_off(r.boundary_at.min(r.kept_violations.len()));
+            r.kept_violations.extend(boundary);
+            r.kept_violations.extend(tail);
+        }
         report.at_codes.merge(&r.at_codes);
         report.over_reals.merge(&r.over_reals);
         report.monotonic_violations += r.violations;
@@ -418,9 +544,10 @@ pub fn measure(
         report.slices.extend(r.slices);
         report.heat.extend(r.heat);
         report.kept.extend(r.kept);
+        previous = Some((report.slices.len(), r.last_outputs));
     }
     report.evaluations = report.at_codes.count;
-    Ok(report)
+    Ok((report, found))
 }
 
 /// The fixed parts of one sweep, shared by every chunk.
@@ -435,8 +562,8 @@ struct Sweep<'a> {
 }
 
 impl Sweep<'_> {
-    /// Output reals of one slice (every inner code at one outer value).
-    fn slice_outputs(&self, outer: Option<i128>) -> Result<Vec<f64>> {
+    /// Input codes and output codes of one slice (every inner code at one outer value).
+    fn slice_codes(&self, outer: Option<i128>) -> Result<(Vec<u64>, Vec<u64>)> {
         let inputs = self.net.inputs.len();
         let mut codes = vec![0u64; self.inner.ints.len() * inputs];
         let inner_format = self.net.inputs[self.inner.port].format;
@@ -451,11 +578,45 @@ impl Sweep<'_> {
             }
         }
         let outputs = self.backend.eval(self.net, &codes)?;
-        let stride = self.net.outputs.len();
-        Ok(outputs
-            .chunks(stride)
+        Ok((codes, outputs))
+    }
+
+    /// The reference output's reals in rows of output codes.
+    fn output_reals(&self, outputs: &[u64]) -> Vec<f64> {
+        outputs
+            .chunks(self.net.outputs.len())
             .map(|o| self.out_format.real_of(o[self.out_port]))
-            .collect())
+            .collect()
+    }
+
+    /// Violations along the outer axis between slice `s − 1` (outputs `prev`) and slice `s`.
+    fn outer_violations(
+        &self,
+        outer_ints: &[Option<i128>],
+        s: usize,
+        prev: &[f64],
+        outputs: &[f64],
+    ) -> Vec<Violation> {
+        let mut found = Vec::new();
+        let Some(axis) = self.outer else {
+            return found;
+        };
+        let outer_real = |i: Option<i128>| i.map(|int| axis.real(int));
+        let (prev_o, o) = (outer_real(outer_ints[s - 1]), outer_real(outer_ints[s]));
+        // Along the outer axis: cos^n never increases with n.
+        for (i, (&y, &y_prev)) in outputs.iter().zip(prev).enumerate() {
+            if y > y_prev && found.len() < VIOLATIONS_KEPT {
+                let v = self.inner.real(self.inner.ints[i]);
+                found.push(Violation {
+                    along: self.net.inputs[axis.port].name.clone(),
+                    from: self.inputs(v, prev_o),
+                    to: self.inputs(v, o),
+                    from_output: y_prev,
+                    to_output: y,
+                });
+            }
+        }
+        found
     }
 
     fn inputs(&self, inner: f64, outer: Option<f64>) -> Vec<f64> {
@@ -474,26 +635,33 @@ impl Sweep<'_> {
         }
     }
 
-    /// Measures slices `a..b`; slice `a − 1` is simulated too, for the monotonicity check
-    /// across the chunk's first boundary.
-    fn chunk(
+    /// Measures slices `a..b`; the check along the outer axis against slice `a − 1` is left
+    /// to the merge, so that every slice is simulated once.
+    fn chunk<V: SliceVisitor>(
         &self,
         outer_ints: &[Option<i128>],
         a: usize,
         b: usize,
         keep: &[f64],
-    ) -> Result<ChunkResult> {
+        visitor: &V,
+    ) -> Result<(ChunkResult, V::Found)> {
         crate::interrupt::check()?;
         let mut r = ChunkResult::default();
+        let mut found = visitor.start();
         let outer_real = |i: Option<i128>| self.outer.zip(i).map(|(axis, int)| axis.real(int));
-        let mut previous = if a > 0 {
-            Some(self.slice_outputs(outer_ints[a - 1])?)
-        } else {
-            None
-        };
+        let mut previous: Option<Vec<f64>> = None;
         let inner_name = self.net.inputs[self.inner.port].name.clone();
         for (s, &outer_int) in outer_ints.iter().enumerate().take(b).skip(a) {
-            let outputs = self.slice_outputs(outer_int)?;
+            let (codes, output_codes) = self.slice_codes(outer_int)?;
+            visitor.visit(
+                &SliceView {
+                    first_row: (s * self.inner.ints.len()) as u64,
+                    codes: &codes,
+                    outputs: &output_codes,
+                },
+                &mut found,
+            );
+            let outputs = self.output_reals(&output_codes);
             let o = outer_real(outer_int);
             let mut slice_stats = Stats::default();
             let mut heat = vec![None; HEAT_BINS];
@@ -538,24 +706,18 @@ impl Sweep<'_> {
                     }
                 }
             }
-            // Along the outer axis: cos^n never increases with n.
-            if let (Some(prev), Some(axis)) = (&previous, self.outer) {
-                let prev_o = outer_real(outer_ints[s - 1]);
-                for (i, (&y, &y_prev)) in outputs.iter().zip(prev).enumerate() {
-                    if y > y_prev {
-                        r.violations += 1;
-                        if r.kept_violations.len() < VIOLATIONS_KEPT {
-                            let v = self.inner.real(self.inner.ints[i]);
-                            r.kept_violations.push(Violation {
-                                along: self.net.inputs[axis.port].name.clone(),
-                                from: self.inputs(v, prev_o),
-                                to: self.inputs(v, o),
-                                from_output: y_prev,
-                                to_output: y,
-                            });
-                        }
-                    }
-                }
+            if let Some(prev) = &previous {
+                let count = outputs.iter().zip(prev).filter(|(y, p)| y > p).count();
+                r.violations += count as u64;
+                let room = VIOLATIONS_KEPT - r.kept_violations.len();
+                r.kept_violations.extend(
+                    self.outer_violations(outer_ints, s, prev, &outputs)
+                        .into_iter()
+                        .take(room),
+                );
+            } else {
+                r.boundary_at = r.kept_violations.len();
+                r.first_outputs = outputs.clone();
             }
             r.slices.push(SliceWorst {
                 outer: o.unwrap_or(0.0),
@@ -581,7 +743,8 @@ impl Sweep<'_> {
             }
             previous = Some(outputs);
         }
-        Ok(r)
+        r.last_outputs = previous.unwrap_or_default();
+        Ok((r, found))
     }
 }
 
@@ -625,6 +788,7 @@ mod tests {
             outer: Some(vec![36.0, 1.0]),
             keep: vec![36.0],
             limit: None,
+            sample_seed: None,
         };
         let report = measure(&net, &SimBackend, &options, None).unwrap();
         assert_eq!(report.evaluations, 2 * 32769);

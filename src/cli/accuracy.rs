@@ -57,6 +57,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         outer: args.n.clone(),
         keep: plot::PROFILE_N.to_vec(),
         limit: None,
+        sample_seed: None,
     };
     let total: u64 = net
         .inputs

@@ -61,6 +61,12 @@ pub struct OutputDesc {
     pub format: Format,
     /// The signal driving it.
     pub from: String,
+    /// Smallest real value it may carry (default: the format's minimum); `glint stress` checks it.
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// Largest real value it may carry (default: the format's maximum).
+    #[serde(default)]
+    pub max: Option<f64>,
     /// What the port carries.
     #[serde(default)]
     pub doc: String,

@@ -93,15 +93,27 @@ impl PipelineSource {
 
 /// Loads and elaborates a pipeline given as a path or a built-in name.
 pub fn load(spec: &str) -> Result<Netlist> {
+    load_edited(spec, &mut |_, _| {})
+}
+
+/// Changes a parsed description before it is elaborated: called once for each file in the
+/// instance hierarchy, with the instance prefix of its components (`""` for the top, `exp2.`
+/// for an instance `exp2`) and its description.
+pub type Edit<'a> = dyn FnMut(&str, &mut PipelineDesc) + 'a;
+
+/// Loads a pipeline like [`load`], letting `edit` change each file's description first (e.g. a
+/// component's format, to see what a narrower one does). Positions in errors are those of the
+/// unedited text.
+pub fn load_edited(spec: &str, edit: &mut Edit) -> Result<Netlist> {
     let source = PipelineSource::find(spec)?;
     let text = source.text()?;
-    Elaborator::new(&text, &source)?.finish()
+    Elaborator::new(&text, &source, edit)?.finish()
 }
 
 /// Elaborates pipeline text; `file` names it in errors and `source` says where instances and
 /// hex files are found.
 pub fn load_source(text: &str, source: &PipelineSource) -> Result<Netlist> {
-    Elaborator::new(text, source)?.finish()
+    Elaborator::new(text, source, &mut |_, _| {})?.finish()
 }
 
 /// A name in a pipeline's namespace.
@@ -187,7 +199,7 @@ fn valid_identifier(name: &str) -> bool {
 }
 
 impl Elaborator {
-    fn new(text: &str, source: &PipelineSource) -> Result<Elaborator> {
+    fn new(text: &str, source: &PipelineSource, edit: &mut Edit) -> Result<Elaborator> {
         let mut el = Elaborator {
             units: Vec::new(),
             signals: Vec::new(),
@@ -196,7 +208,7 @@ impl Elaborator {
             node_hops: Vec::new(),
         };
         let mut stack = vec![(source.identity(), source.display())];
-        el.load_unit(text, source, String::new(), None, &mut stack)?;
+        el.load_unit(text, source, String::new(), None, &mut stack, edit)?;
         Ok(el)
     }
 
@@ -208,9 +220,11 @@ impl Elaborator {
         prefix: String,
         parent: Option<(usize, usize)>,
         stack: &mut Vec<(String, String)>,
+        edit: &mut Edit,
     ) -> Result<usize> {
         let file = source.display();
-        let (desc, locator) = parse(text, &file)?;
+        let (mut desc, locator) = parse(text, &file)?;
+        edit(&prefix, &mut desc);
         let mut unit = Unit {
             desc,
             locator,
@@ -265,8 +279,14 @@ impl Elaborator {
             let child_text = child_source.text()?;
             let prefix = format!("{}{}.", unit.prefix, inst.name);
             stack.push((identity, child_source.display()));
-            let child =
-                self.load_unit(&child_text, &child_source, prefix, Some((index, ci)), stack)?;
+            let child = self.load_unit(
+                &child_text,
+                &child_source,
+                prefix,
+                Some((index, ci)),
+                stack,
+                edit,
+            )?;
             stack.pop();
             self.units[index].children.insert(ci, child);
         }
@@ -283,25 +303,26 @@ impl Elaborator {
         let (comb_order, levels) = self.levelise()?;
         let top = &self.units[0];
         let mut ports = Vec::new();
-        for (i, input) in top.desc.inputs.iter().enumerate() {
-            let at = top.locator.item_pos(&input.name);
-            let subject = Some(format!("input `{}`", input.name));
-            let min = input.min.unwrap_or(input.format.min_real());
-            let max = input.max.unwrap_or(input.format.max_real());
-            if !(input.format.min_real()..=input.format.max_real()).contains(&min)
-                || !(input.format.min_real()..=input.format.max_real()).contains(&max)
-                || min > max
-            {
+        let range = |what: &str, name: &str, format: Format, min: Option<f64>, max: Option<f64>| {
+            let at = top.locator.item_pos(name);
+            let min = min.unwrap_or(format.min_real());
+            let max = max.unwrap_or(format.max_real());
+            let inside = format.min_real()..=format.max_real();
+            if !inside.contains(&min) || !inside.contains(&max) || min > max {
                 return Err(top.err(
                     at,
-                    subject,
+                    Some(format!("{what} `{name}`")),
                     format!(
                         "range [{min}, {max}] must be ordered and inside the format's [{}, {}]",
-                        input.format.min_real(),
-                        input.format.max_real()
+                        format.min_real(),
+                        format.max_real()
                     ),
                 ));
             }
+            Ok((min, max))
+        };
+        for (i, input) in top.desc.inputs.iter().enumerate() {
+            let (min, max) = range("input", &input.name, input.format, input.min, input.max)?;
             ports.push(Port {
                 name: input.name.clone(),
                 format: input.format,
@@ -314,12 +335,13 @@ impl Elaborator {
         }
         let mut out_ports = Vec::new();
         for (o, &signal) in top.desc.outputs.iter().zip(&outputs[0].0) {
+            let (min, max) = range("output", &o.name, o.format, o.min, o.max)?;
             out_ports.push(Port {
                 name: o.name.clone(),
                 format: o.format,
                 signal,
-                min: o.format.min_real(),
-                max: o.format.max_real(),
+                min,
+                max,
                 saturate: false,
                 doc: o.doc.clone(),
             });
@@ -878,10 +900,20 @@ impl Elaborator {
             .iter()
             .position(|p| p.name == out)
             .ok_or_else(|| err(format!("no output port `{out}`")))?;
+        let targets = desc.targets();
+        for (name, value) in [
+            ("max_rel_highlight", targets.max_rel_highlight),
+            ("max_rel_visible", targets.max_rel_visible),
+        ] {
+            if value.is_some_and(|v| !(v.is_finite() && v >= 0.0)) {
+                return Err(err(format!("`{name}` must be a finite relative error ≥ 0")));
+            }
+        }
         Ok(Some(Reference {
             function,
             args,
             out,
+            targets,
         }))
     }
 

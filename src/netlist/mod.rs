@@ -11,7 +11,7 @@ use crate::error::Pos;
 use crate::format::Format;
 use crate::reference::Reference;
 
-pub use elaborate::{load, load_source, PipelineSource};
+pub use elaborate::{load, load_edited, load_source, Edit, PipelineSource};
 
 /// Index of a signal in [`Netlist::signals`].
 pub type SignalId = u32;
@@ -75,9 +75,9 @@ pub struct Port {
     pub format: Format,
     /// The signal it is.
     pub signal: SignalId,
-    /// Smallest legal real value (inputs).
+    /// Smallest legal real value (inputs: of the stimulus; outputs: declared range).
     pub min: f64,
-    /// Largest legal real value (inputs).
+    /// Largest legal real value.
     pub max: f64,
     /// Clamp out-of-range stimulus instead of rejecting it (inputs).
     pub saturate: bool,

@@ -18,6 +18,12 @@ pub enum ReferenceDesc {
         n: String,
         /// Output port holding the result.
         out: String,
+        /// Declared largest relative error where cos^n ≥ 0.75 (see [`Targets`]).
+        #[serde(default)]
+        max_rel_highlight: Option<f64>,
+        /// Declared largest relative error where cos^n ≥ 1/16.
+        #[serde(default)]
+        max_rel_visible: Option<f64>,
     },
     /// `Exp2(x: "x", out: "y")`: out ≈ 2^x.
     Exp2 {
@@ -25,7 +31,31 @@ pub enum ReferenceDesc {
         x: String,
         /// Output port holding the result.
         out: String,
+        /// Declared largest relative error where cos^n ≥ 0.75 (see [`Targets`]).
+        #[serde(default)]
+        max_rel_highlight: Option<f64>,
+        /// Declared largest relative error where cos^n ≥ 1/16.
+        #[serde(default)]
+        max_rel_visible: Option<f64>,
     },
+}
+
+/// Accuracy figures a pipeline declares it meets, over reals (each input code and code ± ½ LSB),
+/// written beside the reference's ports: `CosPow(cos: "cos", n: "n", out: "spec",
+/// max_rel_highlight: 0.04)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Targets {
+    /// Largest relative error where the exact value is ≥ 0.75.
+    pub max_rel_highlight: Option<f64>,
+    /// Largest relative error where the exact value is ≥ 1/16.
+    pub max_rel_visible: Option<f64>,
+}
+
+impl Targets {
+    /// True when no figure is declared.
+    pub fn is_empty(&self) -> bool {
+        self.max_rel_highlight.is_none() && self.max_rel_visible.is_none()
+    }
 }
 
 /// An exact function.
@@ -59,8 +89,27 @@ impl ReferenceDesc {
     /// The function, its argument ports in order, and its output port.
     pub fn parts(&self) -> (Function, Vec<&str>, &str) {
         match self {
-            ReferenceDesc::CosPow { cos, n, out } => (Function::CosPow, vec![cos, n], out),
-            ReferenceDesc::Exp2 { x, out } => (Function::Exp2, vec![x], out),
+            ReferenceDesc::CosPow { cos, n, out, .. } => (Function::CosPow, vec![cos, n], out),
+            ReferenceDesc::Exp2 { x, out, .. } => (Function::Exp2, vec![x], out),
+        }
+    }
+
+    /// The accuracy figures declared.
+    pub fn targets(&self) -> Targets {
+        match *self {
+            ReferenceDesc::CosPow {
+                max_rel_highlight,
+                max_rel_visible,
+                ..
+            }
+            | ReferenceDesc::Exp2 {
+                max_rel_highlight,
+                max_rel_visible,
+                ..
+            } => Targets {
+                max_rel_highlight,
+                max_rel_visible,
+            },
         }
     }
 }
@@ -83,6 +132,8 @@ pub struct Reference {
     pub args: Vec<usize>,
     /// Output port index of the approximated result.
     pub out: usize,
+    /// The accuracy figures it declares.
+    pub targets: Targets,
 }
 
 #[cfg(test)]

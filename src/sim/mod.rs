@@ -2,6 +2,7 @@
 //! levelised order, the outputs are observed, and on the clock edge every register takes its
 //! input at once.
 
+pub mod observe;
 mod run;
 
 pub use run::{run, Outcome, ResultRow};
