@@ -19,5 +19,6 @@ pub mod reference;
 pub mod report;
 pub mod sim;
 pub mod stimulus;
+pub mod stress;
 
 pub use error::{Error, Result};

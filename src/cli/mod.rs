@@ -7,6 +7,7 @@ mod check;
 mod export;
 mod report;
 mod sim;
+mod stress;
 
 use crate::error::Result;
 use clap::{Parser, Subcommand};
@@ -35,6 +36,9 @@ pub enum Command {
     Export(export::ExportArgs),
     /// Area, latency and timing by glint's cost model (and Yosys's, when installed).
     Report(report::ReportArgs),
+    /// Check range, fixed points, monotonicity, overflow and accuracy over every input; the
+    /// smallest widths that still meet the accuracy target.
+    Stress(stress::StressArgs),
 }
 
 /// Runs a parsed command line.
@@ -46,6 +50,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Accuracy(args) => accuracy::run(args),
         Command::Export(args) => export::run(args),
         Command::Report(args) => report::run(args),
+        Command::Stress(args) => stress::run(args),
     }
 }
 

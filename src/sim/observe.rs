@@ -47,7 +47,7 @@ impl Observed {
 
     /// Adds what another run saw; of two misfits of one component, keeps the one whose inputs
     /// have the smaller `key` (e.g. their position in a sweep), so merging is order-free.
-    pub fn merge(&mut self, other: Observed, key: impl Fn(&[u64]) -> u64) {
+    pub fn merge<K: Ord>(&mut self, other: Observed, key: impl Fn(&[u64]) -> K) {
         for (mine, theirs) in self.range.iter_mut().zip(other.range) {
             *mine = match (*mine, theirs) {
                 (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
