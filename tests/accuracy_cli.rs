@@ -41,12 +41,11 @@ fn json_has_the_figures() {
     ] {
         assert!(v[key].as_f64().is_some(), "{key} in {v}");
     }
-    assert_eq!(v["monotonic_violations"], 3);
+    assert_eq!(v["monotonic_violations"], 0);
     assert_eq!(v["exhaustive"], true);
     assert_eq!(v["evaluations"], 32769);
-    assert!((v["max_rel_err_visible"].as_f64().unwrap() - 0.040_120_283_944).abs() < 1e-11);
-    assert_eq!(v["violations"].as_array().unwrap().len(), 3);
-    assert_eq!(v["violations"][0]["along"], "x");
+    assert!((v["max_rel_err_visible"].as_f64().unwrap() - 0.047_254_226_855).abs() < 1e-11);
+    assert_eq!(v["violations"].as_array().unwrap().len(), 0);
     assert!(
         v["at_codes"]["max_rel_err_highlight"].as_f64().unwrap()
             <= v["max_rel_err_highlight"].as_f64().unwrap()
@@ -60,7 +59,7 @@ fn restricted_n_and_worst_inputs() {
     assert!((v["max_rel_err_highlight"].as_f64().unwrap() - 0.008_393_172_563).abs() < 1e-11);
     assert_eq!(v["monotonic_violations"], 0);
     assert_eq!(v["over_reals"]["worst_highlight"]["inputs"]["n"], 1000.0);
-    assert_eq!(v["rom_bits"], 3598);
+    assert_eq!(v["rom_bits"], 3855);
     assert_eq!(v["worst_slices"][0]["outer"], 1000.0);
     assert_eq!(v["worst_slices"][1]["outer"], 998.0);
 }

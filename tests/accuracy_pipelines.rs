@@ -55,9 +55,9 @@ fn fig5_exp2_every_code() {
     assert_figures(
         &r,
         0.007_062_530_172,
-        0.040_120_283_944,
-        0.016_356_864_601,
-        3,
+        0.047_254_226_855,
+        0.016_516_561_900,
+        0,
     );
 }
 
@@ -123,8 +123,8 @@ fn fig2_cosn_worst_cases() {
         &r,
         0.038_184_804_677,
         0.363_943_755_007,
-        0.051_533_772_968,
-        8,
+        0.051_601_360_562,
+        0,
     );
     assert!(r.over_reals.max_rel_highlight.error < 0.04);
     assert_eq!(r.over_reals.max_rel_highlight.inputs[1], 36.0);
@@ -168,7 +168,7 @@ fn fig2_onepct_worst_cases() {
     // The design's target: below 1 % wherever cos^n >= 0.75, with at most 8 820 ROM bits.
     assert!(r.over_reals.max_rel_highlight.error < 0.01);
     let net = glint::netlist::load("fig2_onepct").unwrap();
-    assert_eq!(net.rom_bits(), 257 * 14);
+    assert_eq!(net.rom_bits(), 257 * 15);
     assert!(net.rom_bits() <= 8820);
     // Most of it is the input's own rounding: at the codes the datapath is within 0.09 %.
     assert!(r.at_codes.max_rel_highlight.error < 0.0009);
@@ -180,7 +180,7 @@ fn fig2_onepct_worst_cases() {
 #[ignore]
 fn exhaustive_cos_pow_sweeps() {
     for (name, highlight, violations) in [
-        ("fig2_cosn", 0.038_184_804_677, 1624),
+        ("fig2_cosn", 0.038_184_804_677, 0),
         ("fig2_cheb2", 0.043_709_066_452, 0),
         ("fig2_rangered", 0.032_966_561_829, 0),
         ("fig2_onepct", 0.008_393_172_563, 0),

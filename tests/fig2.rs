@@ -9,12 +9,13 @@ use glint::stimulus::{Row, Stimulus};
 
 const LN2: f64 = std::f64::consts::LN_2;
 
-/// The paper's coefficient pairs and glint's sixth, with their segments' lower bounds.
+/// The corrected table's coefficient pairs (the paper's slopes and b0, the other intercepts
+/// set so that the lines meet; see pipelines/fig5_exp2.ron), with their segments' lower bounds.
 const PAIRS: [(f64, f64, f64); 6] = [
     (0.585, 0.993, -0.5),
-    (0.413, 0.909, -1.0),
-    (0.248, 0.736, -2.0),
-    (0.124, 0.492, -3.0),
+    (0.413, 0.907, -1.0),
+    (0.248, 0.742, -2.0),
+    (0.124, 0.494, -3.0),
     (0.062, 0.308, -4.0),
     (0.031, 0.184, -5.9),
 ];
@@ -130,16 +131,12 @@ fn the_latency_is_five_and_the_ends_are_right() {
         .iter()
         .map(|r| net.outputs[0].format.real_of(r.outputs[0]))
         .collect();
-    // x = 0 gives the first line's b = 0.993 (the paper's table, not 1);
+    // x = 0 (cos = 1, or n = 0) gives exactly 1 (the zero detect; the paper's b0 is 0.993);
     // cos = 0 with n ≥ 1 saturates x to −8, where the output is 0; 0.5^1 is x = −1.
-    let b0 = (0.993f64 * 32768.0).round() / 32768.0;
-    assert!(
-        (y[0] - b0).abs() <= 1.0 / 32768.0 && y[0] == y[1] && y[1] == y[2],
-        "{y:?}"
-    );
+    assert!(y[0] == 1.0 && y[1] == 1.0 && y[2] == 1.0, "{y:?}");
     assert_eq!(y[3], 0.0);
     assert!(
-        (y[4] - 0.488).abs() < 1e-3,
-        "x = -1 belongs to the line below it: {y:?}"
+        (y[4] - 0.494).abs() < 1e-3,
+        "x = -1 belongs to the line below it, which meets the one above: {y:?}"
     );
 }

@@ -123,12 +123,13 @@ fn json_report_holds_the_figures_and_they_add_up() {
     ] {
         assert!(!j[key].is_null(), "missing {key}");
     }
-    assert_eq!(j["flip_flops"], 150);
+    // 150 before fig5's zero detect, which carries its flag through two one-bit registers.
+    assert_eq!(j["flip_flops"], 152);
     assert_eq!(j["rom_bits"], 256 * 12 + 512 * 16);
     assert_eq!(j["latency_cycles"], 5);
     assert!(j["yosys"].is_null());
     let components = j["components"].as_array().unwrap();
-    assert_eq!(components.len(), 53);
+    assert_eq!(components.len(), 59);
     let sum: f64 = components
         .iter()
         .map(|c| c["gates_nand2"].as_f64().unwrap())

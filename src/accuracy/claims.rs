@@ -111,7 +111,7 @@ pub fn model_claims(backend: &dyn Backend) -> Result<Vec<Claim>> {
             measured: model,
             unit: "relative",
             detail: format!(
-                "{} {}; fig5_exp2 bit-exact {}; the best line there (minimax) {}",
+                "{} {}; fig5_exp2 (its corrected table) bit-exact {}; the best line there (minimax) {}",
                 percent(model),
                 if at == lo {
                     format!("as x → {lo}")

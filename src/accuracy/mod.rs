@@ -770,14 +770,15 @@ mod tests {
         assert_eq!(report.evaluations, 32769);
         assert!(report.exhaustive);
         // In the highlight (x >= log2 0.75) the first piece, 0.585x + 0.993, is at most 0.71 %
-        // off; 4.0 % is reached in the visible zone, at the octaves' ends.
+        // off; 4.7 % is reached in the visible zone, where the third line (raised so that the
+        // lines meet) lies above 2^x.
         let h = &report.over_reals.max_rel_highlight;
         assert!((h.error - 0.007_062_5).abs() < 1e-6, "{h:?}");
         let v = &report.over_reals.max_rel_visible;
-        assert!((v.error - 0.040_12).abs() < 1e-4, "{v:?}");
-        // The printed lines step up at −0.5, −2 and −3 as x decreases: not monotonic.
-        assert!(report.monotonic_violations >= 3);
-        assert!(report.violations.iter().all(|v| v.along == "x"));
+        assert!((v.error - 0.047_25).abs() < 1e-4, "{v:?}");
+        assert!(v.inputs[0] > -2.0 && v.inputs[0] < -1.0, "{v:?}");
+        // The lines meet, so the output never steps up as x decreases.
+        assert_eq!(report.monotonic_violations, 0);
         assert_eq!(report.kept.len(), 1);
     }
 
