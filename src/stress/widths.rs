@@ -250,13 +250,13 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
     }
     let mut groups: Vec<Vec<Member>> = Vec::new();
     let mut roots: Vec<usize> = Vec::new();
-    for i in 0..members.len() {
+    for (i, member) in members.iter().enumerate() {
         let r = root(&mut group, i);
         match roots.iter().position(|&x| x == r) {
-            Some(g) => groups[g].push(members[i].clone()),
+            Some(g) => groups[g].push(member.clone()),
             None => {
                 roots.push(r);
-                groups.push(vec![members[i].clone()]);
+                groups.push(vec![member.clone()]);
             }
         }
     }
@@ -299,7 +299,11 @@ impl Searcher<'_> {
                     match narrowed(*f, frac, int) {
                         Some(n) => *f = n,
                         None => {
-                            invalid = Some(format!("{} cannot be {f} less {frac}.{int}", m.label()))
+                            invalid = Some(format!(
+                                "{} ({f}) has no {} bit to spare",
+                                m.label(),
+                                if frac > 0 { "fraction" } else { "integer" }
+                            ))
                         }
                     }
                 }
