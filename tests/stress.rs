@@ -321,3 +321,51 @@ fn a_seeded_sample_past_the_limit_keeps_the_edges() {
     let other = stressed("fig2_cosn", &Options { seed: 8, ..options });
     assert_ne!(other.plan, r.plan);
 }
+
+#[test]
+fn bad_output_ranges_and_targets_are_clear_errors() {
+    let pipeline = |output: &str, reference: &str| {
+        format!(
+            r#"Pipeline(
+        name: "p",
+        inputs: [(name: "x", format: "s3.4", min: -4.0, max: 0.0)],
+        outputs: [{output}],
+        out_valid: "v",
+        reference: {reference},
+        components: [
+            Reg(name: "r", d: "x", en: "in_valid"),
+            Reg(name: "v", d: "in_valid"),
+        ],
+    )"#
+        )
+    };
+    let error = |text: String| {
+        load_source(&text, &PipelineSource::Text("p.ron".into()))
+            .unwrap_err()
+            .to_string()
+    };
+    let e = error(pipeline(
+        r#"(name: "y", format: "s3.4", from: "r", min: 0.0, max: 9.0)"#,
+        r#"Exp2(x: "x", out: "y")"#,
+    ));
+    assert!(
+        e.contains("p.ron:4:")
+            && e.contains("output `y`")
+            && e.contains("range [0, 9] must be ordered and inside the format's [-4, 3.9375]"),
+        "{e}"
+    );
+    let e = error(pipeline(
+        r#"(name: "y", format: "s3.4", from: "r")"#,
+        r#"Exp2(x: "x", out: "y", max_rel_highlight: -0.01)"#,
+    ));
+    assert!(
+        e.contains("p.ron:6:")
+            && e.contains("`max_rel_highlight` must be a finite relative error ≥ 0"),
+        "{e}"
+    );
+    let e = error(pipeline(
+        r#"(name: "y", format: "s3.4", from: "r")"#,
+        r#"Exp2(x: "x", out: "y", max_rel: 0.01)"#,
+    ));
+    assert!(e.contains("max_rel"), "{e}");
+}

@@ -9,6 +9,7 @@ use serde::Deserialize;
 
 /// An exact function, as a pipeline file names it.
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum ReferenceDesc {
     /// `CosPow(cos: "cos", n: "n", out: "spec")`: out ≈ cos^n.
     CosPow {

@@ -6,8 +6,10 @@
 //! range, fixed-point, monotonicity or overflow violations than the original on that sample.
 //!
 //! Formats that must stay equal change together: the data inputs of one multiplexer, and an
-//! instance's input with the format that drives it (through registers that inherit it). A
-//! format tied to the pipeline's own inputs or outputs is the interface and is not searched; a
+//! instance's input with the format that drives it (through registers and multiplexers that
+//! inherit it). A format tied to the pipeline's own inputs or outputs is the interface and is
+//! not searched, nor is a constant read only by comparators (a threshold: its format sets its
+//! value, not a width); a
 //! narrowing that does not elaborate (e.g. a constant that no longer fits) counts as missing
 //! the target, and its reason is reported.
 //!
@@ -19,7 +21,7 @@
 
 use super::{check, Options, Report};
 use crate::accuracy::Backend;
-use crate::component::ComponentDesc;
+use crate::component::{ComponentDesc, Kind};
 use crate::error::Result;
 use crate::format::Format;
 use crate::netlist::{self, describe::PipelineDesc, Driver, Netlist};
@@ -136,6 +138,14 @@ fn narrowed(f: Format, frac: i32, int: i32) -> Option<Format> {
     Format::new(f.signed, width, f.frac - frac).ok()
 }
 
+/// A hierarchical name split into its instance prefix (`exp2.`) and its own name.
+fn split_name(name: &str) -> (&str, &str) {
+    match name.rfind('.') {
+        Some(dot) => (&name[..=dot], &name[dot + 1..]),
+        None => ("", name),
+    }
+}
+
 /// The adjustable formats of `spec`, grouped.
 fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
     let mut units: Vec<(String, PipelineDesc)> = Vec::new();
@@ -210,15 +220,12 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
                 Driver::Input(_) | Driver::InValid => return None,
                 Driver::Node(n) => {
                     let node = &net.nodes[n];
-                    let (prefix, name) = match node.name.rfind('.') {
-                        Some(dot) => (&node.name[..=dot], &node.name[dot + 1..]),
-                        None => ("", node.name.as_str()),
-                    };
+                    let (prefix, name) = split_name(&node.name);
                     if let Some(j) = find(prefix, name, false) {
                         found.push(j);
                     } else if node.kind.is_register() {
                         todo.push(node.inputs[0]);
-                    } else if matches!(node.kind, crate::component::Kind::Mux(_)) {
+                    } else if matches!(node.kind, Kind::Mux(_)) {
                         todo.extend(&node.inputs[1..]);
                     }
                 }
@@ -227,6 +234,7 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
         Some(found)
     };
     // An instance input has the format of what drives it.
+    // Members not searched: the interface and thresholds.
     let mut interface = vec![false; members.len()];
     for (i, m) in members.iter().enumerate().filter(|(_, m)| m.input) {
         let alias = format!("{}{}", m.prefix, m.name);
@@ -246,6 +254,25 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
     for port in &net.outputs {
         for j in sources(port.signal).unwrap_or_default() {
             interface[j] = true;
+        }
+    }
+    // A constant read only by comparators is a threshold: comparators compare exact values,
+    // so its format sets which value it holds, not the width of any hardware.
+    for node in &net.nodes {
+        if !matches!(node.kind, Kind::Const(_)) {
+            continue;
+        }
+        let readers: Vec<&Kind> = net
+            .nodes
+            .iter()
+            .filter(|n| n.inputs.contains(&node.output))
+            .map(|n| &n.kind)
+            .collect();
+        if !readers.is_empty() && readers.iter().all(|k| matches!(k, Kind::Cmp(_))) {
+            let (prefix, name) = split_name(&node.name);
+            if let Some(j) = find(prefix, name, false) {
+                interface[j] = true;
+            }
         }
     }
     let mut groups: Vec<Vec<Member>> = Vec::new();
