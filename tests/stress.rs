@@ -188,8 +188,20 @@ fn the_bits_fig5_wastes() {
     assert_eq!((a.min_frac, a.min_int, a.wasted_bits), (16, 0, 0));
     let b = find("b0");
     assert_eq!((b.min_frac, b.min_int, b.wasted_bits), (14, 0, 2));
-    // The adder and the constant 1 drive the output: the interface, not searched.
-    assert!(w.knobs.iter().all(|k| k.members[0] != "add"));
+    // The adder and the constant 1 drive the output: the interface, not searched; the
+    // comparators' thresholds are values, not widths.
+    let searched: Vec<&str> = w.knobs.iter().map(|k| k.members[0].as_str()).collect();
+    assert_eq!(searched, ["a0", "b0", "mul"]);
+    // All three narrowings at once still meet both bounds.
+    let together = w.together.as_ref().unwrap();
+    assert!(together.holds);
+    assert_eq!(together.violations, 0);
+    assert!(
+        (together.accuracy[0].1 - 0.007_118).abs() < 1e-6,
+        "{together:?}"
+    );
+    // The original on the sample, each narrowing tried, and all of them at once.
+    assert_eq!(w.designs, 12);
 }
 
 #[test]

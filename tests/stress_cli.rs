@@ -96,14 +96,14 @@ fn same_bytes_whatever_the_thread_count() {
     let v = json_of(&one);
     assert_eq!(v["inputs_checked"], 5 * 32769);
     assert_eq!(v["widths_skipped"], "not asked for (--no-widths)");
-    // The width search too (fig5_exp2: every code, 11 designs).
+    // The width search too (fig5_exp2: every code, 12 designs).
     let one = glint(&["stress", "fig5_exp2"], Some("1"));
     let two = glint(&["stress", "fig5_exp2"], Some("2"));
     assert!(one.status.success());
     assert_eq!(one.stdout, two.stdout);
     let text = String::from_utf8(one.stdout).unwrap();
     assert!(
-        text.contains("width search on every code: 32769 x (11 designs"),
+        text.contains("width search on every code: 32769 x (12 designs"),
         "{text}"
     );
 }

@@ -447,6 +447,29 @@ fn report_text(r: &Report) -> String {
                 ],
                 &rows,
             ));
+            if let Some(t) = &w.together {
+                let figures: Vec<String> = t
+                    .accuracy
+                    .iter()
+                    .map(|(f, v)| {
+                        if v.is_nan() {
+                            f.clone()
+                        } else {
+                            format!("{f} {:.4} %", 100.0 * v)
+                        }
+                    })
+                    .collect();
+                text.push_str(&format!(
+                    "every format at its narrowest at once: {} ({}; {} violations)\n",
+                    if t.holds {
+                        "still meets the target"
+                    } else {
+                        "MISSES the target: the savings do not add up"
+                    },
+                    figures.join(", "),
+                    t.violations
+                ));
+            }
         }
         (None, Some(why)) => text.push_str(&format!("\nwidth search skipped: {why}\n")),
         (None, None) => {}

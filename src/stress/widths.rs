@@ -99,6 +99,19 @@ pub struct Search {
     pub designs: u64,
     /// One per adjustable format, in file order (top first).
     pub knobs: Vec<Knob>,
+    /// Every format at its narrowest at once, when any can go.
+    pub together: Option<Together>,
+}
+
+/// The design with every format at its narrowest at once.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Together {
+    /// Whether it still meets the target with no more violations than the original.
+    pub holds: bool,
+    /// Each declared figure it measures (or why it did not elaborate, with NaN).
+    pub accuracy: Vec<(String, f64)>,
+    /// Its range, fixed-point, monotonicity and overflow violations on the sample.
+    pub violations: u64,
 }
 
 /// The format field a component declares, if it declares one that sets a width and rounds to
@@ -318,11 +331,19 @@ struct Searcher<'a> {
 impl Searcher<'_> {
     /// The design with every member of `knob` narrowed by (`frac`, `int`) bits, stressed.
     fn trial(&mut self, knob: &[Member], frac: i32, int: i32) -> Result<Trial> {
+        self.trial_all(&[(knob, frac, int)])
+    }
+
+    /// The design with several knobs narrowed at once, stressed.
+    fn trial_all(&mut self, edits: &[(&[Member], i32, i32)]) -> Result<Trial> {
         crate::interrupt::check()?;
         let mut invalid: Option<String> = None;
         let loaded = netlist::load_edited(self.spec, &mut |prefix, desc| {
-            for m in knob.iter().filter(|m| m.prefix == prefix) {
-                if let Some(f) = member_format(desc, m) {
+            for &(knob, frac, int) in edits {
+                for m in knob.iter().filter(|m| m.prefix == prefix) {
+                    let Some(f) = member_format(desc, m) else {
+                        continue;
+                    };
                     match narrowed(*f, frac, int) {
                         Some(n) => *f = n,
                         None => {
@@ -492,12 +513,39 @@ pub fn search(
         }
         found.push(knob);
     }
+    // Every narrowing at once: the savings need not add up.
+    let together = if original_holds && found.iter().any(|k| k.wasted_bits > 0) {
+        let edits: Vec<(&[Member], i32, i32)> = groups
+            .iter()
+            .zip(&found)
+            .map(|(g, k)| (g.as_slice(), k.frac - k.min_frac, k.int - k.min_int))
+            .collect();
+        Some(match searcher.trial_all(&edits)? {
+            Trial::Ran(r) => Together {
+                holds: meets(&Trial::Ran(r.clone()), &base),
+                accuracy: r
+                    .accuracy
+                    .iter()
+                    .map(|a| (a.figure.clone(), a.measured))
+                    .collect(),
+                violations: r.counts().iter().sum(),
+            },
+            Trial::Invalid(why) => Together {
+                holds: false,
+                accuracy: vec![(why, f64::NAN)],
+                violations: 0,
+            },
+        })
+    } else {
+        None
+    };
     Ok(Search {
         sample: base.plan.clone(),
         outer: outer.unwrap_or_default(),
         original_holds,
         designs: searcher.designs,
         knobs: found,
+        together,
     })
 }
 
