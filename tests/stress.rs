@@ -147,20 +147,14 @@ fn a_table_one_bit_too_narrow() {
     assert!(!r.passed());
     let w = r.widths.as_ref().unwrap();
     assert!(!w.original_holds);
-    // `wide` drives the output (the interface); the others are searched.
+    // `wide` drives the output (the interface) and `four` is an integer constant; the others
+    // are searched: one more fraction bit in the table meets the target.
     let knobs: Vec<(&str, Option<i32>, Option<i32>)> = w
         .knobs
         .iter()
         .map(|k| (k.members[0].as_str(), k.missing_frac, k.missing_int))
         .collect();
-    assert_eq!(
-        knobs,
-        [
-            ("four", None, None),
-            ("a", None, None),
-            ("table", Some(1), None)
-        ]
-    );
+    assert_eq!(knobs, [("a", None, None), ("table", Some(1), None)]);
 }
 
 #[test]

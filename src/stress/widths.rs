@@ -9,7 +9,7 @@
 //! instance's input with the format that drives it (through registers and multiplexers that
 //! inherit it). A format tied to the pipeline's own inputs or outputs is the interface and is
 //! not searched, nor is a constant read only by comparators (a threshold: its format sets its
-//! value, not a width); a
+//! value, not a width) or an integer constant (exact in any format that holds it); a
 //! narrowing that does not elaborate (e.g. a constant that no longer fits) counts as missing
 //! the target, and its reason is reported.
 //!
@@ -270,18 +270,20 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
         }
     }
     // A constant read only by comparators is a threshold: comparators compare exact values,
-    // so its format sets which value it holds, not the width of any hardware.
+    // so its format sets which value it holds, not the width of any hardware. An integer
+    // constant (an offset, 0, 1) is exact in any format that holds it: no precision to search.
     for node in &net.nodes {
-        if !matches!(node.kind, Kind::Const(_)) {
+        let Kind::Const(c) = &node.kind else {
             continue;
-        }
+        };
         let readers: Vec<&Kind> = net
             .nodes
             .iter()
             .filter(|n| n.inputs.contains(&node.output))
             .map(|n| &n.kind)
             .collect();
-        if !readers.is_empty() && readers.iter().all(|k| matches!(k, Kind::Cmp(_))) {
+        let threshold = !readers.is_empty() && readers.iter().all(|k| matches!(k, Kind::Cmp(_)));
+        if threshold || c.format.real_of(c.code).fract() == 0.0 {
             let (prefix, name) = split_name(&node.name);
             if let Some(j) = find(prefix, name, false) {
                 interface[j] = true;
@@ -518,7 +520,13 @@ pub fn search(
         let edits: Vec<(&[Member], i32, i32)> = groups
             .iter()
             .zip(&found)
-            .map(|(g, k)| (g.as_slice(), k.frac - k.min_frac, k.int - k.min_int))
+            .map(|(g, k)| {
+                let frac = k.frac - k.min_frac;
+                // Each direction alone may leave one bit; both at once no fewer than one.
+                let width = k.frac + k.int;
+                let int = (k.int - k.min_int).min(width - frac - 1).max(0);
+                (g.as_slice(), frac, int)
+            })
             .collect();
         Some(match searcher.trial_all(&edits)? {
             Trial::Ran(r) => Together {
