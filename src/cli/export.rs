@@ -1,11 +1,14 @@
 //! `glint export verilog`: the netlist as synthesizable Verilog.
 
 use crate::builtin;
+use crate::component::Kind;
 use crate::error::{Error, Result};
+use crate::export::rom;
 use crate::export::verilog::{self, Options};
 use crate::netlist;
-use crate::output::atomic::AtomicFile;
+use crate::output::atomic::{self, AtomicFile};
 use clap::{Args, Subcommand};
+use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -22,6 +25,22 @@ pub struct ExportArgs {
 pub enum ExportFormat {
     /// Synthesizable Verilog-2005: one flat module named after the pipeline.
     Verilog(VerilogArgs),
+    /// Every ROM's contents: a `$readmemh` hex file and a packed binary image each.
+    Rom(RomArgs),
+}
+
+/// Arguments of `glint export rom`.
+#[derive(Debug, Args)]
+pub struct RomArgs {
+    /// Pipeline file, or the name of a built-in pipeline.
+    #[arg(default_value = builtin::DEFAULT)]
+    pub pipeline: String,
+    /// Folder to write `<rom>.hex` and `<rom>.bin` into (it must exist).
+    #[arg(short, long, value_name = "DIR", default_value = ".")]
+    pub output: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `glint export verilog`.
@@ -44,7 +63,64 @@ pub struct VerilogArgs {
 pub fn run(args: ExportArgs) -> Result<()> {
     match args.format {
         ExportFormat::Verilog(args) => export_verilog(args),
+        ExportFormat::Rom(args) => export_roms(args),
     }
+}
+
+fn export_roms(args: RomArgs) -> Result<()> {
+    let net = netlist::load(&args.pipeline)?;
+    if !args.output.is_dir() {
+        return Err(
+            Error::new("the folder does not exist").in_file(args.output.display().to_string())
+        );
+    }
+    let mut written = Vec::new();
+    for node in &net.nodes {
+        let Kind::Rom(r) = &node.kind else { continue };
+        let stem = node.name.replace('.', "__");
+        let (hex, bin) = (
+            args.output.join(format!("{stem}.hex")),
+            args.output.join(format!("{stem}.bin")),
+        );
+        atomic::write(
+            &hex,
+            rom::hex(r, &format!("ROM `{}` of {}", node.name, net.name)).as_bytes(),
+        )?;
+        atomic::write(&bin, rom::image(r).as_raw_slice())?;
+        written.push((
+            node.name.clone(),
+            r.words.len(),
+            r.format,
+            r.bits(),
+            hex,
+            bin,
+        ));
+    }
+    if args.json {
+        let roms: Vec<_> = written
+            .iter()
+            .map(|(name, entries, format, bits, hex, bin)| {
+                json!({"name": name, "entries": entries, "format": format.to_string(), "bits": bits,
+                       "hex": hex.display().to_string(), "bin": bin.display().to_string()})
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({"pipeline": net.name, "roms": roms}))
+                .expect("JSON")
+        );
+    } else if written.is_empty() {
+        println!("{} has no ROM", net.name);
+    } else {
+        for (name, entries, format, bits, hex, bin) in &written {
+            println!(
+                "{name}: {entries} × {format} = {bits} bits -> {}, {}",
+                hex.display(),
+                bin.display()
+            );
+        }
+    }
+    Ok(())
 }
 
 fn export_verilog(args: VerilogArgs) -> Result<()> {

@@ -1,4 +1,5 @@
 //! Exporters: the elaborated netlist written for other tools.
 
 pub mod names;
+pub mod rom;
 pub mod verilog;
