@@ -2,26 +2,8 @@
 
 mod common;
 
-use common::temp_dir;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glint"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn stdout(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
+use common::{glint, ok as stdout, temp_dir};
+use std::process::Command;
 
 #[test]
 fn help_everywhere() {

@@ -5,26 +5,7 @@
 
 mod common;
 
-use common::temp_dir;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn glint(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glint"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
-
-fn ok(out: &Output) -> String {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout.clone()).unwrap()
-}
+use common::{glint, ok, temp_dir};
 
 /// A stimulus with single bubbles, long stretches of bubbles (some repeating the last row,
 /// some with other values), and a stretch at the end.

@@ -2,6 +2,7 @@
 //! from the netlist is the one the simulator measures, the JSON holds what the issue asks for
 //! and adds up, the output is deterministic, and bad input gets an error, not a file.
 
+mod common;
 mod hdl_support;
 
 use glint::report;

@@ -1,6 +1,7 @@
 //! Verilator lints the exported Verilog with every warning on and no waivers: every shipped
 //! pipeline, flat and with ROMs as modules, and random pipelines of every component kind.
 
+mod common;
 mod hdl_support;
 
 use glint::export::verilog::Options;

@@ -3,6 +3,7 @@
 //! synthetic pipelines that exercise every component kind, rounding and overflow mode over
 //! mixed signed and unsigned formats.
 
+mod common;
 mod hdl_support;
 
 use hdl_support::random::{self, Profile};

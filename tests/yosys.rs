@@ -3,6 +3,7 @@
 //! by Icarus Verilog, computes exactly what glint simulates: so Yosys reads the exported Verilog
 //! (signedness, rounding, power-on values) as glint means it.
 
+mod common;
 mod hdl_support;
 
 use glint::report::{self, yosys};

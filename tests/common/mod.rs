@@ -3,23 +3,49 @@
 
 use glint::error::Result;
 use glint::sim::Trace;
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
-/// Whether an external tool is on PATH. When it is not and `GLINT_REQUIRE_TOOLS=1` (as CI
-/// sets), that is a failure, so a CI run can never skip a cross-check silently.
-pub fn have_tool(name: &str) -> bool {
-    let found = Command::new("sh")
-        .args(["-c", &format!("command -v {name}")])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found && std::env::var("GLINT_REQUIRE_TOOLS").is_ok_and(|v| v == "1") {
-        panic!("{name} is not installed, and GLINT_REQUIRE_TOOLS=1");
-    }
-    if !found {
-        eprintln!("skipping: {name} is not installed");
+/// The tool's path, or `None` (after saying so) when it is not on PATH. With
+/// `GLINT_REQUIRE_TOOLS=1` (as CI sets) a missing tool fails the test instead, so a CI run can
+/// never skip a cross-check silently.
+pub fn tool(name: &str) -> Option<PathBuf> {
+    let found = std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|dir| dir.join(name))
+            .find(|p| p.is_file())
+    });
+    if found.is_none() {
+        if std::env::var("GLINT_REQUIRE_TOOLS").as_deref() == Ok("1") {
+            panic!("`{name}` is not on PATH and GLINT_REQUIRE_TOOLS=1");
+        }
+        eprintln!("skipped: `{name}` is not on PATH");
     }
     found
+}
+
+/// Whether an external tool is on PATH (see [`tool`]).
+pub fn have_tool(name: &str) -> bool {
+    tool(name).is_some()
+}
+
+/// Runs the `glint` binary in `dir`.
+pub fn glint(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glint"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// The stdout of a run that must have succeeded.
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout.clone()).unwrap()
 }
 
 /// A fresh, empty temporary folder for one test.

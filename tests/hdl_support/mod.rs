@@ -79,30 +79,7 @@ pub fn awkward_names(dir: &Path) -> Netlist {
     )
 }
 
-/// The tool's path, or `None` (after saying so) when it is not installed. With
-/// `GLINT_REQUIRE_TOOLS=1` a missing tool fails the test instead.
-pub fn tool(name: &str) -> Option<PathBuf> {
-    let found = std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths)
-            .map(|dir| dir.join(name))
-            .find(|p| p.is_file())
-    });
-    if found.is_none() {
-        if std::env::var("GLINT_REQUIRE_TOOLS").as_deref() == Ok("1") {
-            panic!("`{name}` is not on PATH and GLINT_REQUIRE_TOOLS=1");
-        }
-        eprintln!("skipped: `{name}` is not on PATH");
-    }
-    found
-}
-
-/// A fresh, empty folder for one test's files.
-pub fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+pub use crate::common::{temp_dir as scratch, tool};
 
 /// Runs a command, panicking with its output unless it succeeds; returns stdout and stderr.
 pub fn run(cmd: &mut Command) -> (String, String) {
