@@ -5,6 +5,7 @@
 //! every stage shares; [`format`] holds the fixed-point arithmetic they are built on.
 
 pub mod accuracy;
+pub mod bench;
 pub mod builtin;
 pub mod cli;
 pub mod component;
@@ -12,6 +13,7 @@ pub mod error;
 pub mod export;
 pub mod format;
 pub mod interrupt;
+pub mod kernel;
 pub mod metrics;
 pub mod netlist;
 pub mod output;

@@ -3,6 +3,7 @@
 //! stderr.
 
 mod accuracy;
+mod bench;
 mod check;
 mod export;
 mod report;
@@ -39,6 +40,8 @@ pub enum Command {
     /// Check range, fixed points, monotonicity, overflow and accuracy over every input; the
     /// smallest widths that still meet the accuracy target.
     Stress(stress::StressArgs),
+    /// Measure the kernel's speed on a pipeline against the reference and the bare arithmetic.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs a parsed command line.
@@ -51,6 +54,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Export(args) => export::run(args),
         Command::Report(args) => report::run(args),
         Command::Stress(args) => stress::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 
