@@ -7,7 +7,7 @@
 use crate::component::Kind;
 use crate::netlist::Netlist;
 
-/// The Fig. 5 block: 2^x by a six-segment piecewise-linear table.
+/// The Fig. 5 block: 2^x by a six-segment piecewise-linear table, exactly 1 at x = 0.
 #[derive(Clone, Debug)]
 pub struct Exp2 {
     a: [u64; 6],
@@ -62,7 +62,10 @@ impl Exp2 {
     #[inline]
     pub fn eval(&self, x: u64) -> u64 {
         let x = x as u16 as i16 as i64; // s4.12
-                                        // thresholds -0.5, -1, -2, -3, -4 in s4.12
+        if x == 0 {
+            return 1 << 15; // the zero detect selects the constant 1
+        }
+        // thresholds -0.5, -1, -2, -3, -4 in s4.12
         let seg = if x > -2048 {
             0
         } else if x > -4096 {
