@@ -7,6 +7,25 @@
 use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
 
+/// The most rows a stimulus holds (about 200 bytes each in memory, with their results): longer
+/// runs are refused before anything is allocated.
+pub const MAX_ROWS: usize = 1 << 24;
+
+/// The largest stimulus file read (far more than [`MAX_ROWS`] rows of two numbers need).
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+
+/// Refuses a random stimulus of more than [`MAX_ROWS`] rows, asked for by command-line
+/// `option`, before it is drawn.
+pub fn check_random_rows(option: &str, rows: usize) -> Result<()> {
+    if rows > MAX_ROWS {
+        return Err(Error::new(format!(
+            "{option} {rows}: at most {MAX_ROWS} rows (2^24) are simulated in one run; \
+             split the run over several seeds"
+        )));
+    }
+    Ok(())
+}
+
 /// One stimulus row.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
@@ -138,8 +157,16 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
     }
     let mut stimulus = Stimulus::default();
     for (row_index, (line_no, line)) in lines.enumerate() {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let row_label = row_index + 1;
+        if row_label > MAX_ROWS {
+            return Err(Error::new(format!(
+                "row {row_label}: a stimulus holds at most {MAX_ROWS} rows (2^24); split it into \
+                 several files"
+            ))
+            .in_file(file)
+            .at(at(line_no, 1)));
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         if fields.len() != columns.len() {
             return Err(Error::new(format!(
                 "{} fields, the header has {}",

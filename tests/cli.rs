@@ -171,6 +171,43 @@ fn errors_go_to_stderr_and_leave_no_files() {
 }
 
 #[test]
+fn absurd_run_lengths_are_refused_before_anything_is_allocated() {
+    let dir = temp_dir("cli-limits");
+    for (args, message) in [
+        (
+            &["sim", "--random", "100000000000", "--out", "r.csv"][..],
+            "error: --random 100000000000: at most 16777216 rows (2^24) are simulated in one run; \
+             split the run over several seeds\n",
+        ),
+        (
+            &["bench", "--rows", "16777217"][..],
+            "error: --rows 16777217: at most 16777216 rows (2^24) are simulated in one run; \
+             split the run over several seeds\n",
+        ),
+    ] {
+        let out = glint(&dir, args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        assert!(out.stdout.is_empty());
+        assert_eq!(String::from_utf8_lossy(&out.stderr), message);
+    }
+    // A sparse file: its size is checked before a byte is read.
+    std::fs::File::create(dir.join("huge.csv"))
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    let out = glint(&dir, &["sim", "--stimulus", "huge.csv", "--no-vcd"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: huge.csv: the stimulus is 3221225472 bytes; at most 1073741824 (1 GiB) are read: \
+         split it into several files\n"
+    );
+    std::fs::remove_file(dir.join("huge.csv")).unwrap();
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(files.is_empty(), "no output was written");
+}
+
+#[test]
 fn list_and_check() {
     let dir = temp_dir("cli-list");
     let json: serde_json::Value =

@@ -36,6 +36,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "--rows must be at least 10 and --reps at least 1",
         ));
     }
+    crate::stimulus::check_random_rows("--rows", args.rows)?;
     let net = netlist::load(&args.pipeline)?;
     let report = bench::run(
         &net,

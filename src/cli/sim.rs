@@ -102,6 +102,17 @@ pub fn run(args: SimArgs) -> Result<()> {
     let net = netlist::load(&args.pipeline)?;
     let (stimulus, stimulus_label) = match &args.stimulus {
         Some(path) => {
+            let size = std::fs::metadata(path)
+                .map_err(|e| Error::io(path, "read the stimulus", e))?
+                .len();
+            if size > stimulus::MAX_FILE_BYTES {
+                return Err(Error::new(format!(
+                    "the stimulus is {size} bytes; at most {} (1 GiB) are read: split it into \
+                     several files",
+                    stimulus::MAX_FILE_BYTES
+                ))
+                .in_file(path.display().to_string()));
+            }
             let text = std::fs::read_to_string(path)
                 .map_err(|e| Error::io(path, "read the stimulus", e))?;
             let s = stimulus::parse_csv(&text, &path.display().to_string(), &net, args.clamp)?;
@@ -109,6 +120,7 @@ pub fn run(args: SimArgs) -> Result<()> {
         }
         None => {
             let rows = args.random.unwrap_or(DEFAULT_RANDOM_ROWS);
+            stimulus::check_random_rows("--random", rows)?;
             (
                 stimulus::random(&net, rows, args.seed),
                 format!("random, seed {}", args.seed),
