@@ -301,22 +301,22 @@ impl<'s, E: Elem, const L: usize> Interleaved<'s, E, L> {
         self.start = row;
         self.end = (row + WINDOW).min(self.rows);
         let common_end = self.end.min(self.common);
+        // Rows every stream has, row by row so that each row's lane words are written
+        // together (lane by lane, the window's every line would be written once per lane).
+        for r in self.start..common_end {
+            let at = r - self.start;
+            let dst = &mut self.codes[at * width..(at + 1) * width];
+            let valid = &mut self.valid[at];
+            for (l, stream) in self.streams.iter().enumerate() {
+                let codes = &stream.codes[r * width..(r + 1) * width];
+                for ((d, &c), &m) in dst.iter_mut().zip(codes).zip(&self.masks) {
+                    d[l] = E::of(c & m);
+                }
+                valid[l] = E::bit(stream.valid[r]);
+            }
+        }
         for (l, stream) in self.streams.iter().enumerate() {
             let n = stream.rows();
-            if self.start < common_end {
-                // every stream has these rows: no checks per element
-                let rows = self.start..common_end;
-                let src = &stream.codes[rows.start * width..rows.end * width];
-                for (at, codes) in src.chunks_exact(width).enumerate() {
-                    let dst = &mut self.codes[at * width..(at + 1) * width];
-                    for ((d, &c), &m) in dst.iter_mut().zip(codes).zip(&self.masks) {
-                        d[l] = E::of(c & m);
-                    }
-                }
-                for (at, &v) in stream.valid[rows].iter().enumerate() {
-                    self.valid[at][l] = E::bit(v);
-                }
-            }
             if n == 0 {
                 continue;
             }
