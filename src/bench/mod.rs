@@ -4,10 +4,11 @@
 //! (for the shipped Fig. 2 and Fig. 5) a hand-written Rust function of the same bits. Each is
 //! timed several times and the median kept.
 //!
-//! Other simulators (Verilator on glint's exported Verilog, once the exporter exists) slot in
-//! as further [`Baseline`]s measured on the same stimulus.
+//! Other simulators slot in as further [`Baseline`]s measured on the same stimulus: Verilator
+//! on glint's exported Verilog is [`verilator`] (`glint bench --verilator`).
 
 pub mod plain;
+pub mod verilator;
 
 use crate::error::Result;
 use crate::kernel::functional::Functional;
@@ -99,6 +100,8 @@ pub struct Report {
     pub plain_results_per_s: Option<Rate>,
     /// Other simulators on the same stimulus (the reference simulator always).
     pub baselines: Vec<Baseline>,
+    /// Verilator on the exported Verilog, when measured.
+    pub verilator: Option<verilator::Figures>,
 }
 
 /// Counts the bytes written to it and keeps none: VCD encoding measured without the disk.
@@ -270,6 +273,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
             name: "reference simulator".into(),
             cycles_per_s: reference,
         }],
+        verilator: None,
     })
 }
 

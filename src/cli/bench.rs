@@ -2,9 +2,10 @@
 //! bare arithmetic, measured in the same run.
 
 use super::{print_json, table};
-use crate::bench::{self, Plan, Rate, Report};
+use crate::bench::{self, verilator, Baseline, Plan, Rate, Report};
 use crate::builtin;
 use crate::error::{Error, Result};
+use crate::export::verilog::RomStyle;
 use crate::netlist;
 use clap::Args;
 use serde_json::json;
@@ -24,9 +25,36 @@ pub struct BenchArgs {
     /// Seed of the random stimulus.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also verilate glint's exported Verilog of the pipeline (without and with `--trace`),
+    /// check its results equal the kernel's and time it on the same stimulus (needs
+    /// `verilator` on PATH; the two builds take about a minute).
+    #[arg(long)]
+    pub verilator: bool,
+    /// How the Verilog given to Verilator writes ROMs: `array` (an initialised memory array,
+    /// read as a table) or `case` (`glint export verilog`'s default, a case statement).
+    #[arg(long, value_enum, default_value_t = Roms::Array, requires = "verilator")]
+    pub verilator_roms: Roms,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// ROM style of the Verilog Verilator is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Roms {
+    /// Initialised memory arrays read by index.
+    Array,
+    /// Functions with case statements.
+    Case,
+}
+
+impl Roms {
+    fn style(self) -> RomStyle {
+        match self {
+            Roms::Array => RomStyle::Array,
+            Roms::Case => RomStyle::Case,
+        }
+    }
 }
 
 /// Runs `glint bench`.
@@ -37,14 +65,34 @@ pub fn run(args: BenchArgs) -> Result<()> {
         ));
     }
     let net = netlist::load(&args.pipeline)?;
-    let report = bench::run(
-        &net,
-        Plan {
-            rows: args.rows,
-            reps: args.reps,
-            seed: args.seed,
-        },
-    )?;
+    let plan = Plan {
+        rows: args.rows,
+        reps: args.reps,
+        seed: args.seed,
+    };
+    // Built before anything is timed, so that the builds do not share the cores with it.
+    let models = if args.verilator {
+        let path = verilator::find().ok_or_else(|| {
+            Error::new("--verilator: `verilator` is not on PATH (Verilator 5 builds the model)")
+        })?;
+        let spinner = indicatif::ProgressBar::new_spinner()
+            .with_message(format!("verilating {} (two builds)", net.name));
+        spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+        let models = verilator::Bench::build(&path, &net, args.verilator_roms.style());
+        spinner.finish_and_clear();
+        Some(models?)
+    } else {
+        None
+    };
+    let mut report = bench::run(&net, plan)?;
+    if let Some(models) = models {
+        let figures = models.measure(&net, plan)?;
+        report.baselines.push(Baseline {
+            name: format!("{}, no trace", figures.version),
+            cycles_per_s: figures.cycles_per_s.clone(),
+        });
+        report.verilator = Some(figures);
+    }
     if args.json {
         print_json(&to_json(&report));
     } else {
@@ -78,6 +126,7 @@ fn rate_json(r: &Rate) -> serde_json::Value {
 
 fn to_json(r: &Report) -> serde_json::Value {
     let opt = |r: &Option<Rate>| r.as_ref().map(|r| r.median);
+    let v = r.verilator.as_ref();
     let ceiling = ceiling(r);
     json!({
         "pipeline": r.pipeline,
@@ -97,7 +146,18 @@ fn to_json(r: &Report) -> serde_json::Value {
         "plain_results_per_s": opt(&r.plain_results_per_s),
         "plain_results_per_s_one_thread": opt(&r.plain_results_per_s_one_thread),
         "reference_cycles_per_s": reference(r).median,
-        "verilator_cycles_per_s": null,
+        "verilator_cycles_per_s": v.map(|v| v.cycles_per_s.median),
+        "verilator_vcd_cycles_per_s": v.map(|v| v.vcd_cycles_per_s.median),
+        "verilator_vcd_bytes_per_cycle": v.map(|v| v.vcd_bytes_per_cycle),
+        "verilator": v.map(|v| json!({
+            "version": v.version,
+            "flags": v.flags,
+            "roms": rom_style_name(v.roms),
+            "results_compared": v.results_compared,
+            "cycles_per_s": rate_json(&v.cycles_per_s),
+            "vcd_cycles_per_s": rate_json(&v.vcd_cycles_per_s),
+            "vcd_bytes_per_cycle": v.vcd_bytes_per_cycle,
+        })),
         "baselines": r.baselines.iter().map(|b| json!({"name": b.name, "cycles_per_s": rate_json(&b.cycles_per_s)})).collect::<Vec<_>>(),
         "ratios": {
             "single_lane_vs_reference": r.cycles_per_s.median / reference(r).median,
@@ -106,6 +166,13 @@ fn to_json(r: &Report) -> serde_json::Value {
             "lanes_vs_ceiling": ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
             "lanes_vs_ceiling_one_thread": ceiling.map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
             "ceiling": ceiling.map(|c| c.0),
+            "single_lane_vs_verilator": v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
+            "lanes_vs_verilator": v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
+            "lanes_one_thread_vs_verilator": v.map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
+            "vcd_vs_verilator_vcd": v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
+            "vcd_bytes_vs_verilator": v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
+            "vcd_registers_vs_verilator_vcd": v.map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
+            "vcd_registers_bytes_vs_verilator": v.map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
         },
         "measurements": {
             "cycles_per_s": rate_json(&r.cycles_per_s),
@@ -117,6 +184,13 @@ fn to_json(r: &Report) -> serde_json::Value {
             "plain_results_per_s": r.plain_results_per_s.as_ref().map(rate_json),
         },
     })
+}
+
+fn rom_style_name(style: RomStyle) -> &'static str {
+    match style {
+        RomStyle::Array => "arrays",
+        RomStyle::Case => "case statements",
+    }
 }
 
 fn si(v: f64) -> String {
@@ -183,6 +257,30 @@ fn text(r: &Report) -> String {
             r.vcd_registers_cycles_per_s.median / r.cycles_per_s.median
         ),
     );
+    if let Some(v) = &r.verilator {
+        row(
+            "Verilator, exported Verilog, no trace".into(),
+            format!("{}cycles/s", si(v.cycles_per_s.median)),
+            format!(
+                "kernel: one lane {:.2}×, {} lanes {:.2}× one thread, {:.2}× {} threads",
+                r.cycles_per_s.median / v.cycles_per_s.median,
+                r.lanes,
+                r.lane_results_per_s_one_thread.median / v.cycles_per_s.median,
+                r.lane_results_per_s.median / v.cycles_per_s.median,
+                r.threads
+            ),
+        );
+        row(
+            "Verilator --trace, VCD of every signal".into(),
+            format!("{}cycles/s", si(v.vcd_cycles_per_s.median)),
+            format!(
+                "{:.0} bytes/cycle; kernel VCD of every signal {:.2}× the speed, {:.2}× the bytes",
+                v.vcd_bytes_per_cycle,
+                r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median,
+                r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle
+            ),
+        );
+    }
     for (what, one, all) in [
         (
             "functional evaluator",
@@ -218,5 +316,14 @@ fn text(r: &Report) -> String {
             .unwrap_or_default()
     );
     out.push_str(&table(&["what", "speed", ""], &rows));
+    if let Some(v) = &r.verilator {
+        out.push_str(&format!(
+            "\n{}: {} results identical to the kernel's (codes and cycles); ROMs as {}; built with {}\n",
+            v.version,
+            v.results_compared,
+            rom_style_name(v.roms),
+            v.flags
+        ));
+    }
     out
 }

@@ -32,9 +32,27 @@ pub struct Options {
     pub rom_modules: bool,
 }
 
+/// How ROMs are written.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RomStyle {
+    /// A function with a case statement: what synthesis tools read as a ROM.
+    #[default]
+    Case,
+    /// A memory array given its words in an `initial` block, read by index (guarded, 0 past
+    /// the last word): the form a simulator turns into a table lookup. Verilator 5 compiles a
+    /// case statement into a tree of branches on the address bits instead, about 20 times
+    /// slower on Fig. 2.
+    Array,
+}
+
 /// The Verilog of a netlist.
 pub fn verilog(net: &Netlist, options: &Options) -> String {
-    Writer::new(net, options).finish()
+    verilog_with_roms(net, options, RomStyle::Case)
+}
+
+/// The Verilog of a netlist, its ROMs written in `style`.
+pub fn verilog_with_roms(net: &Netlist, options: &Options, style: RomStyle) -> String {
+    Writer::new(net, options, style).finish()
 }
 
 /// The module name `verilog` gives a netlist.
@@ -107,6 +125,7 @@ struct Tracked {
 struct Writer<'n> {
     net: &'n Netlist,
     options: &'n Options,
+    rom_style: RomStyle,
     names: Names,
     module: String,
     /// Identifier of each signal.
@@ -219,7 +238,7 @@ fn ascii(text: &str) -> String {
 }
 
 impl<'n> Writer<'n> {
-    fn new(net: &'n Netlist, options: &'n Options) -> Writer<'n> {
+    fn new(net: &'n Netlist, options: &'n Options, rom_style: RomStyle) -> Writer<'n> {
         let module = module_name(net);
         // Ports keep their names (legal ones are unchanged), claimed before anything else.
         let (ports, mut names) = claim_ports(net);
@@ -235,6 +254,7 @@ impl<'n> Writer<'n> {
         let mut writer = Writer {
             net,
             options,
+            rom_style,
             names,
             module,
             signal,
@@ -695,7 +715,8 @@ impl<'n> Writer<'n> {
         self.assign(y, &format!("{f}({sel}, {})", concat(data)));
     }
 
-    /// A ROM: a function with a case statement (or a module of its own), 0 past the last word.
+    /// A ROM: a function with a case statement or an initialised array (in the module or a
+    /// module of its own), 0 past the last word.
     fn rom(&mut self, y: &str, r: &crate::component::Rom, node: &Node, ins: &[(String, Format)]) {
         let net = self.net;
         let addr = self.all(&ins[0].0);
@@ -706,9 +727,16 @@ impl<'n> Writer<'n> {
                 self.body,
                 "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
             );
+            let body = match self.rom_style {
+                RomStyle::Case => format!(
+                    "{}    assign data_out = lookup(addr_in);\n",
+                    rom_function(r, "lookup", "addr")
+                ),
+                RomStyle::Array => rom_array(r, "words", "addr_in", "data_out"),
+            };
             let _ = write!(
                 self.submodules,
-                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{}    assign data_out = lookup(addr_in);\nendmodule\n",
+                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{body}endmodule\n",
                 node.name,
                 net.name,
                 r.words.len(),
@@ -716,8 +744,11 @@ impl<'n> Writer<'n> {
                 r.bits(),
                 range(r.addr_width),
                 range(r.format.width),
-                rom_function(r, "lookup", "addr"),
             );
+        } else if self.rom_style == RomStyle::Array {
+            let table = self.names.claim(&format!("{y}__words"));
+            let text = rom_array(r, &table, &addr, y);
+            self.body.push_str(&text);
         } else {
             let f = self.names.claim(&format!("{y}__lookup"));
             let arg = self.names.claim(&format!("{y}__addr"));
@@ -889,6 +920,42 @@ fn rom_function(r: &crate::component::Rom, name: &str, arg: &str) -> String {
         "                default: {name} = {};\n            endcase\n        end\n    endfunction",
         lit(w, 0)
     );
+    text
+}
+
+/// An array `table` holding the ROM's words from an `initial` block, and `out` assigned the
+/// word at `addr` (0 past the last word, when the address reaches past it).
+fn rom_array(r: &crate::component::Rom, table: &str, addr: &str, out: &str) -> String {
+    let w = r.format.width;
+    let words = r.words.len();
+    let mut text = format!(
+        "    reg {}{table} [0:{}];\n    initial begin\n",
+        range(w),
+        words - 1
+    );
+    for (i, &word) in r.words.iter().enumerate() {
+        let _ = writeln!(text, "        {table}[{i}] = {};", lit(w, word as i128));
+    }
+    text.push_str("    end\n");
+    // The index has exactly the bits the array needs (as Verilator's lint wants), the guard
+    // reads the whole address.
+    let index_bits = usize::BITS - (words - 1).leading_zeros();
+    let index = match index_bits {
+        0 => "0".to_string(),
+        k if k == r.addr_width => addr.to_string(),
+        1 => format!("{addr}[0]"),
+        k => format!("{addr}[{}:0]", k - 1),
+    };
+    if (words as u128) < 1u128 << r.addr_width {
+        let _ = writeln!(
+            text,
+            "    assign {out} = {addr} < {}'d{words} ? {table}[{index}] : {};",
+            r.addr_width,
+            lit(w, 0)
+        );
+    } else {
+        let _ = writeln!(text, "    assign {out} = {table}[{index}];");
+    }
     text
 }
 
