@@ -1,8 +1,9 @@
 //! The simulation backend accuracy sweeps call: a function from batches of input codes to
-//! output codes. The reference simulator is one; a faster kernel can be another, as long as it
-//! is bit-exact.
+//! output codes. The reference simulator is one; the compiled kernel is another, bit-exact
+//! with it.
 
 use crate::error::{Error, Result};
+use crate::kernel::{self, Program, Stream, LANES};
 use crate::netlist::Netlist;
 use crate::sim::Simulator;
 
@@ -63,6 +64,34 @@ impl Backend for SimBackend {
     }
 }
 
+/// The compiled kernel ([`crate::kernel`]): the rows are cut into [`LANES`] consecutive
+/// streams, every row valid, simulated in lockstep on the calling thread; results are taken in
+/// row order. The same codes as [`SimBackend`], several times faster.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct KernelBackend;
+
+impl Backend for KernelBackend {
+    fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>> {
+        let inputs = netlist.inputs.len().max(1);
+        let rows = codes.len() / inputs;
+        let per = rows.div_ceil(LANES).max(1);
+        let streams: Vec<Stream> = codes[..rows * inputs]
+            .chunks(per * inputs)
+            .map(|c| Stream {
+                codes: c.to_vec(),
+                valid: vec![true; c.len() / inputs],
+            })
+            .collect();
+        let refs: Vec<&Stream> = streams.iter().collect();
+        let program = Program::new(netlist);
+        let mut out = Vec::with_capacity(rows * netlist.outputs.len());
+        for run in program.run_lanes::<LANES>(&refs, kernel::Options::default()) {
+            out.extend(run?.outputs);
+        }
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,5 +108,25 @@ mod tests {
         let want: Vec<u64> = outcome.results.iter().map(|r| r.outputs[0]).collect();
         assert_eq!(got, want);
         assert!(SimBackend.eval(&net, &[]).unwrap().is_empty());
+    }
+
+    #[test]
+    fn the_kernel_gives_the_reference_codes() {
+        for name in ["fig2_cosn", "fig5_exp2", "fig2_onepct"] {
+            let net = crate::netlist::load(name).unwrap();
+            // Row counts below, at and off a multiple of the lanes.
+            for rows in [1, 5, LANES, 1000, 4099] {
+                let stim = stimulus::random(&net, rows, rows as u64);
+                let codes: Vec<u64> = stim.rows.iter().flat_map(|r| r.codes.clone()).collect();
+                let want = SimBackend.eval(&net, &codes).unwrap();
+                assert_eq!(want.len(), rows * net.outputs.len());
+                assert_eq!(
+                    KernelBackend.eval(&net, &codes).unwrap(),
+                    want,
+                    "{name}, {rows} rows"
+                );
+            }
+            assert!(KernelBackend.eval(&net, &[]).unwrap().is_empty());
+        }
     }
 }

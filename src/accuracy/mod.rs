@@ -12,7 +12,7 @@ pub mod backend;
 pub mod claims;
 pub mod plot;
 
-pub use backend::{Backend, SimBackend};
+pub use backend::{Backend, KernelBackend, SimBackend};
 
 use crate::error::{Error, Result};
 use crate::metrics::{HIGHLIGHT, VISIBLE};
@@ -137,6 +137,21 @@ impl Stats {
     /// Mean relative error where the exact value is ≥ 0.75.
     pub fn mean_rel_highlight(&self) -> f64 {
         self.sum_rel_highlight / self.highlight_count.max(1) as f64
+    }
+}
+
+/// The real inputs of one point, in the pipeline's input order (an exact function has one or
+/// two arguments), held without allocating.
+#[derive(Clone, Copy, Debug)]
+struct Inputs {
+    values: [f64; 2],
+    len: usize,
+}
+
+impl std::ops::Deref for Inputs {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.values[..self.len]
     }
 }
 
@@ -458,11 +473,14 @@ impl Sweep<'_> {
             .collect())
     }
 
-    fn inputs(&self, inner: f64, outer: Option<f64>) -> Vec<f64> {
-        let mut v = vec![0.0; self.net.inputs.len()];
-        v[self.inner.port] = inner;
+    fn inputs(&self, inner: f64, outer: Option<f64>) -> Inputs {
+        let mut v = Inputs {
+            values: [0.0; 2],
+            len: self.net.inputs.len(),
+        };
+        v.values[self.inner.port] = inner;
         if let (Some(axis), Some(o)) = (self.outer, outer) {
-            v[axis.port] = o;
+            v.values[axis.port] = o;
         }
         v
     }
@@ -501,22 +519,24 @@ impl Sweep<'_> {
                 let v = self.inner.real(int);
                 let exact = self.exact(v, o);
                 r.at_codes.add(&self.inputs(v, o), exact, y);
-                let mut reals = vec![v];
+                // The code, and the ends of the interval of reals that round to it.
+                let mut reals = [v; 3];
+                let mut count = 1;
                 if self.inner.continuous {
                     let half = 0.5 * self.inner.lsb;
-                    if v - half >= self.inner.min {
-                        reals.push(v - half);
-                    }
-                    if v + half <= self.inner.max {
-                        reals.push(v + half);
+                    for end in [v - half, v + half] {
+                        if (self.inner.min..=self.inner.max).contains(&end) {
+                            reals[count] = end;
+                            count += 1;
+                        }
                     }
                 }
                 let bin = (self.function == Function::CosPow && v < 1.0).then(|| heat_bin(v));
                 if let Some(bin) = bin {
                     heat[bin] = heat[bin].or(Some(-1.0));
                 }
-                for &real in &reals {
-                    let exact = self.exact(real, o);
+                for (k, &real) in reals[..count].iter().enumerate() {
+                    let exact = if k == 0 { exact } else { self.exact(real, o) };
                     let inputs = self.inputs(real, o);
                     slice_stats.add(&inputs, exact, y);
                     if let (Some(bin), true) = (bin, exact >= VISIBLE) {
@@ -530,8 +550,10 @@ impl Sweep<'_> {
                     if r.kept_violations.len() < VIOLATIONS_KEPT {
                         r.kept_violations.push(Violation {
                             along: inner_name.clone(),
-                            from: self.inputs(self.inner.real(self.inner.ints[i - 1]), o),
-                            to: self.inputs(v, o),
+                            from: self
+                                .inputs(self.inner.real(self.inner.ints[i - 1]), o)
+                                .to_vec(),
+                            to: self.inputs(v, o).to_vec(),
                             from_output: outputs[i - 1],
                             to_output: y,
                         });
@@ -548,8 +570,8 @@ impl Sweep<'_> {
                             let v = self.inner.real(self.inner.ints[i]);
                             r.kept_violations.push(Violation {
                                 along: self.net.inputs[axis.port].name.clone(),
-                                from: self.inputs(v, prev_o),
-                                to: self.inputs(v, o),
+                                from: self.inputs(v, prev_o).to_vec(),
+                                to: self.inputs(v, o).to_vec(),
                                 from_output: y_prev,
                                 to_output: y,
                             });
