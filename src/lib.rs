@@ -21,5 +21,6 @@ pub mod reference;
 pub mod report;
 pub mod sim;
 pub mod stimulus;
+pub mod sweep;
 
 pub use error::{Error, Result};

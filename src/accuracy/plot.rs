@@ -26,7 +26,7 @@ const PANEL_N: [f64; 4] = [10.0, 50.0, 200.0, 1000.0];
 /// Size of every plot, in pixels.
 const SIZE: (u32, u32) = (1400, 900);
 /// The font family plots use.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Fails before any work if `dir` is not a folder.
 pub fn check_dir(dir: &Path) -> Result<()> {
@@ -37,7 +37,7 @@ pub fn check_dir(dir: &Path) -> Result<()> {
     }
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static DONE: OnceLock<()> = OnceLock::new();
     DONE.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
@@ -46,11 +46,11 @@ fn register_font() {
     });
 }
 
-fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
+pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
     Error::new(format!("cannot draw the plot: {e:?}"))
 }
 
-type Area<DB> = DrawingArea<DB, Shift>;
+pub(crate) type Area<DB> = DrawingArea<DB, Shift>;
 
 /// Draws one figure twice, into PNG and SVG: the body is written once.
 macro_rules! figure {
@@ -109,7 +109,7 @@ struct Curve {
     width: u32,
 }
 
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

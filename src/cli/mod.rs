@@ -8,6 +8,7 @@ mod check;
 mod export;
 mod report;
 mod sim;
+mod sweep;
 
 use crate::error::Result;
 use clap::{Parser, Subcommand};
@@ -38,6 +39,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Measure the kernel's speed on a pipeline against the reference and the bare arithmetic.
     Bench(bench::BenchArgs),
+    /// Error against gates and run time over a design space and the reference methods.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs a parsed command line.
@@ -50,6 +53,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Export(args) => export::run(args),
         Command::Report(args) => report::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
 
