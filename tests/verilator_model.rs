@@ -3,6 +3,7 @@
 //! combined model (one build). The ROMs-as-arrays export `glint bench --verilator` uses is held
 //! to Icarus Verilog and to Verilator's lint too, and `glint bench --verilator` itself is run.
 
+mod common;
 mod hdl_support;
 
 use glint::bench::verilator::{compare, Model};
