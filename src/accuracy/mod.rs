@@ -718,7 +718,9 @@ impl Sweep<'_> {
                     if r.kept_violations.len() < VIOLATIONS_KEPT {
                         r.kept_violations.push(Violation {
                             along: inner_name.clone(),
-                            from: self.inputs(self.inner.real(self.inner.ints[i - 1]), o).to_vec(),
+                            from: self
+                                .inputs(self.inner.real(self.inner.ints[i - 1]), o)
+                                .to_vec(),
                             to: self.inputs(v, o).to_vec(),
                             from_output: outputs[i - 1],
                             to_output: y,

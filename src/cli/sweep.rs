@@ -246,6 +246,7 @@ fn ns(t: Option<&sweep::Timing>) -> String {
 
 fn text(space: &str, s: &Sweep, written: &[PathBuf]) -> String {
     let designs = s.points.iter().filter(|p| p.cost.is_some()).count();
+    let timed = s.points.iter().any(|p| p.time.is_some());
     let mut out = format!(
         "glint sweep: {designs} designs (space `{space}`) and {} reference methods\nerrors: every cosine code (hardware at each code and ± ½ LSB, methods at every u1.16 code) × {}\nrun time: {}\n\n",
         s.points.len() - designs,
@@ -262,7 +263,7 @@ fn text(space: &str, s: &Sweep, written: &[PathBuf]) -> String {
                 if p.front_gates { "G" } else { "" },
                 if p.front_time { "T" } else { "" }
             );
-            vec![
+            let mut row = vec![
                 p.index.to_string(),
                 p.label.clone(),
                 pct(p.errors.max_rel_highlight.error),
@@ -274,44 +275,53 @@ fn text(space: &str, s: &Sweep, written: &[PathBuf]) -> String {
                 c.map_or(String::new(), |c| format!("{:.0}", c.gates)),
                 c.map_or(String::new(), |c| c.rom_bits.to_string()),
                 c.map_or(String::new(), |c| format!("{:.0}", c.clock_mhz)),
-                ns(p.time.as_ref()),
-                ns(p.functional_time.as_ref()),
-                mark,
-            ]
+            ];
+            if timed {
+                row.push(ns(p.time.as_ref()));
+                row.push(ns(p.functional_time.as_ref()));
+            }
+            row.push(mark);
+            row
         })
         .collect();
-    out.push_str(&table(
-        &[
-            "#",
-            "design / method",
-            "rel err ≥ 0.75",
-            "rel err ≥ 1/16",
-            "abs err",
-            "non-monotonic",
-            "gates",
-            "ROM bits",
-            "MHz",
-            "ns/result",
-            "as function",
-            "front",
-        ],
-        &rows,
-    ));
+    let mut header = vec![
+        "#",
+        "design / method",
+        "rel err ≥ 0.75",
+        "rel err ≥ 1/16",
+        "abs err",
+        "non-monotonic",
+        "gates",
+        "ROM bits",
+        "MHz",
+    ];
+    if timed {
+        header.extend(["ns/result", "as function"]);
+    }
+    header.push("front");
+    out.push_str(&table(&header, &rows));
     out.push_str(
-        "\nfront: G error against gates (hardware), T error against run time; ns/result: the kernel (hardware) or the function (methods); as function: the design's arithmetic by glint's functional evaluator\n",
+        "\nnon-monotonic: outputs that fall as the cosine rises one code, or rise from one n measured to the next\nfront: G error against gates (hardware), T error against run time",
     );
-    for (title, points, cost) in [
-        (
-            "Pareto front, error against gates",
-            front(s, |p| p.front_gates, gates),
-            "gates",
-        ),
-        (
+    if timed {
+        out.push_str(
+            "; ns/result: the kernel (hardware) or the function (methods); as function: the design's arithmetic by glint's functional evaluator",
+        );
+    }
+    out.push('\n');
+    let mut fronts = vec![(
+        "Pareto front, error against gates",
+        front(s, |p| p.front_gates, gates),
+        "gates",
+    )];
+    if timed {
+        fronts.push((
             "Pareto front, error against run time",
             front(s, |p| p.front_time, time),
             "ns/result",
-        ),
-    ] {
+        ));
+    }
+    for (title, points, cost) in fronts {
         let rows: Vec<Vec<String>> = points
             .iter()
             .map(|p| {
