@@ -347,6 +347,11 @@ fn bad_arguments_are_clear_errors_before_any_work() {
     );
     fails(&dir, &["sweep", "--reps", "0"], "--reps");
     fails(&dir, &["sweep", "--rows", "3"], "--rows");
+    fails(
+        &dir,
+        &["sweep", "--rows", "20000000"],
+        "at most 16777216 rows",
+    );
     fails(&dir, &["sweep", "--space", "nowhere.ron"], "nowhere.ron");
     fails(&dir, &["sweep", "--space", "empty.ron"], "no design");
     fails(&dir, &["sweep", "--space", "broken.ron"], "broken.ron:1:");

@@ -91,6 +91,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             "--rows must be at least 16 and --reps at least 1",
         ));
     }
+    crate::stimulus::check_random_rows("--rows", args.rows)?;
     let designs = space(&args.space)?;
     if let Some(path) = &args.plot {
         plot::check_path(path)?;
