@@ -154,9 +154,9 @@ fn rom_arrays_lint_clean() {
 fn rom_array_text() {
     let net = glint::netlist::load("fig2_onepct").unwrap();
     let text = verilog::verilog_with_roms(&net, &Options::default(), RomStyle::Array);
-    assert!(text.contains("reg [13:0] rom_g__words [0:256];"), "{text}");
+    assert!(text.contains("reg [14:0] rom_g__words [0:256];"), "{text}");
     assert!(
-        text.contains("assign rom_g = addr < 9'd257 ? rom_g__words[addr] : 14'h0000;"),
+        text.contains("assign rom_g = addr < 9'd257 ? rom_g__words[addr] : 15'h0000;"),
         "{text}"
     );
     assert!(!text.contains("case (rom"), "{text}");
