@@ -46,7 +46,19 @@ fn hardware_figures_are_accuracy_and_report_on_the_generated_pipeline() {
     for p in points {
         let file = format!("{}.ron", p["name"].as_str().unwrap());
         assert!(dir.join(&file).is_file(), "{file} not written");
-        let acc = json(&glint(&dir, &["accuracy", &file, "--n", N, "--json"]));
+        // On the reference simulator: the sweep's measurement runs on the kernel.
+        let acc = json(&glint(
+            &dir,
+            &[
+                "accuracy",
+                &file,
+                "--n",
+                N,
+                "--backend",
+                "reference",
+                "--json",
+            ],
+        ));
         for key in [
             "max_rel_err_highlight",
             "max_rel_err_visible",
@@ -74,7 +86,18 @@ fn hardware_figures_are_accuracy_and_report_on_the_generated_pipeline() {
         assert_eq!(p["flip_flops"], report["flip_flops"], "{file}");
     }
     // The first quick design has fig2_cosn's parameters: the shipped pipeline's figures.
-    let shipped = json(&glint(&dir, &["accuracy", "fig2_cosn", "--n", N, "--json"]));
+    let shipped = json(&glint(
+        &dir,
+        &[
+            "accuracy",
+            "fig2_cosn",
+            "--n",
+            N,
+            "--backend",
+            "reference",
+            "--json",
+        ],
+    ));
     for key in [
         "max_rel_err_highlight",
         "max_rel_err_visible",
