@@ -74,7 +74,7 @@ impl Default for Plan {
     fn default() -> Plan {
         Plan {
             grid: Grid::Reduced,
-            timing_rows: 1 << 18,
+            timing_rows: 1 << 16,
             timing_reps: 5,
             seed: 1,
             methods: true,
