@@ -22,5 +22,6 @@ pub mod report;
 pub mod sim;
 pub mod stimulus;
 pub mod stress;
+pub mod sweep;
 
 pub use error::{Error, Result};

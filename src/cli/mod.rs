@@ -9,6 +9,7 @@ mod export;
 mod report;
 mod sim;
 mod stress;
+mod sweep;
 
 use crate::error::Result;
 use clap::{Parser, Subcommand};
@@ -42,6 +43,8 @@ pub enum Command {
     Stress(stress::StressArgs),
     /// Measure the kernel's speed on a pipeline against the reference and the bare arithmetic.
     Bench(bench::BenchArgs),
+    /// Error against gates and run time over a design space and the reference methods.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs a parsed command line.
@@ -55,6 +58,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Report(args) => report::run(args),
         Command::Stress(args) => stress::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
 
