@@ -232,12 +232,12 @@ fn to_json(space: &str, s: &Sweep, written: &[PathBuf]) -> serde_json::Value {
     })
 }
 
-/// An error as a percentage, or in scientific notation when tiny.
+/// An error as a percentage, in scientific notation when tiny.
 fn pct(e: f64) -> String {
     if e >= 1e-5 {
         format!("{:.3} %", e * 100.0)
     } else {
-        format!("{e:.1e}")
+        format!("{:.1e} %", e * 100.0)
     }
 }
 
