@@ -149,15 +149,16 @@ fn plots_are_written_whole() {
 
 #[test]
 fn bad_requests_fail_clearly() {
-    let missing = glint(
-        &["accuracy", "fig5_exp2", "--plot", "/no/such/folder"],
+    // A plot folder is created when missing; one that cannot be (under a file) is an error.
+    let unwritable = glint(
+        &["accuracy", "fig5_exp2", "--plot", "Cargo.toml/plots"],
         None,
     );
-    assert!(!missing.status.success());
-    assert!(missing.stdout.is_empty());
-    let err = String::from_utf8(missing.stderr).unwrap();
+    assert!(!unwritable.status.success());
+    assert!(unwritable.stdout.is_empty());
+    let err = String::from_utf8(unwritable.stderr).unwrap();
     assert!(
-        err.contains("/no/such/folder") && err.contains("does not exist"),
+        err.contains("Cargo.toml/plots: cannot create the folder"),
         "{err}"
     );
 

@@ -359,8 +359,8 @@ fn bad_arguments_are_clear_errors_before_any_work() {
     fails(&dir, &["sweep", "--plot", "front.txt"], ".png or .svg");
     fails(
         &dir,
-        &["sweep", "--write-pipelines", "missing"],
-        "does not exist",
+        &["sweep", "--write-pipelines", "empty.ron/sub"],
+        "empty.ron/sub: cannot create the folder",
     );
     fails(&dir, &["sweep", "--n", "1,2000"], "n must be 0 to 1000");
     fails(

@@ -28,13 +28,9 @@ const SIZE: (u32, u32) = (1400, 900);
 /// The font family plots use.
 pub(crate) const FONT: &str = "sans-serif";
 
-/// Fails before any work if `dir` is not a folder.
-pub fn check_dir(dir: &Path) -> Result<()> {
-    if dir.is_dir() {
-        Ok(())
-    } else {
-        Err(Error::new("the plot folder does not exist").in_file(dir.display().to_string()))
-    }
+/// Makes the plot folder `dir` (and its parents) before any work; fails if it cannot be one.
+pub fn prepare_dir(dir: &Path) -> Result<()> {
+    atomic::ensure_dir(dir)
 }
 
 pub(crate) fn register_font() {

@@ -27,7 +27,7 @@ pub struct AccuracyArgs {
     /// The paper's numerical claims beside glint's measurements, instead of one pipeline.
     #[arg(long, conflicts_with_all = ["n", "plot"])]
     pub claims: bool,
-    /// Write plots (PNG and SVG) into this folder.
+    /// Write plots (PNG and SVG) into this folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Simulator: the compiled kernel, or the reference simulator it is tested against (the
@@ -64,7 +64,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
     }
     let net = netlist::load(&args.pipeline)?;
     if let Some(dir) = &args.plot {
-        plot::check_dir(dir)?;
+        plot::prepare_dir(dir)?;
     }
     let options = Options {
         outer: args.n.clone(),

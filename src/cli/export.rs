@@ -35,7 +35,7 @@ pub struct RomArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
-    /// Folder to write `<rom>.hex` and `<rom>.bin` into (it must exist).
+    /// Folder to write `<rom>.hex` and `<rom>.bin` into (created if missing).
     #[arg(short, long, value_name = "DIR", default_value = ".")]
     pub output: PathBuf,
     /// Print one JSON object instead of a table.
@@ -73,11 +73,7 @@ pub fn run(args: ExportArgs) -> Result<()> {
 
 fn export_roms(args: RomArgs) -> Result<()> {
     let net = netlist::load(&args.pipeline)?;
-    if !args.output.is_dir() {
-        return Err(
-            Error::new("the folder does not exist").in_file(args.output.display().to_string())
-        );
-    }
+    atomic::ensure_dir(&args.output)?;
     let mut written = Vec::new();
     for node in &net.nodes {
         let Kind::Rom(r) = &node.kind else { continue };

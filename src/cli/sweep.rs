@@ -45,7 +45,8 @@ pub struct SweepArgs {
     /// Write the plot of error against run time and against gates (PNG or SVG, by extension).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
-    /// Write each generated pipeline to DIR/sweep_NN.ron (for `glint report`, `glint accuracy`).
+    /// Write each generated pipeline to DIR/sweep_NN.ron (for `glint report`, `glint accuracy`;
+    /// DIR is created if missing).
     #[arg(long, value_name = "DIR")]
     pub write_pipelines: Option<PathBuf>,
     /// Print one JSON object instead of tables.
@@ -97,9 +98,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         plot::check_path(path)?;
     }
     if let Some(dir) = &args.write_pipelines {
-        if !dir.is_dir() {
-            return Err(Error::new("the folder does not exist").in_file(dir.display().to_string()));
-        }
+        atomic::ensure_dir(dir)?;
     }
     let grid = match (&args.n, args.exhaustive) {
         (Some(n), _) => {

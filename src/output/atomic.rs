@@ -84,6 +84,16 @@ impl Drop for AtomicFile {
     }
 }
 
+/// Makes sure the output folder `dir` exists, creating it and its parents as needed, before
+/// any work. A path that cannot be a folder (under a file, or where creating is not permitted)
+/// is an error naming it.
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create the folder", e))
+}
+
 /// Writes `bytes` to `target` atomically.
 pub fn write(target: &Path, bytes: &[u8]) -> Result<()> {
     let mut file = AtomicFile::create(target)?;
@@ -119,6 +129,10 @@ mod tests {
             .err()
             .unwrap();
         assert!(missing.to_string().contains("does not exist"), "{missing}");
+        ensure_dir(&dir.join("made/here")).unwrap();
+        assert!(dir.join("made/here").is_dir());
+        let under_file = ensure_dir(&target.join("sub")).unwrap_err().to_string();
+        assert!(under_file.contains("out.txt/sub"), "{under_file}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
