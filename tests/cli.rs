@@ -268,3 +268,40 @@ fn an_interrupt_leaves_the_previous_outputs_and_no_temporaries() {
         "no temporary and no results table left behind"
     );
 }
+
+#[test]
+fn output_folders_are_created_when_missing() {
+    let dir = temp_dir("cli-folders");
+    stdout(&glint(
+        &dir,
+        &["accuracy", "fig5_exp2", "--plot", "new/plots"],
+    ));
+    assert!(dir.join("new/plots/pipeline_exp2_error.png").is_file());
+    stdout(&glint(
+        &dir,
+        &["export", "rom", "fig2_cosn", "-o", "roms/fig2"],
+    ));
+    assert!(dir.join("roms/fig2/rom_fine.hex").is_file());
+    stdout(&glint(
+        &dir,
+        &[
+            "sweep",
+            "--space",
+            "quick",
+            "--n",
+            "1",
+            "--no-timing",
+            "--no-methods",
+            "--write-pipelines",
+            "designs",
+        ],
+    ));
+    assert!(dir.join("designs/sweep_01.ron").is_file());
+    // A path that cannot be a folder is still an error, naming it, with nothing written.
+    std::fs::write(dir.join("file"), "").unwrap();
+    let out = glint(&dir, &["export", "rom", "fig2_cosn", "-o", "file/roms"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("file/roms: cannot create the folder"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
