@@ -20,6 +20,7 @@ pub mod output;
 pub mod reference;
 pub mod report;
 pub mod sim;
+pub mod specialize;
 pub mod stimulus;
 pub mod stress;
 pub mod sweep;

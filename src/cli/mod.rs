@@ -8,6 +8,7 @@ mod check;
 mod export;
 mod report;
 mod sim;
+mod specialize;
 mod stress;
 mod sweep;
 
@@ -45,6 +46,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Error against gates and run time over a design space and the reference methods.
     Sweep(sweep::SweepArgs),
+    /// Write the pipeline that constant inputs and narrower input ranges need: folded, pruned,
+    /// checked against the general one.
+    Specialize(specialize::SpecializeArgs),
 }
 
 /// Runs a parsed command line.
@@ -59,6 +63,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Stress(args) => stress::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Specialize(args) => specialize::run(args),
     }
 }
 

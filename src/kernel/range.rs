@@ -74,7 +74,25 @@ fn fit(exact: Interval, out: Format, overflow: Overflow) -> (bool, Interval) {
 
 /// For each node, whether it can ever produce a result other than `Fit::Exact`.
 pub fn can_misfit(net: &Netlist) -> Vec<bool> {
+    analyse(net, &[]).1
+}
+
+/// The smallest and largest integer (in its own format's scale) each signal can hold when input
+/// port `i` holds only the codes whose integers lie in `inputs[i]` (ports past the slice's end:
+/// any code of their format).
+pub fn signal_ranges(net: &Netlist, inputs: &[(i128, i128)]) -> Vec<(i128, i128)> {
+    analyse(net, inputs)
+        .0
+        .into_iter()
+        .map(|r| (r.lo, r.hi))
+        .collect()
+}
+
+fn analyse(net: &Netlist, inputs: &[(i128, i128)]) -> (Vec<Interval>, Vec<bool>) {
     let mut ranges: Vec<Interval> = net.signals.iter().map(|s| Interval::of(s.format)).collect();
+    for (port, &(lo, hi)) in net.inputs.iter().zip(inputs) {
+        ranges[port.signal as usize] = Interval { lo, hi };
+    }
     let mut misfit = vec![false; net.nodes.len()];
     for (s, signal) in net.signals.iter().enumerate() {
         if let Driver::Node(n) = signal.driver {
@@ -107,7 +125,7 @@ pub fn can_misfit(net: &Netlist) -> Vec<bool> {
             break;
         }
     }
-    misfit
+    (ranges, misfit)
 }
 
 /// One evaluation of every combinational node's interval, in order.

@@ -1,0 +1,190 @@
+//! `glint specialize`: the pipeline a set of input constraints needs, written as a pipeline file.
+
+use super::{print_json, table};
+use crate::error::{Error, Result};
+use crate::netlist;
+use crate::output::atomic;
+use crate::report::{self, Report, DEFAULT_GATE_DELAY_PS};
+use crate::specialize::verify::{self, Backend};
+use crate::specialize::{self as pass, Bound, Constraints};
+use clap::Args;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Arguments of `glint specialize`.
+#[derive(Debug, Args)]
+pub struct SpecializeArgs {
+    /// Pipeline file, or the name of a built-in pipeline.
+    pub pipeline: String,
+    /// Bind an input port to a constant: `n=80` (repeatable).
+    #[arg(long = "const", value_name = "PORT=VALUE")]
+    pub constants: Vec<String>,
+    /// Narrow an input port's range: `cos=0.5:1` (repeatable).
+    #[arg(long = "range", value_name = "PORT=MIN:MAX")]
+    pub ranges: Vec<String>,
+    /// The specialised pipeline file to write.
+    #[arg(short, long, value_name = "OUT.ron")]
+    pub output: PathBuf,
+    /// Rows of the equivalence check against the general pipeline: every combination of input
+    /// codes in range when there are at most this many, else this many random ones.
+    #[arg(long, value_name = "N", default_value_t = 1 << 18)]
+    pub check_rows: usize,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Figures of one pipeline, before or after.
+#[derive(Debug, Serialize)]
+struct Figures {
+    gates_nand2: f64,
+    rom_bits: u64,
+    flip_flops: u64,
+    critical_path_gates: u32,
+    components: usize,
+}
+
+impl Figures {
+    fn of(r: &Report, components: usize) -> Figures {
+        Figures {
+            gates_nand2: (r.gates * 10.0).round() / 10.0,
+            rom_bits: r.rom_bits,
+            flip_flops: r.flip_flops,
+            critical_path_gates: r.critical_path_gates(),
+            components,
+        }
+    }
+}
+
+/// Parses `PORT=VALUE`, or `PORT=MIN:MAX` when `range`.
+fn parse(text: &str, range: bool) -> Result<(String, Bound)> {
+    let option = if range { "--range" } else { "--const" };
+    let bad = || {
+        Error::new(format!(
+            "{option} {text}: expected {}",
+            if range { "PORT=MIN:MAX" } else { "PORT=VALUE" }
+        ))
+    };
+    let (port, value) = text.split_once('=').ok_or_else(bad)?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(bad)
+    };
+    let bound = if range {
+        let (lo, hi) = value.split_once(':').ok_or_else(bad)?;
+        Bound::Range(number(lo)?, number(hi)?)
+    } else {
+        Bound::Const(number(value)?)
+    };
+    Ok((port.trim().to_string(), bound))
+}
+
+/// Runs `glint specialize`.
+pub fn run(args: SpecializeArgs) -> Result<()> {
+    let mut constraints = Constraints::default();
+    for c in &args.constants {
+        constraints.ports.push(parse(c, false)?);
+    }
+    for r in &args.ranges {
+        constraints.ports.push(parse(r, true)?);
+    }
+    let out = args.output.display().to_string();
+    if !out.ends_with(".ron") {
+        return Err(Error::new("the output must be a .ron file").in_file(out));
+    }
+    let general = netlist::load(&args.pipeline)?;
+    // Fail on an unwritable path before the work.
+    let file = atomic::AtomicFile::create(&args.output)?;
+    let special = pass::specialize(&general, &constraints)?;
+    let check = verify::check(
+        &general,
+        &special.netlist,
+        args.check_rows.max(1),
+        1,
+        Backend::Kernel,
+    )?;
+    if check.mismatches > 0 {
+        return Err(Error::new(format!(
+            "internal error: the specialised pipeline differs from the general one on {} of {} rows (first: {}); nothing written",
+            check.mismatches,
+            check.rows,
+            check.first_mismatch.unwrap_or_default()
+        )));
+    }
+    {
+        use std::io::Write;
+        let mut f = file;
+        f.write_all(special.ron.as_bytes())
+            .map_err(|e| Error::io(&args.output, "write the pipeline", e))?;
+        f.commit()?;
+    }
+    let before = report::report(&general, DEFAULT_GATE_DELAY_PS);
+    let after = report::report(&special.netlist, DEFAULT_GATE_DELAY_PS);
+    let before = Figures::of(&before, general.nodes.len());
+    let after = Figures::of(&after, special.netlist.nodes.len());
+    if args.json {
+        print_json(&serde_json::json!({
+            "pipeline": general.name,
+            "file": general.file,
+            "output": out,
+            "constraints": constraints,
+            "before": before,
+            "after": after,
+            "check": check,
+            "notes": special.notes,
+        }));
+        return Ok(());
+    }
+    println!("glint specialize {} → {out}\n", general.file);
+    let rows = vec![
+        vec![
+            "gates (NAND2)".into(),
+            format!("{:.1}", before.gates_nand2),
+            format!("{:.1}", after.gates_nand2),
+        ],
+        vec![
+            "ROM bits".into(),
+            before.rom_bits.to_string(),
+            after.rom_bits.to_string(),
+        ],
+        vec![
+            "flip-flops".into(),
+            before.flip_flops.to_string(),
+            after.flip_flops.to_string(),
+        ],
+        vec![
+            "critical path (gate delays)".into(),
+            before.critical_path_gates.to_string(),
+            after.critical_path_gates.to_string(),
+        ],
+        vec![
+            "components".into(),
+            before.components.to_string(),
+            after.components.to_string(),
+        ],
+    ];
+    print!("{}", table(&["", "general", "specialised"], &rows));
+    let n = &special.notes;
+    println!(
+        "\nfolded {}, removed {}, multipliers rewritten {}, ROMs cut {}, selects cut {}, registers narrowed {} (the file's comments list them)",
+        n.folded.len(),
+        n.removed.len(),
+        n.multipliers.len(),
+        n.roms.len(),
+        n.selects.len(),
+        n.narrowed.len()
+    );
+    println!(
+        "checked against the general pipeline on {} rows{}: same output codes and cycles",
+        check.rows,
+        if check.exhaustive {
+            " (every input code in range)"
+        } else {
+            " (random, and every corner)"
+        }
+    );
+    Ok(())
+}

@@ -1,0 +1,460 @@
+//! One pass of the rewrite over a draft of an elaborated netlist, its decisions taken from that
+//! netlist's interval analysis under the ports' declared ranges.
+
+use super::draft::{Draft, DraftNode, Src};
+use super::{csd, Notes};
+use crate::component::{
+    add::AddOp, compare::CmpOp, priority::bits_for, Add, Const, Ins, Kind, Priority, Rom,
+    Saturate, Slice,
+};
+use crate::format::{Format, Overflow, Round};
+use crate::kernel::range::signal_ranges;
+use crate::netlist::Netlist;
+
+/// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
+/// the stimulus rounds them).
+pub fn port_ranges(net: &Netlist) -> Vec<(i128, i128)> {
+    net.inputs
+        .iter()
+        .map(|p| {
+            let code = |v: f64| {
+                p.format
+                    .code_of_real(v, true)
+                    .expect("declared bounds are numbers")
+            };
+            (p.format.int_of(code(p.min)), p.format.int_of(code(p.max)))
+        })
+        .collect()
+}
+
+/// Rewrites `draft` (a draft of `net`, node for node) once; `narrow` also narrows registers.
+pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
+    let ranges = signal_ranges(net, &port_ranges(net));
+    let range_of = |node: usize| ranges[net.nodes[node].output as usize];
+    let input_range = |node: usize, i: usize| ranges[net.nodes[node].inputs[i] as usize];
+    let original = draft.nodes.len();
+
+    // Nodes whose output the analysis pins to one value, and comparators it decides.
+    for n in 0..original {
+        let node = &draft.nodes[n];
+        let value = match &node.kind {
+            Kind::Const(_) => None,
+            Kind::Cmp(c) => decide(
+                c.op,
+                input_range(n, 0),
+                c.a.frac,
+                input_range(n, 1),
+                c.b.frac,
+            )
+            .map(|b| b as i128),
+            _ => {
+                let (lo, hi) = range_of(n);
+                (lo == hi).then_some(lo)
+            }
+        };
+        if let Some(int) = value {
+            let format = node.kind.format();
+            fold(draft, n, format.code_of(int), "always this value over the ranges", notes);
+        }
+    }
+    fold_constants(draft, notes);
+
+    // Selects: multiplexers of a constant select become wires; priority encoders stop at their
+    // first input that is always 1; multiplexers lose the inputs their select cannot reach.
+    for n in 0..original {
+        if !matches!(draft.nodes[n].kind, Kind::Mux(_)) {
+            continue;
+        }
+        if let Some(sel) = draft.constant(draft.nodes[n].inputs[0]) {
+            let name = draft.nodes[n].name.clone();
+            let by = match draft.nodes[n].inputs.get(sel as usize + 1) {
+                Some(&s) => s,
+                None => {
+                    let f = draft.nodes[n].kind.format();
+                    draft.add_const(&format!("{name}_zero"), f, 0)
+                }
+            };
+            notes
+                .selects
+                .push(format!("`{name}`: its select is always {sel}, a wire"));
+            draft.redirect(n, by);
+            continue;
+        }
+        let (_, hi) = input_range(n, 0);
+        let count = draft.nodes[n].inputs.len() - 1;
+        if hi >= 0 && (hi as usize) + 1 < count {
+            let keep = hi as usize + 1;
+            truncate_mux(draft, n, keep);
+            notes.selects.push(format!(
+                "`{}`: its select reaches 0..={hi}, {count} inputs cut to {keep}",
+                draft.nodes[n].name
+            ));
+        }
+    }
+    for n in 0..original {
+        shrink_priority(draft, n, notes);
+    }
+
+    // ROMs: only the entries the address reaches.
+    for n in 0..original {
+        if matches!(draft.nodes[n].kind, Kind::Rom(_)) {
+            prune_rom(draft, n, input_range(n, 0), notes);
+        }
+    }
+
+    // Multipliers by a constant.
+    for n in 0..draft.nodes.len() {
+        if !matches!(draft.nodes[n].kind, Kind::Mul(_)) {
+            continue;
+        }
+        let name = draft.nodes[n].name.clone();
+        let before = draft.nodes[n].kind.clone();
+        if let Some(r) = csd::rewrite(draft, n) {
+            let digits: Vec<String> = r
+                .digits
+                .iter()
+                .rev()
+                .map(|&(e, d)| format!("{}2^{e}", if d > 0 { "+" } else { "-" }))
+                .collect();
+            let Kind::Mul(m) = before else { unreachable!() };
+            notes.multipliers.push(format!(
+                "`{name}` ({} × {} → {}, {:?}, {:?}): by the constant {} = {}, {} adder(s)",
+                m.a,
+                m.b,
+                m.out,
+                m.round,
+                m.overflow,
+                r.constant,
+                if digits.is_empty() {
+                    "0".to_string()
+                } else {
+                    digits.join(" ")
+                },
+                r.adders
+            ));
+        }
+    }
+
+    if narrow {
+        for n in 0..original {
+            if matches!(draft.nodes[n].kind, Kind::Reg(_)) {
+                narrow_register(draft, n, range_of(n), notes);
+            }
+        }
+    }
+    notes.removed.extend(draft.remove_dead());
+}
+
+/// Whether a comparison is decided over the operands' integer intervals (at their fractions).
+fn decide(op: CmpOp, a: (i128, i128), fa: i32, b: (i128, i128), fb: i32) -> Option<bool> {
+    let f = fa.max(fb);
+    let (a0, a1) = (a.0 << (f - fa), a.1 << (f - fa));
+    let (b0, b1) = (b.0 << (f - fb), b.1 << (f - fb));
+    let lt = if a1 < b0 {
+        Some(true)
+    } else if a0 >= b1 {
+        Some(false)
+    } else {
+        None
+    };
+    let le = if a1 <= b0 {
+        Some(true)
+    } else if a0 > b1 {
+        Some(false)
+    } else {
+        None
+    };
+    let eq = if a0 == a1 && b0 == b1 && a0 == b0 {
+        Some(true)
+    } else if a1 < b0 || b1 < a0 {
+        Some(false)
+    } else {
+        None
+    };
+    match op {
+        CmpOp::Lt => lt,
+        CmpOp::Le => le,
+        CmpOp::Gt => le.map(|v| !v),
+        CmpOp::Ge => lt.map(|v| !v),
+        CmpOp::Eq => eq,
+        CmpOp::Ne => eq.map(|v| !v),
+    }
+}
+
+/// Replaces node `n` by a constant of its format holding `code`.
+fn fold(draft: &mut Draft, n: usize, code: u64, why: &str, notes: &mut Notes) {
+    let node = &mut draft.nodes[n];
+    let format = node.kind.format();
+    notes.folded.push(format!(
+        "`{}` ({}) = {} ({why})",
+        node.name,
+        node.kind.name(),
+        format.decimal_of(code)
+    ));
+    node.kind = Kind::Const(Const { format, code });
+    node.inputs.clear();
+}
+
+/// True for `in_valid` and the plain registers that delay it.
+fn valid_chain(draft: &Draft, src: Src) -> bool {
+    match src {
+        Src::InValid => true,
+        Src::Input(_) => false,
+        Src::Node(n) => match &draft.nodes[n].kind {
+            Kind::Reg(r) => !r.has_enable && valid_chain(draft, draft.nodes[n].inputs[0]),
+            _ => false,
+        },
+    }
+}
+
+/// Folds every node whose inputs are all constants, through the kind's own `eval`, until none
+/// is left. A register of a constant `d` is that constant when its reset is the same value, or
+/// when the valid chain enables it (every result it takes part in was loaded by a valid row).
+fn fold_constants(draft: &mut Draft, notes: &mut Notes) {
+    loop {
+        let mut changed = false;
+        for n in 0..draft.nodes.len() {
+            let node = &draft.nodes[n];
+            if matches!(node.kind, Kind::Const(_)) {
+                continue;
+            }
+            let codes: Option<Vec<u64>> = node.inputs.iter().map(|&s| draft.constant(s)).collect();
+            match &node.kind {
+                Kind::Reg(r) => {
+                    let Some(d) = draft.constant(node.inputs[0]) else {
+                        continue;
+                    };
+                    if d == r.reset {
+                        fold(draft, n, d, "a register of a constant, reset to it", notes);
+                        changed = true;
+                    } else if r.has_enable && valid_chain(draft, node.inputs[1]) {
+                        fold(
+                            draft,
+                            n,
+                            d,
+                            "a register of a constant, enabled by the valid chain",
+                            notes,
+                        );
+                        changed = true;
+                    }
+                }
+                kind => {
+                    let Some(codes) = codes else { continue };
+                    let ids: Vec<u32> = (0..codes.len() as u32).collect();
+                    let (code, _) = kind.eval(Ins::new(&codes, &ids));
+                    fold(draft, n, code, "its inputs are constants", notes);
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// Keeps the first `keep` inputs of multiplexer `n`.
+fn truncate_mux(draft: &mut Draft, n: usize, keep: usize) {
+    let node = &mut draft.nodes[n];
+    node.inputs.truncate(keep + 1);
+    if let Kind::Mux(m) = &mut node.kind {
+        m.count = keep;
+    }
+}
+
+/// A priority encoder whose input `j` is always 1 never reports more than `j`: it keeps its
+/// first `j` inputs (reporting `j` when none of them is 1, as before), and the multiplexers it
+/// selects keep their first `j + 1`. Only where multiplexer selects are all it drives.
+fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
+    let Kind::Priority(p) = &draft.nodes[n].kind else {
+        return;
+    };
+    let Some(j) = draft.nodes[n]
+        .inputs
+        .iter()
+        .position(|&s| draft.constant(s) == Some(1))
+    else {
+        return;
+    };
+    let me = Src::Node(n);
+    let readers: Vec<usize> = (0..draft.nodes.len())
+        .filter(|&m| draft.nodes[m].inputs.contains(&me))
+        .collect();
+    let only_selects = readers.iter().all(|&m| {
+        matches!(draft.nodes[m].kind, Kind::Mux(_))
+            && !draft.nodes[m].inputs[1..].contains(&me)
+            && draft.nodes[m].inputs[0] == me
+    }) && !draft.outputs.iter().any(|(_, s)| *s == me)
+        && draft.out_valid != me;
+    if !only_selects {
+        return;
+    }
+    let count = p.count;
+    let name = draft.nodes[n].name.clone();
+    if j == 0 {
+        fold(draft, n, 0, "its first input is always 1", notes);
+        return;
+    }
+    draft.nodes[n].inputs.truncate(j);
+    draft.nodes[n].kind = Kind::Priority(Priority {
+        count: j,
+        format: Format::uint(bits_for(j)),
+    });
+    notes.selects.push(format!(
+        "`{name}`: input {j} is always 1, {count} requests cut to {j}"
+    ));
+    for m in readers {
+        if draft.nodes[m].inputs.len() - 1 > j + 1 {
+            let before = draft.nodes[m].inputs.len() - 1;
+            truncate_mux(draft, m, j + 1);
+            notes.selects.push(format!(
+                "`{}`: selected by `{name}`, {before} inputs cut to {}",
+                draft.nodes[m].name,
+                j + 1
+            ));
+        }
+    }
+}
+
+/// Cuts ROM `n` to the entries its address range `lo..=hi` reaches: from entry `lo` on, read
+/// through a subtractor `addr − lo` (counted in the netlist) when `lo > 0`, and with the address
+/// narrowed to the bits the range needs.
+fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut Notes) {
+    let Kind::Rom(rom) = draft.nodes[n].kind.clone() else {
+        return;
+    };
+    let len = rom.words.len() as i128;
+    let (lo, hi) = (lo.max(0), hi.min((1i128 << rom.addr_width) - 1));
+    let last = hi.min(len - 1);
+    let name = draft.nodes[n].name.clone();
+    if lo > last {
+        // Only unmapped entries are addressed: the ROM always reads 0.
+        fold(draft, n, 0, "every address it is given is past its last entry", notes);
+        return;
+    }
+    let span = (hi - lo) as u64;
+    let width = if span == 0 {
+        1
+    } else {
+        64 - span.leading_zeros()
+    };
+    let entries = (last - lo + 1) as usize;
+    if entries == rom.words.len() && width >= rom.addr_width {
+        return;
+    }
+    let addr = draft.nodes[n].inputs[0];
+    let addr_format = draft.format(addr);
+    let narrowed = Format::uint(width);
+    let new_addr = if lo > 0 {
+        let base = draft.add_const(
+            &format!("{name}_base"),
+            Format::uint(64 - (lo as u64).leading_zeros()),
+            lo as u64,
+        );
+        let base_format = draft.format(base);
+        draft.add(
+            &format!("{name}_addr"),
+            Kind::Add(Add {
+                op: AddOp::Sub,
+                a: addr_format,
+                b: base_format,
+                out: narrowed,
+                round: Round::Truncate,
+                overflow: Overflow::Wrap,
+            }),
+            vec![addr, base],
+        )
+    } else if width < rom.addr_width {
+        draft.add(
+            &format!("{name}_addr"),
+            Kind::Slice(Slice {
+                lo: 0,
+                format: narrowed,
+            }),
+            vec![addr],
+        )
+    } else {
+        addr
+    };
+    let words = rom.words[lo as usize..=last as usize].to_vec();
+    notes.roms.push(format!(
+        "`{name}`: address in {lo}..={hi}, {} entries kept of {} ({} bits of {}){}",
+        words.len(),
+        rom.words.len(),
+        words.len() as u64 * rom.format.width as u64,
+        rom.bits(),
+        if lo > 0 {
+            format!(", read at `{name}_addr` = address − {lo} ({width}-bit subtractor)")
+        } else if width < rom.addr_width {
+            format!(", address cut from {} to {width} bits", rom.addr_width)
+        } else {
+            String::new()
+        }
+    ));
+    draft.nodes[n] = DraftNode {
+        name,
+        kind: Kind::Rom(Rom {
+            format: rom.format,
+            addr_width: draft.format(new_addr).width,
+            words,
+        }),
+        inputs: vec![new_addr],
+    };
+}
+
+/// Narrows register `n` to the bits its value range `lo..=hi` uses: the low bits of `d` go in
+/// (a slice), the value comes out widened back to the register's format (sign or zero
+/// extension), so every reader sees the same codes.
+fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut Notes) {
+    let Kind::Reg(reg) = draft.nodes[n].kind.clone() else {
+        return;
+    };
+    let f = reg.format;
+    let Some(width) = (1..f.width).find(|&w| {
+        if f.signed {
+            lo >= -(1i128 << (w - 1)) && hi < 1i128 << (w - 1)
+        } else {
+            lo >= 0 && hi < 1i128 << w
+        }
+    }) else {
+        return;
+    };
+    let Ok(narrow) = Format::new(f.signed, width, f.frac) else {
+        return;
+    };
+    let name = draft.nodes[n].name.clone();
+    let d = draft.nodes[n].inputs[0];
+    let slice = draft.add(
+        &format!("{name}_d"),
+        Kind::Slice(Slice {
+            lo: 0,
+            format: narrow,
+        }),
+        vec![d],
+    );
+    let widen = draft.add(
+        &format!("{name}_q"),
+        Kind::Sat(Saturate {
+            a: narrow,
+            out: f,
+            round: Round::Truncate,
+            min: f.min_int(),
+            max: f.max_int(),
+        }),
+        vec![Src::Node(n)],
+    );
+    draft.redirect(n, widen);
+    let Src::Node(w) = widen else { unreachable!() };
+    draft.nodes[w].inputs[0] = Src::Node(n);
+    draft.nodes[n].inputs[0] = slice;
+    draft.nodes[n].kind = Kind::Reg(crate::component::Reg {
+        format: narrow,
+        reset: narrow.code_of(f.int_of(reg.reset)),
+        has_enable: reg.has_enable,
+    });
+    notes.narrowed.push(format!(
+        "`{name}`: {f} → {narrow} (values in [{}, {}])",
+        f.decimal_of(f.code_of(lo)),
+        f.decimal_of(f.code_of(hi))
+    ));
+}
