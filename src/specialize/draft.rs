@@ -71,7 +71,11 @@ impl Draft {
             name: net.name.clone(),
             doc: net.doc.clone(),
             inputs: net.inputs.clone(),
-            outputs: net.outputs.iter().map(|p| (p.clone(), src(p.signal))).collect(),
+            outputs: net
+                .outputs
+                .iter()
+                .map(|p| (p.clone(), src(p.signal)))
+                .collect(),
             out_valid: src(net.out_valid),
             nodes,
             reference: net.reference.clone(),
@@ -234,7 +238,11 @@ impl Draft {
             );
         }
         let _ = writeln!(out, "    ],");
-        let _ = writeln!(out, "    out_valid: {},", q(&self.reference_of(self.out_valid)));
+        let _ = writeln!(
+            out,
+            "    out_valid: {},",
+            q(&self.reference_of(self.out_valid))
+        );
         if let Some(r) = &self.reference {
             let _ = writeln!(out, "    reference: {},", self.reference_text(r));
         }

@@ -90,6 +90,7 @@ const MAX_PASSES: usize = 32;
 pub fn specialize(net: &Netlist, constraints: &Constraints) -> Result<Specialized> {
     let file = format!("{} (specialised)", net.file);
     let mut draft = Draft::of(net);
+    draft.name = format!("{}_specialized", net.name);
     let mut notes = Notes::default();
     let mut seen = std::collections::HashSet::new();
     for (port, bound) in &constraints.ports {
@@ -106,8 +107,10 @@ pub fn specialize(net: &Netlist, constraints: &Constraints) -> Result<Specialize
                 .in_file(net.file.clone())
             })?;
         if !seen.insert(port.clone()) {
-            return Err(Error::new(format!("input port `{port}` is constrained twice"))
-                .in_file(net.file.clone()));
+            return Err(
+                Error::new(format!("input port `{port}` is constrained twice"))
+                    .in_file(net.file.clone()),
+            );
         }
         let p = &net.inputs[i];
         let (min, max) = match *bound {
@@ -206,10 +209,16 @@ fn comments(net: &Netlist, notes: &Notes) -> Vec<String> {
             c.extend(items.iter().map(|i| format!("  - {i}")));
         }
     };
-    section("Inputs bound to constants (their ports stay, unread)", &notes.constants);
+    section(
+        "Inputs bound to constants (their ports stay, unread)",
+        &notes.constants,
+    );
     section("Input ranges", &notes.ranges);
     section("Folded to constants", &notes.folded);
-    section("Multipliers by a constant, as shifts and adds", &notes.multipliers);
+    section(
+        "Multipliers by a constant, as shifts and adds",
+        &notes.multipliers,
+    );
     section("ROMs cut to the entries addressed", &notes.roms);
     section("Selects cut to the inputs reachable", &notes.selects);
     section("Registers narrowed to the bits used", &notes.narrowed);

@@ -4,8 +4,8 @@
 use super::draft::{Draft, DraftNode, Src};
 use super::{csd, Notes};
 use crate::component::{
-    add::AddOp, compare::CmpOp, priority::bits_for, Add, Const, Ins, Kind, Priority, Rom,
-    Saturate, Slice,
+    add::AddOp, compare::CmpOp, priority::bits_for, Add, Const, Ins, Kind, Priority, Rom, Saturate,
+    Slice,
 };
 use crate::format::{Format, Overflow, Round};
 use crate::kernel::range::signal_ranges;
@@ -54,7 +54,13 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
         };
         if let Some(int) = value {
             let format = node.kind.format();
-            fold(draft, n, format.code_of(int), "always this value over the ranges", notes);
+            fold(
+                draft,
+                n,
+                format.code_of(int),
+                "always this value over the ranges",
+                notes,
+            );
         }
     }
     fold_constants(draft, notes);
@@ -262,56 +268,87 @@ fn truncate_mux(draft: &mut Draft, n: usize, keep: usize) {
     }
 }
 
-/// A priority encoder whose input `j` is always 1 never reports more than `j`: it keeps its
-/// first `j` inputs (reporting `j` when none of them is 1, as before), and the multiplexers it
-/// selects keep their first `j + 1`. Only where multiplexer selects are all it drives.
+/// A priority encoder drops the requests that are always 0 and those after the first that is
+/// always 1 (at `j`; it then reports the rank of `j` when none of the others is 1), and the
+/// multiplexers it selects drop the inputs of the requests dropped, so that each still reads
+/// what it read before. Only where multiplexer selects are all the encoder drives.
 fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
     let Kind::Priority(p) = &draft.nodes[n].kind else {
         return;
     };
-    let Some(j) = draft.nodes[n]
-        .inputs
+    let count = p.count;
+    let requests = draft.nodes[n].inputs.clone();
+    let j = requests
         .iter()
         .position(|&s| draft.constant(s) == Some(1))
-    else {
+        .unwrap_or(count);
+    let kept: Vec<usize> = (0..j)
+        .filter(|&i| draft.constant(requests[i]) != Some(0))
+        .collect();
+    if kept.len() == count {
         return;
-    };
+    }
     let me = Src::Node(n);
     let readers: Vec<usize> = (0..draft.nodes.len())
         .filter(|&m| draft.nodes[m].inputs.contains(&me))
         .collect();
     let only_selects = readers.iter().all(|&m| {
         matches!(draft.nodes[m].kind, Kind::Mux(_))
-            && !draft.nodes[m].inputs[1..].contains(&me)
             && draft.nodes[m].inputs[0] == me
+            && !draft.nodes[m].inputs[1..].contains(&me)
     }) && !draft.outputs.iter().any(|(_, s)| *s == me)
         && draft.out_valid != me;
+    let name = draft.nodes[n].name.clone();
+    if kept.is_empty() {
+        fold(
+            draft,
+            n,
+            j as u64,
+            "no request before its first constant 1 can be 1",
+            notes,
+        );
+        return;
+    }
     if !only_selects {
         return;
     }
-    let count = p.count;
-    let name = draft.nodes[n].name.clone();
-    if j == 0 {
-        fold(draft, n, 0, "its first input is always 1", notes);
-        return;
-    }
-    draft.nodes[n].inputs.truncate(j);
+    draft.nodes[n].inputs = kept.iter().map(|&i| requests[i]).collect();
     draft.nodes[n].kind = Kind::Priority(Priority {
-        count: j,
-        format: Format::uint(bits_for(j)),
+        count: kept.len(),
+        format: Format::uint(bits_for(kept.len())),
     });
     notes.selects.push(format!(
-        "`{name}`: input {j} is always 1, {count} requests cut to {j}"
+        "`{name}`: {count} requests cut to {} (requests {kept:?} kept{})",
+        kept.len(),
+        if j < count {
+            format!("; request {j} is always 1")
+        } else {
+            String::new()
+        }
     ));
     for m in readers {
-        if draft.nodes[m].inputs.len() - 1 > j + 1 {
-            let before = draft.nodes[m].inputs.len() - 1;
-            truncate_mux(draft, m, j + 1);
-            notes.selects.push(format!(
-                "`{}`: selected by `{name}`, {before} inputs cut to {}",
-                draft.nodes[m].name,
-                j + 1
-            ));
+        let data = draft.nodes[m].inputs[1..].to_vec();
+        let mut new: Vec<Src> = kept
+            .iter()
+            .take_while(|&&k| k < data.len())
+            .map(|&k| data[k])
+            .collect();
+        if new.len() == kept.len() && j < data.len() {
+            new.push(data[j]);
+        }
+        let mname = draft.nodes[m].name.clone();
+        notes.selects.push(format!(
+            "`{mname}`: selected by `{name}`, {} inputs cut to {}",
+            data.len(),
+            new.len()
+        ));
+        if new.is_empty() {
+            fold(draft, m, 0, "it selects only inputs past its last", notes);
+            continue;
+        }
+        draft.nodes[m].inputs = std::iter::once(me).chain(new.iter().copied()).collect();
+        if let Kind::Mux(mx) = &mut draft.nodes[m].kind {
+            mx.count = new.len();
         }
     }
 }
@@ -329,7 +366,13 @@ fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut No
     let name = draft.nodes[n].name.clone();
     if lo > last {
         // Only unmapped entries are addressed: the ROM always reads 0.
-        fold(draft, n, 0, "every address it is given is past its last entry", notes);
+        fold(
+            draft,
+            n,
+            0,
+            "every address it is given is past its last entry",
+            notes,
+        );
         return;
     }
     let span = (hi - lo) as u64;

@@ -52,9 +52,9 @@ pub fn check(
         return Err(Error::new("the two pipelines have different input ports"));
     }
     let ranges = port_ranges(special);
-    let total = ranges
-        .iter()
-        .try_fold(1u128, |acc, &(lo, hi)| acc.checked_mul((hi - lo + 1) as u128));
+    let total = ranges.iter().try_fold(1u128, |acc, &(lo, hi)| {
+        acc.checked_mul((hi - lo + 1) as u128)
+    });
     let exhaustive = total.is_some_and(|t| t <= limit as u128);
     let code = |p: usize, int: i128| special.inputs[p].format.code_of(int);
     let mut valid_rows: Vec<Vec<u64>> = Vec::new();
