@@ -117,7 +117,7 @@ pub fn specialize(net: &Netlist, constraints: &Constraints) -> Result<Specialize
             Bound::Const(v) => (v, v),
             Bound::Range(lo, hi) => (lo, hi),
         };
-        if !(min <= max) || min < p.min || max > p.max {
+        if min.is_nan() || max.is_nan() || min > max || min < p.min || max > p.max {
             return Err(Error::new(format!(
                 "input port `{port}`: [{min}, {max}] is not a range inside the port's declared [{}, {}]",
                 p.min, p.max
