@@ -93,6 +93,8 @@ const SHRINK: &[Shrink] = &[
     },
     shrink("sweep", "--rows", "256", Mode::CapOrAdd),
     shrink("sweep", "--reps", "1", Mode::CapOrAdd),
+    // 2^18 rows checked against the general pipeline → 20 000.
+    shrink("specialize", "--check-rows", "20000", Mode::CapOrAdd),
 ];
 
 /// A glint option that needs an external tool.
