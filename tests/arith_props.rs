@@ -3,7 +3,7 @@
 //! widths, signedness, binary points, rounding and overflow modes.
 
 use glint::component::{
-    self, AddDesc, AddOp, CmpOp, CompareDesc, Describe, Env, Ins, Kind, MulDesc, SaturateDesc,
+    self, AddDesc, AddOp, CmpOp, CmpDesc, Describe, Env, Ins, Primitive, MulDesc, SatDesc,
     ShiftDesc,
 };
 use glint::format::{Format, Overflow, Round};
@@ -89,11 +89,11 @@ fn fit(v: i128, f: Format, overflow: Overflow) -> u64 {
     v.rem_euclid(pow2(f.width as i32)) as u64
 }
 
-fn build(desc: &dyn Describe, inputs: &[Format]) -> Option<Kind> {
+fn build(desc: &dyn Describe, inputs: &[Format]) -> Option<Primitive> {
     desc.elaborate(inputs, &Env { dir: None }).ok()
 }
 
-fn eval(kind: &Kind, codes: &[u64]) -> u64 {
+fn eval(kind: &Primitive, codes: &[u64]) -> u64 {
     let ids: Vec<u32> = (0..codes.len() as u32).collect();
     kind.eval(Ins::new(codes, &ids)).0
 }
@@ -124,7 +124,7 @@ proptest! {
     #[test]
     fn comparator((fa, a) in operand(), (fb, b) in operand(), op in 0usize..6) {
         let ops = [CmpOp::Lt, CmpOp::Le, CmpOp::Gt, CmpOp::Ge, CmpOp::Eq, CmpOp::Ne];
-        let desc = CompareDesc { name: "c".into(), op: ops[op], a: "a".into(), b: "b".into() };
+        let desc = CmpDesc { name: "c".into(), op: ops[op], a: "a".into(), b: "b".into() };
         let Some(kind) = build(&desc, &[fa, fb]) else { return Ok(()) };
         let frac = fa.frac.max(fb.frac);
         let (va, vb) = (value(fa, a) * pow2(frac - fa.frac), value(fb, b) * pow2(frac - fb.frac));
@@ -138,7 +138,7 @@ proptest! {
             Some((lo, width)) => (Some(lo), Some(lo + width)),
             None => (None, None),
         };
-        let desc = SaturateDesc { name: "s".into(), a: "a".into(), format: out, round, min, max };
+        let desc = SatDesc { name: "s".into(), a: "a".into(), format: out, round, min, max };
         let Some(kind) = build(&desc, &[fa]) else { return Ok(()) };
         let (mut lo, mut hi) = range(out);
         if let (Some(mn), Some(mx)) = (min, max) {

@@ -89,7 +89,7 @@ fn stage_depths_are_the_delays_along_their_paths() {
             let along: u32 = stage.path.iter().map(|n| delay_of(n)).sum();
             let end = stage.path.last().unwrap();
             let enable = net.nodes.iter().find(|n| &n.name == end).is_some_and(
-                |n| matches!(&n.kind, glint::component::Kind::Reg(reg) if reg.has_enable),
+                |n| matches!(&n.kind, glint::component::Primitive::Reg(reg) if reg.has_enable),
             );
             let expected = along
                 + if enable {

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{have_tool, temp_dir};
-use glint::component::Kind;
+use glint::component::Primitive;
 use std::process::Command;
 
 #[test]
@@ -25,7 +25,7 @@ fn readmemh_and_the_packed_image_hold_every_word() {
             String::from_utf8_lossy(&out.stderr)
         );
         for node in &net.nodes {
-            let Kind::Rom(rom) = &node.kind else { continue };
+            let Primitive::Rom(rom) = &node.kind else { continue };
             roms += 1;
             let stem = node.name.replace('.', "__");
             let width = rom.format.width as usize;

@@ -67,12 +67,12 @@ struct Coverage {
 
 impl Coverage {
     fn record(&mut self, net: &Netlist) {
-        use glint::component::Kind;
+        use glint::component::Primitive;
         for node in &net.nodes {
             let sign = |f: glint::format::Format| if f.signed { "s" } else { "u" };
             let mut tags = vec![node.kind.name().to_string()];
             match &node.kind {
-                Kind::Add(a) => tags.push(format!(
+                Primitive::Add(a) => tags.push(format!(
                     "Add {:?} {:?} {:?} {}{}",
                     a.op,
                     a.round,
@@ -80,32 +80,32 @@ impl Coverage {
                     sign(a.a),
                     sign(a.b)
                 )),
-                Kind::Mul(m) => tags.push(format!(
+                Primitive::Mul(m) => tags.push(format!(
                     "Mul {:?} {:?} {}{}",
                     m.round,
                     m.overflow,
                     sign(m.a),
                     sign(m.b)
                 )),
-                Kind::Shift(s) => tags.push(format!(
+                Primitive::Shift(s) => tags.push(format!(
                     "Shift {:?} {} {:?} {:?}",
                     s.dir,
                     if s.by.is_some() { "const" } else { "var" },
                     s.round,
                     s.overflow
                 )),
-                Kind::Sat(s) => tags.push(format!("Sat {:?}", s.round)),
-                Kind::Cmp(c) => tags.push(format!("Cmp {:?} {}{}", c.op, sign(c.a), sign(c.b))),
-                Kind::Mux(m)
+                Primitive::Sat(s) => tags.push(format!("Sat {:?}", s.round)),
+                Primitive::Cmp(c) => tags.push(format!("Cmp {:?} {}{}", c.op, sign(c.a), sign(c.b))),
+                Primitive::Mux(m)
                     if (m.count as u64)
                         < 1 << net.signals[node.inputs[0] as usize].format.width =>
                 {
                     tags.push("Mux past the end".into())
                 }
-                Kind::Rom(r) if (r.words.len() as u64) < 1 << r.addr_width => {
+                Primitive::Rom(r) if (r.words.len() as u64) < 1 << r.addr_width => {
                     tags.push("Rom past the end".into())
                 }
-                Kind::Reg(r) if r.has_enable => tags.push("Reg enable".into()),
+                Primitive::Reg(r) if r.has_enable => tags.push("Reg enable".into()),
                 _ => {}
             }
             self.seen.extend(tags);

@@ -4,7 +4,7 @@
 //! elaborated netlist (they are data); the arithmetic is written out by hand from the
 //! pipeline files, and a test holds it to the simulator on many inputs.
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::netlist::Netlist;
 
 /// The Fig. 5 block: 2^x by a six-segment piecewise-linear table, exactly 1 at x = 0.
@@ -34,7 +34,7 @@ pub enum Plain {
 fn code(net: &Netlist, name: &str) -> Option<u64> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
     match &node.kind {
-        Kind::Const(c) => Some(c.code),
+        Primitive::Const(c) => Some(c.code),
         _ => None,
     }
 }
@@ -42,7 +42,7 @@ fn code(net: &Netlist, name: &str) -> Option<u64> {
 fn rom(net: &Netlist, name: &str) -> Option<Vec<u16>> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
     match &node.kind {
-        Kind::Rom(r) => Some(r.words.iter().map(|&w| w as u16).collect()),
+        Primitive::Rom(r) => Some(r.words.iter().map(|&w| w as u16).collect()),
         _ => None,
     }
 }

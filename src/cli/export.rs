@@ -1,7 +1,7 @@
 //! `glint export verilog`: the netlist as synthesizable Verilog.
 
 use crate::builtin;
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::error::{Error, Result};
 use crate::export::rom;
 use crate::export::verilog::{self, Options, RomStyle};
@@ -80,7 +80,7 @@ fn export_roms(args: RomArgs) -> Result<()> {
     }
     let mut written = Vec::new();
     for node in &net.nodes {
-        let Kind::Rom(r) = &node.kind else { continue };
+        let Primitive::Rom(r) = &node.kind else { continue };
         let stem = node.name.replace('.', "__");
         let (hex, bin) = (
             args.output.join(format!("{stem}.hex")),

@@ -1,7 +1,7 @@
 //! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and fitted
 //! into its output format.
 
-use super::{expect_intermediate, Describe, Env, Fault, Kind, Source};
+use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
 use crate::format::{Fit, Format, Overflow, Round};
 use serde::Deserialize;
 
@@ -89,12 +89,12 @@ impl Describe for AddDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let (a, b) = (inputs[0], inputs[1]);
         let frac = a.frac.max(b.frac).max(self.format.frac);
         let aligned = |f: Format| f.width as i64 + (frac - f.frac) as i64;
         expect_intermediate(aligned(a).max(aligned(b)) + 1, "sum")?;
-        Ok(Kind::Add(Add {
+        Ok(Primitive::Add(Add {
             op: self.op,
             a,
             b,
@@ -110,7 +110,7 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn add(op: AddOp, a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Kind {
+    fn add(op: AddOp, a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Primitive {
         let desc = AddDesc {
             name: "s".into(),
             a: "a".into(),

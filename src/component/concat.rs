@@ -1,6 +1,6 @@
 //! Concatenation: bit fields side by side, the first part in the high bits. Wiring only.
 
-use super::{Describe, Env, Fault, Ins, Kind, Source, MAX_FAN_IN};
+use super::{Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -39,7 +39,7 @@ impl Describe for ConcatDesc {
         self.format
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         if self.parts.is_empty() || self.parts.len() > MAX_FAN_IN {
             return Err(Fault::field(
                 "parts",
@@ -63,7 +63,7 @@ impl Describe for ConcatDesc {
                 ),
             ));
         }
-        Ok(Kind::Concat(Concat {
+        Ok(Primitive::Concat(Concat {
             widths: inputs.iter().map(|f| f.width).collect(),
             format,
         }))

@@ -5,16 +5,15 @@
 //! Every primitive component has exactly one output port; its inputs are named ports.
 
 pub mod add;
-pub mod compare;
+pub mod cmp;
 pub mod concat;
-pub mod const_value;
-pub mod constant;
+pub mod r#const;
 pub mod mul;
 pub mod mux;
 pub mod priority;
 pub mod reg;
 pub mod rom;
-pub mod saturate;
+pub mod sat;
 pub mod shift;
 pub mod slice;
 
@@ -23,22 +22,22 @@ use serde::Deserialize;
 use std::path::Path;
 
 pub use add::{Add, AddDesc, AddOp};
-pub use compare::{CmpOp, Compare, CompareDesc};
+pub use cmp::{Cmp, CmpDesc, CmpOp};
 pub use concat::{Concat, ConcatDesc};
-pub use constant::{Const, ConstDesc};
+pub use r#const::{Const, ConstDesc};
 pub use mul::{Mul, MulDesc};
 pub use mux::{Mux, MuxDesc};
 pub use priority::{Priority, PriorityDesc};
 pub use reg::{Reg, RegDesc};
 pub use rom::{Rom, RomDesc};
-pub use saturate::{Saturate, SaturateDesc};
+pub use sat::{Sat, SatDesc};
 pub use shift::{Shift, ShiftDesc};
 pub use slice::{Slice, SliceDesc};
 
 /// Largest number of inputs a multiplexer, concatenation or priority encoder may have.
 pub const MAX_FAN_IN: usize = 4096;
 
-/// A component as written in a pipeline file: `Kind(name: "…", …)`.
+/// A component as written in a pipeline file: `Primitive(name: "…", …)`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(rename = "Component")]
 pub enum ComponentDesc {
@@ -47,7 +46,7 @@ pub enum ComponentDesc {
     /// A read-only memory.
     Rom(RomDesc),
     /// A comparator.
-    Cmp(CompareDesc),
+    Cmp(CmpDesc),
     /// A multiplexer.
     Mux(MuxDesc),
     /// A multiplier.
@@ -63,7 +62,7 @@ pub enum ComponentDesc {
     /// A concatenation of bit fields.
     Concat(ConcatDesc),
     /// A saturating format conversion and clamp.
-    Sat(SaturateDesc),
+    Sat(SatDesc),
     /// A priority encoder.
     Priority(PriorityDesc),
     /// An instance of another pipeline file.
@@ -231,7 +230,7 @@ pub trait Describe {
     /// Its output format when the description fixes it, before any input is known.
     fn declared_format(&self) -> Option<Format>;
     /// Checks the formats reaching its inputs (in `sources` order) and builds the component.
-    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Kind, Fault>;
+    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Primitive, Fault>;
 }
 
 /// The input values of one evaluation: the signal array and the component's input signals.
@@ -268,13 +267,13 @@ impl<'a> Ins<'a> {
 
 /// An elaborated component: its kind, parameters and resolved formats.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Kind {
+pub enum Primitive {
     /// See [`Const`].
     Const(Const),
     /// See [`Rom`].
     Rom(Rom),
-    /// See [`Compare`].
-    Cmp(Compare),
+    /// See [`Cmp`].
+    Cmp(Cmp),
     /// See [`Mux`].
     Mux(Mux),
     /// See [`Mul`].
@@ -289,80 +288,80 @@ pub enum Kind {
     Slice(Slice),
     /// See [`Concat`].
     Concat(Concat),
-    /// See [`Saturate`].
-    Sat(Saturate),
+    /// See [`Sat`].
+    Sat(Sat),
     /// See [`Priority`].
     Priority(Priority),
 }
 
-impl Kind {
+impl Primitive {
     /// The combinational function: the output code for these inputs, and how it fitted. A
     /// register's function is its next state.
     #[inline]
     pub fn eval(&self, ins: Ins) -> (u64, Fit) {
         match self {
-            Kind::Const(c) => (c.code, Fit::Exact),
-            Kind::Rom(c) => c.eval(ins.get(0)),
-            Kind::Cmp(c) => (c.eval(ins.get(0), ins.get(1)), Fit::Exact),
-            Kind::Mux(c) => c.eval(ins),
-            Kind::Mul(c) => c.eval(ins.get(0), ins.get(1)),
-            Kind::Add(c) => c.eval(ins.get(0), ins.get(1)),
-            Kind::Reg(c) => unreachable!("register `{c:?}` has no combinational function"),
-            Kind::Shift(c) => c.eval(ins),
-            Kind::Slice(c) => (c.eval(ins.get(0)), Fit::Exact),
-            Kind::Concat(c) => (c.eval(ins), Fit::Exact),
-            Kind::Sat(c) => c.eval(ins.get(0)),
-            Kind::Priority(c) => (c.eval(ins), Fit::Exact),
+            Primitive::Const(c) => (c.code, Fit::Exact),
+            Primitive::Rom(c) => c.eval(ins.get(0)),
+            Primitive::Cmp(c) => (c.eval(ins.get(0), ins.get(1)), Fit::Exact),
+            Primitive::Mux(c) => c.eval(ins),
+            Primitive::Mul(c) => c.eval(ins.get(0), ins.get(1)),
+            Primitive::Add(c) => c.eval(ins.get(0), ins.get(1)),
+            Primitive::Reg(c) => unreachable!("register `{c:?}` has no combinational function"),
+            Primitive::Shift(c) => c.eval(ins),
+            Primitive::Slice(c) => (c.eval(ins.get(0)), Fit::Exact),
+            Primitive::Concat(c) => (c.eval(ins), Fit::Exact),
+            Primitive::Sat(c) => c.eval(ins.get(0)),
+            Primitive::Priority(c) => (c.eval(ins), Fit::Exact),
         }
     }
 
     /// The output port's format.
     pub fn format(&self) -> Format {
         match self {
-            Kind::Const(c) => c.format,
-            Kind::Rom(c) => c.format,
-            Kind::Cmp(_) => Format::BIT,
-            Kind::Mux(c) => c.format,
-            Kind::Mul(c) => c.out,
-            Kind::Add(c) => c.out,
-            Kind::Reg(c) => c.format,
-            Kind::Shift(c) => c.out,
-            Kind::Slice(c) => c.format,
-            Kind::Concat(c) => c.format,
-            Kind::Sat(c) => c.out,
-            Kind::Priority(c) => c.format,
+            Primitive::Const(c) => c.format,
+            Primitive::Rom(c) => c.format,
+            Primitive::Cmp(_) => Format::BIT,
+            Primitive::Mux(c) => c.format,
+            Primitive::Mul(c) => c.out,
+            Primitive::Add(c) => c.out,
+            Primitive::Reg(c) => c.format,
+            Primitive::Shift(c) => c.out,
+            Primitive::Slice(c) => c.format,
+            Primitive::Concat(c) => c.format,
+            Primitive::Sat(c) => c.out,
+            Primitive::Priority(c) => c.format,
         }
     }
 
     /// The kind's name as written in RON.
     pub fn name(&self) -> &'static str {
         match self {
-            Kind::Const(_) => "Const",
-            Kind::Rom(_) => "Rom",
-            Kind::Cmp(_) => "Cmp",
-            Kind::Mux(_) => "Mux",
-            Kind::Mul(_) => "Mul",
-            Kind::Add(_) => "Add",
-            Kind::Reg(_) => "Reg",
-            Kind::Shift(_) => "Shift",
-            Kind::Slice(_) => "Slice",
-            Kind::Concat(_) => "Concat",
-            Kind::Sat(_) => "Sat",
-            Kind::Priority(_) => "Priority",
+            Primitive::Const(_) => "Const",
+            Primitive::Rom(_) => "Rom",
+            Primitive::Cmp(_) => "Cmp",
+            Primitive::Mux(_) => "Mux",
+            Primitive::Mul(_) => "Mul",
+            Primitive::Add(_) => "Add",
+            Primitive::Reg(_) => "Reg",
+            Primitive::Shift(_) => "Shift",
+            Primitive::Slice(_) => "Slice",
+            Primitive::Concat(_) => "Concat",
+            Primitive::Sat(_) => "Sat",
+            Primitive::Priority(_) => "Priority",
         }
     }
 
     /// The output port's name.
     pub fn output_port(&self) -> &'static str {
         match self {
-            Kind::Reg(_) => "q",
+            Primitive::Reg(_) => "q",
             _ => "y",
         }
     }
 
     /// True for state elements, which break combinational paths.
     pub fn is_register(&self) -> bool {
-        matches!(self, Kind::Reg(_))
+        matches!(self, Primitive::Reg(_))
     }
 }
 
@@ -428,18 +427,18 @@ pub(crate) mod testing {
     use super::*;
 
     /// Elaborates a description against input formats (panics on a fault).
-    pub fn build(desc: &dyn Describe, inputs: &[&str]) -> Kind {
+    pub fn build(desc: &dyn Describe, inputs: &[&str]) -> Primitive {
         try_build(desc, inputs).unwrap()
     }
 
     /// Elaborates a description against input formats.
-    pub fn try_build(desc: &dyn Describe, inputs: &[&str]) -> Result<Kind, Fault> {
+    pub fn try_build(desc: &dyn Describe, inputs: &[&str]) -> Result<Primitive, Fault> {
         let formats: Vec<Format> = inputs.iter().map(|f| f.parse().unwrap()).collect();
         desc.elaborate(&formats, &Env { dir: None })
     }
 
     /// Evaluates a component on raw input codes.
-    pub fn eval(kind: &Kind, codes: &[u64]) -> (u64, Fit) {
+    pub fn eval(kind: &Primitive, codes: &[u64]) -> (u64, Fit) {
         let ids: Vec<u32> = (0..codes.len() as u32).collect();
         kind.eval(Ins::new(codes, &ids))
     }

@@ -1,7 +1,7 @@
 //! Multiplier: the exact product of two fixed-point inputs, rounded and fitted into its output
 //! format.
 
-use super::{expect_intermediate, Describe, Env, Fault, Kind, Source};
+use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
 use crate::format::{Fit, Format, Overflow, Round};
 use serde::Deserialize;
 
@@ -51,12 +51,12 @@ impl Describe for MulDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let (a, b) = (inputs[0], inputs[1]);
         let product_bits = a.width as i64 + b.width as i64;
         let shift_up = (self.format.frac - (a.frac + b.frac)).max(0) as i64;
         expect_intermediate(product_bits + shift_up, "product")?;
-        Ok(Kind::Mul(Mul {
+        Ok(Primitive::Mul(Mul {
             a,
             b,
             out: self.format,
@@ -85,7 +85,7 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn mul(a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Kind {
+    fn mul(a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Primitive {
         let desc = MulDesc {
             name: "m".into(),
             a: "a".into(),

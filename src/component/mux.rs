@@ -1,6 +1,6 @@
 //! Multiplexer: N data inputs of one format, an unsigned select.
 
-use super::{expect_format, expect_uint, Describe, Env, Fault, Ins, Kind, Source, MAX_FAN_IN};
+use super::{expect_format, expect_uint, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
 use crate::format::{Fit, Format};
 use serde::Deserialize;
 
@@ -40,7 +40,7 @@ impl Describe for MuxDesc {
         None
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let sources = self.sources();
         if self.inputs.len() < 2 {
             return Err(Fault::field(
@@ -73,7 +73,7 @@ impl Describe for MuxDesc {
         for (source, &got) in sources[2..].iter().zip(&inputs[2..]) {
             expect_format(source, got, format)?;
         }
-        Ok(Kind::Mux(Mux {
+        Ok(Primitive::Mux(Mux {
             format,
             count: self.inputs.len(),
         }))

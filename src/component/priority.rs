@@ -1,7 +1,7 @@
 //! Priority encoder: the index of the first input that is 1, or the number of inputs when none
 //! is. It turns a row of comparator outputs into a multiplexer select.
 
-use super::{expect_bit, Describe, Env, Fault, Ins, Kind, Source, MAX_FAN_IN};
+use super::{expect_bit, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -43,7 +43,7 @@ impl Describe for PriorityDesc {
             .then(|| Format::uint(bits_for(self.inputs.len())))
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let format = self.declared_format().ok_or_else(|| {
             Fault::field(
                 "inputs",
@@ -53,7 +53,7 @@ impl Describe for PriorityDesc {
         for (source, &got) in self.sources().iter().zip(inputs) {
             expect_bit(source, got)?;
         }
-        Ok(Kind::Priority(Priority {
+        Ok(Primitive::Priority(Priority {
             count: self.inputs.len(),
             format,
         }))

@@ -1,7 +1,7 @@
 //! Register: a D flip-flop of any width, with an optional enable and a reset value. It takes `d`
 //! on the rising clock edge when `en` is 1 (or always, without `en`), and holds it otherwise.
 
-use super::{expect_bit, expect_format, Describe, Env, Fault, Kind, Source};
+use super::{expect_bit, expect_format, Describe, Env, Fault, Primitive, Source};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -52,7 +52,7 @@ impl Describe for RegDesc {
         self.format
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let sources = self.sources();
         let format = self.format.unwrap_or(inputs[0]);
         expect_format(&sources[0], inputs[0], format)?;
@@ -65,7 +65,7 @@ impl Describe for RegDesc {
                 format!("reset value {} {e} ({format})", self.reset),
             )
         })?;
-        Ok(Kind::Reg(Reg {
+        Ok(Primitive::Reg(Reg {
             format,
             reset,
             has_enable: self.en.is_some(),
@@ -87,7 +87,7 @@ mod tests {
             reset: -1.0,
             format: None,
         };
-        let Kind::Reg(r) = build(&desc, &["s4.12", "u1.0"]) else {
+        let Primitive::Reg(r) = build(&desc, &["s4.12", "u1.0"]) else {
             panic!()
         };
         assert_eq!(r.reset, 0xF000);

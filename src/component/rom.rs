@@ -2,7 +2,7 @@
 //! named function sampled at points laid out in segments (as the paper samples log2 of the
 //! cosine), from a list of real values, or from a hex file of raw codes.
 
-use super::{expect_uint, Describe, Env, Fault, Kind, Source};
+use super::{expect_uint, Describe, Env, Fault, Primitive, Source};
 use crate::format::{Fit, Format};
 use serde::Deserialize;
 use std::io::BufRead;
@@ -208,7 +208,7 @@ impl Describe for RomDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Primitive, Fault> {
         let addr = inputs[0];
         expect_uint(&self.sources()[0], addr)?;
         let words = match &self.contents {
@@ -230,7 +230,7 @@ impl Describe for RomDesc {
                 ),
             ));
         }
-        Ok(Kind::Rom(Rom {
+        Ok(Primitive::Rom(Rom {
             format: self.format,
             addr_width: addr.width,
             words,
@@ -243,7 +243,7 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn rom(contents: Contents, format: &str, addr: &str) -> Result<Kind, Fault> {
+    fn rom(contents: Contents, format: &str, addr: &str) -> Result<Primitive, Fault> {
         let desc = RomDesc {
             name: "rom".into(),
             addr: "a".into(),
@@ -271,7 +271,7 @@ mod tests {
             ],
         };
         let kind = rom(contents, "s4.12", "u2.0").unwrap();
-        let Kind::Rom(r) = &kind else { panic!() };
+        let Primitive::Rom(r) = &kind else { panic!() };
         // log2(0) saturates to −8; log2(0.5) = −1; log2(0.75) = −0.415 → −1700.4 → −1700; log2(1) = 0
         let f = fmt("s4.12");
         assert_eq!(r.words, vec![0x8000, f.code_of(-4096), f.code_of(-1700), 0]);
@@ -328,7 +328,7 @@ mod tests {
             format: fmt("u0.8"),
             contents: Contents::Hex(file.into()),
         };
-        let Kind::Rom(r) = desc("t.hex").elaborate(&[fmt("u2.0")], &env).unwrap() else {
+        let Primitive::Rom(r) = desc("t.hex").elaborate(&[fmt("u2.0")], &env).unwrap() else {
             panic!()
         };
         assert_eq!(r.words, vec![0xff, 0x0a, 0x01]);

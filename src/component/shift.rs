@@ -2,7 +2,7 @@
 //! (`amount`, a barrel shifter). The result goes into the output format like any arithmetic
 //! result; the defaults, `Truncate` and `Wrap`, are what plain shifted wires do.
 
-use super::{expect_intermediate, expect_uint, Describe, Env, Fault, Ins, Kind, Source};
+use super::{expect_intermediate, expect_uint, Describe, Env, Fault, Ins, Primitive, Source};
 use crate::format::{Fit, Format, Overflow, Round};
 use serde::Deserialize;
 
@@ -84,7 +84,7 @@ impl Describe for ShiftDesc {
         self.format
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let a = inputs[0];
         let out = self.format.unwrap_or(a);
         let max_amount: u64 = match (self.by, &self.amount) {
@@ -114,7 +114,7 @@ impl Describe for ShiftDesc {
                 ..f
             })?;
         }
-        Ok(Kind::Shift(Shift {
+        Ok(Primitive::Shift(Shift {
             a,
             out,
             dir: self.dir,
@@ -146,7 +146,7 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn shift(dir: Dir, by: Option<u32>, amount: bool, ins: &[&str], out: Option<&str>) -> Kind {
+    fn shift(dir: Dir, by: Option<u32>, amount: bool, ins: &[&str], out: Option<&str>) -> Primitive {
         let desc = ShiftDesc {
             name: "sh".into(),
             a: "a".into(),

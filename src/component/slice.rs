@@ -1,7 +1,7 @@
 //! Bit slice: bits `hi..=lo` of a code, read as an unsigned integer unless a format says
 //! otherwise. No arithmetic: it is wiring.
 
-use super::{Describe, Env, Fault, Kind, Source};
+use super::{Describe, Env, Fault, Primitive, Source};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -53,7 +53,7 @@ impl Describe for SliceDesc {
             .or_else(|| self.width().filter(|&w| w <= 64).map(Format::uint))
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let a = inputs[0];
         if self.hi >= a.width {
             return Err(Fault::field(
@@ -77,7 +77,7 @@ impl Describe for SliceDesc {
                 ),
             ));
         }
-        Ok(Kind::Slice(Slice {
+        Ok(Primitive::Slice(Slice {
             lo: self.lo,
             format,
         }))

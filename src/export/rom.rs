@@ -36,13 +36,13 @@ pub fn hex(rom: &Rom, title: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::component::Kind;
+    use crate::component::Primitive;
 
     #[test]
     fn images_pack_entries_lsb_first() {
         let net = crate::netlist::load("fig2_cosn").unwrap();
         for node in &net.nodes {
-            let Kind::Rom(rom) = &node.kind else { continue };
+            let Primitive::Rom(rom) = &node.kind else { continue };
             let bytes = image(rom).into_vec();
             let width = rom.format.width as usize;
             assert_eq!(bytes.len(), (rom.words.len() * width).div_ceil(8));

@@ -18,7 +18,7 @@
 use super::names::Names;
 use crate::component::add::AddOp;
 use crate::component::shift::Dir;
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::format::{Format, Overflow, Round};
 use crate::netlist::{Netlist, Node, NodeId};
 use std::collections::HashMap;
@@ -371,7 +371,7 @@ impl<'n> Writer<'n> {
 
     /// Emits `dest = fit(rescale(src))`: `src` holds a `width`-bit two's complement integer with
     /// `from_frac` fraction bits; the result is `out`'s code, rounded and limited as asked.
-    /// This is `Format::requantize` (or `Saturate::eval` with a clamp range) in gates.
+    /// This is `Format::requantize` (or `Sat::eval` with a clamp range) in gates.
     fn requantize(
         &mut self,
         dest: &str,
@@ -589,30 +589,30 @@ impl<'n> Writer<'n> {
             ascii(&at)
         );
         match &node.kind {
-            Kind::Const(c) => self.assign(&y, &lit(c.format.width, c.code as i128)),
-            Kind::Slice(s) => {
+            Primitive::Const(c) => self.assign(&y, &lit(c.format.width, c.code as i128)),
+            Primitive::Slice(s) => {
                 let bits = self.bits(&ins[0].0, s.lo + s.format.width - 1, s.lo);
                 self.assign(&y, &bits);
             }
-            Kind::Concat(_) => {
+            Primitive::Concat(_) => {
                 let parts: Vec<Option<String>> =
                     ins.iter().map(|(id, _)| Some(self.all(id))).collect();
                 self.assign(&y, &concat(parts));
             }
-            Kind::Cmp(c) => self.compare(&y, c, &ins),
-            Kind::Add(c) => self.add(&y, c, &ins),
-            Kind::Mul(c) => self.mul(&y, c, &ins),
-            Kind::Sat(c) => self.saturate(&y, c, &ins),
-            Kind::Shift(c) => self.shift(&y, c, &ins),
-            Kind::Mux(c) => self.mux(&y, c, &ins),
-            Kind::Rom(r) => self.rom(&y, r, node, &ins),
-            Kind::Priority(p) => self.priority(&y, p, &ins),
-            Kind::Reg(r) => self.register(&y, r, &ins),
+            Primitive::Cmp(c) => self.compare(&y, c, &ins),
+            Primitive::Add(c) => self.add(&y, c, &ins),
+            Primitive::Mul(c) => self.mul(&y, c, &ins),
+            Primitive::Sat(c) => self.saturate(&y, c, &ins),
+            Primitive::Shift(c) => self.shift(&y, c, &ins),
+            Primitive::Mux(c) => self.mux(&y, c, &ins),
+            Primitive::Rom(r) => self.rom(&y, r, node, &ins),
+            Primitive::Priority(p) => self.priority(&y, p, &ins),
+            Primitive::Reg(r) => self.register(&y, r, &ins),
         }
     }
 
     /// A comparator: both operands aligned to the finer LSB, compared as signed vectors.
-    fn compare(&mut self, y: &str, c: &crate::component::Compare, ins: &[(String, Format)]) {
+    fn compare(&mut self, y: &str, c: &crate::component::Cmp, ins: &[(String, Format)]) {
         let frac = c.a.frac.max(c.b.frac);
         let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
         let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
@@ -670,7 +670,7 @@ impl<'n> Writer<'n> {
     }
 
     /// A saturating conversion: rescaled, then clamped to its range.
-    fn saturate(&mut self, y: &str, c: &crate::component::Saturate, ins: &[(String, Format)]) {
+    fn saturate(&mut self, y: &str, c: &crate::component::Sat, ins: &[(String, Format)]) {
         let src = self.int_vector(y, &ins[0].0, c.a);
         let limit = Limit::Clamp {
             min: c.min,
@@ -960,19 +960,19 @@ fn rom_array(r: &crate::component::Rom, table: &str, addr: &str, out: &str) -> S
 }
 
 /// One line saying what a component computes, for the comment above it.
-fn describe(kind: &Kind, ins: &[(String, Format)]) -> String {
+fn describe(kind: &Primitive, ins: &[(String, Format)]) -> String {
     let f = |i: usize| ins[i].1.to_string();
     match kind {
-        Kind::Const(c) => format!("Const {} = {}", c.format, c.format.decimal_of(c.code)),
-        Kind::Rom(r) => format!(
+        Primitive::Const(c) => format!("Const {} = {}", c.format, c.format.decimal_of(c.code)),
+        Primitive::Rom(r) => format!(
             "Rom {} entries of {}, {}-bit address; 0 past the end",
             r.words.len(),
             r.format,
             r.addr_width
         ),
-        Kind::Cmp(c) => format!("Cmp {} {} {}", f(0), c.op.symbol(), f(1)),
-        Kind::Mux(m) => format!("Mux {} inputs of {}; 0 past the end", m.count, m.format),
-        Kind::Mul(m) => format!(
+        Primitive::Cmp(c) => format!("Cmp {} {} {}", f(0), c.op.symbol(), f(1)),
+        Primitive::Mux(m) => format!("Mux {} inputs of {}; 0 past the end", m.count, m.format),
+        Primitive::Mul(m) => format!(
             "Mul {} * {} -> {}, {:?}, {:?}",
             f(0),
             f(1),
@@ -980,7 +980,7 @@ fn describe(kind: &Kind, ins: &[(String, Format)]) -> String {
             m.round,
             m.overflow
         ),
-        Kind::Add(a) => format!(
+        Primitive::Add(a) => format!(
             "Add {} {} {} -> {}, {:?}, {:?}",
             f(0),
             if a.op == AddOp::Add { "+" } else { "-" },
@@ -989,13 +989,13 @@ fn describe(kind: &Kind, ins: &[(String, Format)]) -> String {
             a.round,
             a.overflow
         ),
-        Kind::Reg(r) => format!(
+        Primitive::Reg(r) => format!(
             "Reg {}{}, power-on {}",
             r.format,
             if r.has_enable { " with enable" } else { "" },
             r.format.decimal_of(r.reset)
         ),
-        Kind::Shift(s) => format!(
+        Primitive::Shift(s) => format!(
             "Shift {} {:?} by {} -> {}, {:?}, {:?}",
             s.a,
             s.dir,
@@ -1004,14 +1004,14 @@ fn describe(kind: &Kind, ins: &[(String, Format)]) -> String {
             s.round,
             s.overflow
         ),
-        Kind::Slice(s) => format!(
+        Primitive::Slice(s) => format!(
             "Slice bits {}..{} as {}",
             s.lo + s.format.width - 1,
             s.lo,
             s.format
         ),
-        Kind::Concat(c) => format!("Concat {} parts -> {}", c.widths.len(), c.format),
-        Kind::Sat(s) => format!(
+        Primitive::Concat(c) => format!("Concat {} parts -> {}", c.widths.len(), c.format),
+        Primitive::Sat(s) => format!(
             "Sat {} -> {}, {:?}, clamped to [{}, {}]",
             s.a,
             s.out,
@@ -1019,7 +1019,7 @@ fn describe(kind: &Kind, ins: &[(String, Format)]) -> String {
             s.out.decimal_of(s.out.code_of(s.min)),
             s.out.decimal_of(s.out.code_of(s.max))
         ),
-        Kind::Priority(p) => format!("Priority {} requests -> {}", p.count, p.format),
+        Primitive::Priority(p) => format!("Priority {} requests -> {}", p.count, p.format),
     }
 }
 

@@ -6,7 +6,7 @@
 use super::op::{self, Fits, Op, Word};
 use super::word::Elem;
 use super::Isa;
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::netlist::{Driver, Netlist};
 
 /// Rows evaluated together (one lane each).
@@ -82,7 +82,7 @@ impl Functional {
         let mut consts = Vec::new();
         let mut constants = vec![None; net.signals.len()];
         for node in &net.nodes {
-            if let Kind::Const(c) = &node.kind {
+            if let Primitive::Const(c) = &node.kind {
                 constants[node.output as usize] = Some(c.code);
             }
         }
@@ -93,7 +93,7 @@ impl Functional {
             let mut args = Vec::new();
             for &n in &order {
                 let node = &net.nodes[n];
-                if matches!(node.kind, Kind::Const(_)) {
+                if matches!(node.kind, Primitive::Const(_)) {
                     continue;
                 }
                 let inputs: Vec<u32> = node
@@ -114,7 +114,7 @@ impl Functional {
             (ops, args)
         };
         for &n in &order {
-            if let Kind::Const(c) = &net.nodes[n].kind {
+            if let Primitive::Const(c) = &net.nodes[n].kind {
                 consts.push((net.nodes[n].output, c.code));
             }
         }

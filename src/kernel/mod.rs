@@ -29,7 +29,7 @@ pub mod word;
 
 pub use engine::Run;
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::error::Result;
 use crate::format::Overflow;
 use crate::netlist::{Netlist, NodeId};
@@ -196,18 +196,18 @@ pub struct Program {
     bubble: Option<Vec<(usize, usize)>>,
 }
 
-/// Kind of misfit a node can produce.
-fn misfit_kind(kind: &Kind) -> Misfit {
+/// Primitive of misfit a node can produce.
+fn misfit_kind(kind: &Primitive) -> Misfit {
     let overflow = |o: Overflow| match o {
         Overflow::Saturate => Misfit::Saturated,
         Overflow::Wrap => Misfit::Wrapped,
     };
     match kind {
-        Kind::Rom(_) | Kind::Mux(_) => Misfit::Unmapped,
-        Kind::Sat(_) => Misfit::Saturated,
-        Kind::Mul(c) => overflow(c.overflow),
-        Kind::Add(c) => overflow(c.overflow),
-        Kind::Shift(c) => overflow(c.overflow),
+        Primitive::Rom(_) | Primitive::Mux(_) => Misfit::Unmapped,
+        Primitive::Sat(_) => Misfit::Saturated,
+        Primitive::Mul(c) => overflow(c.overflow),
+        Primitive::Add(c) => overflow(c.overflow),
+        Primitive::Shift(c) => overflow(c.overflow),
         _ => Misfit::Saturated,
     }
 }
@@ -223,7 +223,7 @@ impl Program {
         let mut keys: Vec<(bool, u32)> = Vec::new();
         for &r in &net.registers {
             let node = &net.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             let key = if reg.has_enable {
@@ -247,7 +247,7 @@ impl Program {
         let mut comb = Vec::new();
         for &n in &net.comb_order {
             let node = &net.nodes[n];
-            if let Kind::Const(c) = &node.kind {
+            if let Primitive::Const(c) = &node.kind {
                 consts.push((node.output, c.code));
                 continue;
             }
@@ -309,7 +309,7 @@ impl Program {
             .registers
             .iter()
             .map(|&r| match &net.nodes[r].kind {
-                Kind::Reg(reg) => (net.nodes[r].output, reg.reset),
+                Primitive::Reg(reg) => (net.nodes[r].output, reg.reset),
                 _ => unreachable!(),
             })
             .collect();
@@ -540,7 +540,7 @@ fn clock_order(net: &Netlist, group_of_signal: &[u64]) -> (Vec<RegOp>, bool) {
         .iter()
         .map(|&r| {
             let node = &net.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             RegOp {

@@ -15,7 +15,7 @@
 
 use super::word::{Elem, Int};
 use crate::component::{
-    add::AddOp, shift::Dir, Add, CmpOp, Compare, Ins, Kind, Mul, Saturate, Shift,
+    add::AddOp, shift::Dir, Add, CmpOp, Cmp, Ins, Primitive, Mul, Sat, Shift,
 };
 use crate::format::{Fit, Format, Overflow, Round};
 
@@ -322,10 +322,10 @@ pub enum Wide {
     Add(Add),
     /// See [`Mul`].
     Mul(Mul),
-    /// See [`Compare`].
-    Cmp(Compare),
-    /// See [`Saturate`].
-    Sat(Saturate),
+    /// See [`Cmp`].
+    Cmp(Cmp),
+    /// See [`Sat`].
+    Sat(Sat),
     /// See [`Shift`].
     Shift(Shift),
 }
@@ -400,7 +400,7 @@ pub struct Compile<'a> {
 }
 
 /// Compiles a combinational node; `args` receives variable-length operand lists.
-pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> Op {
+pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> Op {
     let Compile {
         y,
         fit,
@@ -414,14 +414,14 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
         FitTo::new(out, bounds, overflow, may_misfit, bits)
     };
     match kind {
-        Kind::Const(_) | Kind::Reg(_) => unreachable!("constants and registers are not ops"),
-        Kind::Slice(c) => Op::Slice {
+        Primitive::Const(_) | Primitive::Reg(_) => unreachable!("constants and registers are not ops"),
+        Primitive::Slice(c) => Op::Slice {
             a: inputs[0],
             y,
             shift: c.lo,
             mask: c.format.mask(),
         },
-        Kind::Concat(c) => {
+        Primitive::Concat(c) => {
             let mut pairs = Vec::new();
             let mut offset: u32 = c.widths.iter().sum();
             for (&signal, &w) in inputs.iter().zip(&c.widths) {
@@ -433,7 +433,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 parts: push(args, &pairs),
             }
         }
-        Kind::Cmp(c) => {
+        Primitive::Cmp(c) => {
             let frac = c.a.frac.max(c.b.frac);
             let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
             let fast = readable(c.a, bits)
@@ -480,7 +480,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 },
             }
         }
-        Kind::Add(c) => {
+        Primitive::Add(c) => {
             let frac = c.exact_frac();
             let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
             let rescale = Rescale::new(frac, c.out.frac, c.round, bits);
@@ -511,7 +511,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Mul(c) => {
+        Primitive::Mul(c) => {
             let rescale = Rescale::new(c.a.frac + c.b.frac, c.out.frac, c.round, bits);
             let ((alo, ahi), (blo, bhi)) = (ints(c.a), ints(c.b));
             let corners = [alo * blo, alo * bhi, ahi * blo, ahi * bhi];
@@ -537,7 +537,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Sat(c) => {
+        Primitive::Sat(c) => {
             let rescale = Rescale::new(c.a.frac, c.out.frac, c.round, bits);
             let (lo, hi) = ints(c.a);
             if !(readable(c.a, bits) && rescale.exact_on(lo, hi, bits)) {
@@ -552,7 +552,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Shift(c) => match c.by {
+        Primitive::Shift(c) => match c.by {
             Some(by) => {
                 let by = by.min(MAX_AMOUNT as u32);
                 let from = match c.dir {
@@ -586,31 +586,31 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 None => wide(args, inputs, y, fit, Wide::Shift(c.clone())),
             },
         },
-        Kind::Rom(c) => Op::Table {
+        Primitive::Rom(c) => Op::Table {
             a: inputs[0],
             y,
             words: c.words.clone().into_boxed_slice(),
             fit,
         },
-        Kind::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
+        Primitive::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
             a: inputs[0],
             y,
             words: inputs[1..].iter().map(|&s| constant(s).unwrap()).collect(),
             fit,
         },
-        Kind::Mux(c) if c.count == 2 && !may_misfit => Op::Mux2 {
+        Primitive::Mux(c) if c.count == 2 && !may_misfit => Op::Mux2 {
             sel: inputs[0],
             a: inputs[1],
             b: inputs[2],
             y,
         },
-        Kind::Mux(_) => Op::MuxN {
+        Primitive::Mux(_) => Op::MuxN {
             sel: inputs[0],
             y,
             inputs: push(args, &inputs[1..]),
             fit,
         },
-        Kind::Priority(_) => Op::Priority {
+        Primitive::Priority(_) => Op::Priority {
             y,
             inputs: push(args, inputs),
         },

@@ -4,7 +4,7 @@
 //! The intervals over-approximate, so "cannot misfit" is a proof and the kernel may leave that
 //! component's counter out; "can" only means the counter stays.
 
-use crate::component::{add::AddOp, shift::Dir, Kind};
+use crate::component::{add::AddOp, shift::Dir, Primitive};
 use crate::format::{rescale, Format, Overflow};
 use crate::netlist::{Driver, Netlist};
 
@@ -79,8 +79,8 @@ pub fn can_misfit(net: &Netlist) -> Vec<bool> {
     for (s, signal) in net.signals.iter().enumerate() {
         if let Driver::Node(n) = signal.driver {
             match &net.nodes[n].kind {
-                Kind::Const(c) => ranges[s] = Interval::point(c.format.int_of(c.code)),
-                Kind::Reg(r) => ranges[s] = Interval::point(r.format.int_of(r.reset)),
+                Primitive::Const(c) => ranges[s] = Interval::point(c.format.int_of(c.code)),
+                Primitive::Reg(r) => ranges[s] = Interval::point(r.format.int_of(r.reset)),
                 _ => {}
             }
         }
@@ -116,10 +116,10 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
         let node = &net.nodes[n];
         let at = |i: usize| ranges[node.inputs[i] as usize];
         let (can, out) = match &node.kind {
-            Kind::Const(c) => (false, Interval::point(c.format.int_of(c.code))),
-            Kind::Reg(_) => unreachable!("registers are not combinational"),
-            Kind::Cmp(_) => (false, Interval { lo: 0, hi: 1 }),
-            Kind::Slice(c) => {
+            Primitive::Const(c) => (false, Interval::point(c.format.int_of(c.code))),
+            Primitive::Reg(_) => unreachable!("registers are not combinational"),
+            Primitive::Cmp(_) => (false, Interval { lo: 0, hi: 1 }),
+            Primitive::Slice(c) => {
                 let a = at(0);
                 let top = c.lo + c.format.width; // one past the highest bit taken
                 let exact = !c.format.signed && a.lo >= 0 && a.hi < 1i128 << top;
@@ -135,15 +135,15 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                     (false, Interval::of(c.format))
                 }
             }
-            Kind::Concat(c) => (false, Interval::of(c.format)),
-            Kind::Priority(c) => (
+            Primitive::Concat(c) => (false, Interval::of(c.format)),
+            Primitive::Priority(c) => (
                 false,
                 Interval {
                     lo: 0,
                     hi: c.count as i128,
                 },
             ),
-            Kind::Rom(c) => {
+            Primitive::Rom(c) => {
                 let addr = at(0);
                 let mut words = c.words.iter().map(|&w| c.format.int_of(w));
                 let first = Interval::point(words.next().expect("ROMs are not empty"));
@@ -154,7 +154,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                 }
                 (can, out)
             }
-            Kind::Mux(c) => {
+            Primitive::Mux(c) => {
                 let mut out = at(1);
                 for i in 2..=c.count {
                     out = out.union(at(i));
@@ -165,7 +165,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                 }
                 (can, out)
             }
-            Kind::Mul(c) => {
+            Primitive::Mul(c) => {
                 let (a, b) = (at(0), at(1));
                 let corners = [a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi];
                 let exact = Interval {
@@ -175,7 +175,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                 let exact = exact.rescale(c.a.frac + c.b.frac, c.out.frac, c.round);
                 fit(exact, c.out, c.overflow)
             }
-            Kind::Add(c) => {
+            Primitive::Add(c) => {
                 let frac = c.exact_frac();
                 let a = at(0).shl(frac - c.a.frac);
                 let b = at(1).shl(frac - c.b.frac);
@@ -191,7 +191,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                 };
                 fit(exact.rescale(frac, c.out.frac, c.round), c.out, c.overflow)
             }
-            Kind::Sat(c) => {
+            Primitive::Sat(c) => {
                 let exact = at(0).rescale(c.a.frac, c.out.frac, c.round);
                 if exact.within(c.min, c.max) {
                     (false, exact)
@@ -205,7 +205,7 @@ fn comb_pass(net: &Netlist, ranges: &mut [Interval], misfit: &mut [bool]) {
                     )
                 }
             }
-            Kind::Shift(c) => match c.by {
+            Primitive::Shift(c) => match c.by {
                 Some(by) => {
                     let by = by.min(192);
                     let from = match c.dir {

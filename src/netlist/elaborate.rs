@@ -6,7 +6,7 @@ use super::describe::{parse, PipelineDesc};
 use super::locate::Locator;
 use super::{Alias, Driver, Netlist, Node, NodeId, Origin, Port, Signal, SignalId};
 use crate::builtin;
-use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Kind};
+use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Primitive};
 use crate::error::{printable, Error, Pos, Result};
 use crate::format::Format;
 use crate::reference::Reference;
@@ -408,7 +408,7 @@ impl Elaborator {
                 });
                 self.nodes.push(Node {
                     name,
-                    kind: Kind::Const(crate::component::Const {
+                    kind: Primitive::Const(crate::component::Const {
                         format: Format::BIT,
                         code: 0,
                     }),

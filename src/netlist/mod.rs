@@ -6,7 +6,7 @@ pub mod describe;
 mod elaborate;
 pub mod locate;
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::error::Pos;
 use crate::format::Format;
 use crate::reference::Reference;
@@ -54,8 +54,8 @@ pub struct Signal {
 pub struct Node {
     /// Hierarchical name.
     pub name: String,
-    /// Kind, parameters and formats.
-    pub kind: Kind,
+    /// Primitive, parameters and formats.
+    pub kind: Primitive,
     /// Input signals, in port order.
     pub inputs: Vec<SignalId>,
     /// Input port names, in port order.
@@ -142,7 +142,7 @@ impl Netlist {
         self.nodes
             .iter()
             .map(|n| match &n.kind {
-                Kind::Rom(r) => r.bits(),
+                Primitive::Rom(r) => r.bits(),
                 _ => 0,
             })
             .sum()

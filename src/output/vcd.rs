@@ -14,7 +14,7 @@
 //! 0s; one digit is kept), as the `vcd` crate's writer writes the significant bits alone.
 //! [`VcdOptions::signals`] keeps only the variables whose names match a pattern (and `clk`).
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::error::{Error, Result};
 use crate::netlist::{Driver, Netlist, SignalId};
 use crate::sim::Trace;
@@ -311,7 +311,7 @@ impl<W: Write> VcdTrace<W> {
         write_header(&mut header).expect("writing to memory");
         let mut traced = vec![false; netlist.signals.len()];
         root.signals(&mut traced);
-        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Kind::Const(_)));
+        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
         let mut vars: Vec<Var> = traced
             .iter()
             .enumerate()

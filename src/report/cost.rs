@@ -31,9 +31,9 @@
 //! two-level forms) and the smallest (4-bit) components.
 
 use crate::component::add::AddOp;
-use crate::component::compare::CmpOp;
+use crate::component::cmp::CmpOp;
 use crate::component::shift::Dir;
-use crate::component::{Compare, Kind};
+use crate::component::{Cmp, Primitive};
 use crate::format::{Format, Overflow, Round};
 use crate::netlist::{Netlist, NodeId, SignalId};
 use std::collections::HashMap;
@@ -125,7 +125,7 @@ fn signed_width(f: Format) -> u32 {
 /// The code of a signal that a constant drives.
 fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
     match net.driver_node(signal).map(|n| &n.kind) {
-        Some(Kind::Const(c)) => Some(c.code),
+        Some(Primitive::Const(c)) => Some(c.code),
         _ => None,
     }
 }
@@ -145,10 +145,10 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
     let input = |i: usize| node.inputs[i];
     let format = |i: usize| net.signals[node.inputs[i] as usize].format;
     match &node.kind {
-        Kind::Const(_) => Cost::wiring("constant: wiring"),
-        Kind::Slice(_) => Cost::wiring("slice: wiring"),
-        Kind::Concat(_) => Cost::wiring("concatenation: wiring"),
-        Kind::Reg(r) => {
+        Primitive::Const(_) => Cost::wiring("constant: wiring"),
+        Primitive::Slice(_) => Cost::wiring("slice: wiring"),
+        Primitive::Concat(_) => Cost::wiring("concatenation: wiring"),
+        Primitive::Reg(r) => {
             let w = r.format.width as f64;
             if r.has_enable {
                 Cost::new(
@@ -160,7 +160,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
                 Cost::new(w * gate::DFF, 0, format!("{w} flip-flops × DFF 4"))
             }
         }
-        Kind::Add(a) => {
+        Primitive::Add(a) => {
             let frac = a.exact_frac();
             let (sa, sb) = ((frac - a.a.frac) as u32, (frac - a.b.frac) as u32);
             let w = (signed_width(a.a) + sa).max(signed_width(a.b) + sb) + 1;
@@ -195,7 +195,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
             };
             adder.then(rq.cost(true))
         }
-        Kind::Mul(m) => {
+        Primitive::Mul(m) => {
             let (wa, wb) = (m.a.width, m.b.width);
             let w = signed_width(m.a) + signed_width(m.b);
             let (lo_a, hi_a) = int_range(net, input(0));
@@ -214,8 +214,8 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
             };
             core.then(rq.cost(true))
         }
-        Kind::Cmp(c) => compare(c, constant(net, input(0)), constant(net, input(1))),
-        Kind::Mux(m) => {
+        Primitive::Cmp(c) => compare(c, constant(net, input(0)), constant(net, input(1))),
+        Primitive::Mux(m) => {
             let sel_bits = format(0).width;
             let data: Vec<Option<u64>> = (1..node.inputs.len())
                 .map(|i| constant(net, input(i)))
@@ -232,7 +232,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
                 ),
             )
         }
-        Kind::Rom(r) => {
+        Primitive::Rom(r) => {
             let e = r.words.len() as u64;
             // The address bits that select a word; any above them only gate every word line.
             let a = r.addr_width.min(clog2(e).max(1));
@@ -250,7 +250,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
                 ),
             }
         }
-        Kind::Priority(p) => {
+        Primitive::Priority(p) => {
             let n = p.count as f64;
             Cost::new(
                 (3.0 * (n - 1.0)).max(gate::INV),
@@ -258,7 +258,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
                 format!("{} requests: 3 × ({} − 1)", p.count, p.count),
             )
         }
-        Kind::Sat(s) => {
+        Primitive::Sat(s) => {
             let (lo, hi) = int_range(net, input(0));
             let limit = Some((s.min, s.max));
             let rq = Requantize::with_limit(
@@ -271,7 +271,7 @@ pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
             );
             Cost::wiring("conversion").then(rq.cost(false))
         }
-        Kind::Shift(s) => {
+        Primitive::Shift(s) => {
             let (lo, hi) = int_range(net, input(0));
             match s.by {
                 Some(by) => {
@@ -378,7 +378,7 @@ fn constant_multiplier(code: u64, f: Format, other: Format, top: u32) -> Cost {
     )
 }
 
-fn compare(c: &Compare, ka: Option<u64>, kb: Option<u64>) -> Cost {
+fn compare(c: &Cmp, ka: Option<u64>, kb: Option<u64>) -> Cost {
     let frac = c.a.frac.max(c.b.frac);
     let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
     let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);

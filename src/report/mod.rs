@@ -14,7 +14,7 @@ pub mod cost;
 pub mod table2d;
 pub mod yosys;
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::netlist::{Netlist, NodeId, SignalId};
 use cost::Cost;
 use std::collections::VecDeque;
@@ -30,7 +30,7 @@ pub struct ComponentReport {
     pub node: NodeId,
     /// Hierarchical name.
     pub name: String,
-    /// Kind as written in RON.
+    /// Primitive as written in RON.
     pub kind: &'static str,
     /// Its formats, e.g. `u10.0 * s4.16 -> s4.12`.
     pub formats: String,
@@ -115,26 +115,26 @@ fn formats(net: &Netlist, n: NodeId) -> String {
     let node = &net.nodes[n];
     let f = |i: usize| net.signals[node.inputs[i] as usize].format.to_string();
     match &node.kind {
-        Kind::Const(c) => format!("{} = {}", c.format, c.format.decimal_of(c.code)),
-        Kind::Rom(r) => format!("{} × {}, addr {}", r.words.len(), r.format, f(0)),
-        Kind::Cmp(c) => format!("{} {} {}", f(0), c.op.symbol(), f(1)),
-        Kind::Mux(m) => format!("{} × {}, sel {}", m.count, m.format, f(0)),
-        Kind::Mul(m) => format!("{} * {} -> {}", f(0), f(1), m.out),
-        Kind::Add(a) => {
+        Primitive::Const(c) => format!("{} = {}", c.format, c.format.decimal_of(c.code)),
+        Primitive::Rom(r) => format!("{} × {}, addr {}", r.words.len(), r.format, f(0)),
+        Primitive::Cmp(c) => format!("{} {} {}", f(0), c.op.symbol(), f(1)),
+        Primitive::Mux(m) => format!("{} × {}, sel {}", m.count, m.format, f(0)),
+        Primitive::Mul(m) => format!("{} * {} -> {}", f(0), f(1), m.out),
+        Primitive::Add(a) => {
             let op = match a.op {
                 crate::component::AddOp::Add => "+",
                 crate::component::AddOp::Sub => "-",
             };
             format!("{} {op} {} -> {}", f(0), f(1), a.out)
         }
-        Kind::Reg(r) => {
+        Primitive::Reg(r) => {
             if r.has_enable {
                 format!("{}, enable", r.format)
             } else {
                 r.format.to_string()
             }
         }
-        Kind::Shift(s) => {
+        Primitive::Shift(s) => {
             let dir = match s.dir {
                 crate::component::shift::Dir::Left => "<<",
                 crate::component::shift::Dir::Right => ">>",
@@ -142,19 +142,19 @@ fn formats(net: &Netlist, n: NodeId) -> String {
             let by = s.by.map_or_else(|| f(1), |k| k.to_string());
             format!("{} {dir} {by} -> {}", s.a, s.out)
         }
-        Kind::Slice(s) => format!(
+        Primitive::Slice(s) => format!(
             "{}[{}:{}] -> {}",
             f(0),
             s.lo + s.format.width - 1,
             s.lo,
             s.format
         ),
-        Kind::Concat(c) => {
+        Primitive::Concat(c) => {
             let parts: Vec<String> = (0..node.inputs.len()).map(f).collect();
             format!("{{{}}} -> {}", parts.join(", "), c.format)
         }
-        Kind::Sat(s) => format!("{} -> {}", s.a, s.out),
-        Kind::Priority(p) => format!("{} -> {}", p.count, p.format),
+        Primitive::Sat(s) => format!("{} -> {}", s.a, s.out),
+        Primitive::Priority(p) => format!("{} -> {}", p.count, p.format),
     }
 }
 
@@ -233,7 +233,7 @@ pub fn report(net: &Netlist, gate_delay_ps: f64) -> Report {
     let mut unranked: (Vec<String>, u32, Vec<String>) = (Vec::new(), 0, Vec::new());
     for &r in &net.registers {
         let node = &net.nodes[r];
-        let Kind::Reg(reg) = &node.kind else {
+        let Primitive::Reg(reg) = &node.kind else {
             unreachable!("registers are Reg nodes")
         };
         let mut ends = vec![(

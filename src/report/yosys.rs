@@ -128,7 +128,7 @@ pub fn synthesize_in(net: &Netlist, yosys: &Path, dir: &Path) -> Result<YosysFig
         .ok_or_else(|| yosys_error(format!("no transistor count for `{module}`")))?;
     let mut roms = Vec::new();
     for node in &net.nodes {
-        if matches!(node.kind, crate::component::Kind::Rom(_)) {
+        if matches!(node.kind, crate::component::Primitive::Rom(_)) {
             let name = verilog::rom_module_name(net, node);
             let t = transistors(&modules[format!("\\{name}")]).unwrap_or(0);
             roms.push((node.name.clone(), t as f64 / 4.0));

@@ -7,7 +7,7 @@ mod run;
 
 pub use run::{run, Outcome, ResultRow};
 
-use crate::component::{Ins, Kind};
+use crate::component::{Ins, Primitive};
 use crate::error::Result;
 use crate::format::Fit;
 use crate::netlist::{Netlist, NodeId, SignalId};
@@ -58,7 +58,7 @@ impl<'n> Simulator<'n> {
         let mut values = vec![0u64; netlist.signals.len()];
         for &r in &netlist.registers {
             let node = &netlist.nodes[r];
-            if let Kind::Reg(reg) = &node.kind {
+            if let Primitive::Reg(reg) = &node.kind {
                 values[node.output as usize] = reg.reset;
             }
         }
@@ -100,7 +100,7 @@ impl<'n> Simulator<'n> {
     pub fn clock(&mut self) {
         for (slot, &r) in self.next.iter_mut().zip(&self.netlist.registers) {
             let node = &self.netlist.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             let enabled = !reg.has_enable || self.values[node.inputs[1] as usize] != 0;

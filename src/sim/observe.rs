@@ -9,7 +9,7 @@
 //! pipeline). Components fed by constants alone are counted once.
 
 use super::FitCounts;
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::format::Fit;
 use crate::netlist::{Driver, Netlist, NodeId};
 
@@ -155,7 +155,7 @@ impl<'n> Observer<'n> {
         let inputs = self.netlist.inputs.len();
         for &n in &self.netlist.comb_order {
             let node = &self.netlist.nodes[n];
-            if matches!(node.kind, Kind::Const(_)) {
+            if matches!(node.kind, Primitive::Const(_)) {
                 continue;
             }
             let row = match self.window[n] {
@@ -209,5 +209,5 @@ pub fn observed_nodes(netlist: &Netlist) -> impl Iterator<Item = NodeId> + '_ {
         .comb_order
         .iter()
         .copied()
-        .filter(|&n| !matches!(netlist.nodes[n].kind, Kind::Const(_)))
+        .filter(|&n| !matches!(netlist.nodes[n].kind, Primitive::Const(_)))
 }

@@ -21,7 +21,7 @@
 
 use super::{check, Options, Report};
 use crate::accuracy::Backend;
-use crate::component::{ComponentDesc, Kind};
+use crate::component::{ComponentDesc, Primitive};
 use crate::error::Result;
 use crate::format::Format;
 use crate::netlist::{self, describe::PipelineDesc, Driver, Netlist};
@@ -238,7 +238,7 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
                         found.push(j);
                     } else if node.kind.is_register() {
                         todo.push(node.inputs[0]);
-                    } else if matches!(node.kind, Kind::Mux(_)) {
+                    } else if matches!(node.kind, Primitive::Mux(_)) {
                         todo.extend(&node.inputs[1..]);
                     }
                 }
@@ -273,16 +273,16 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
     // so its format sets which value it holds, not the width of any hardware. An integer
     // constant (an offset, 0, 1) is exact in any format that holds it: no precision to search.
     for node in &net.nodes {
-        let Kind::Const(c) = &node.kind else {
+        let Primitive::Const(c) = &node.kind else {
             continue;
         };
-        let readers: Vec<&Kind> = net
+        let readers: Vec<&Primitive> = net
             .nodes
             .iter()
             .filter(|n| n.inputs.contains(&node.output))
             .map(|n| &n.kind)
             .collect();
-        let threshold = !readers.is_empty() && readers.iter().all(|k| matches!(k, Kind::Cmp(_)));
+        let threshold = !readers.is_empty() && readers.iter().all(|k| matches!(k, Primitive::Cmp(_)));
         if threshold || c.format.real_of(c.code).fract() == 0.0 {
             let (prefix, name) = split_name(&node.name);
             if let Some(j) = find(prefix, name, false) {

@@ -102,7 +102,7 @@ pub fn run(cmd: &mut Command) -> (String, String) {
 pub fn edge_codes(net: &Netlist, f: Format, min: f64, max: f64) -> Vec<u64> {
     let mut reals = vec![min, max, 0.0, (min + max) / 2.0];
     for node in &net.nodes {
-        if let glint::component::Kind::Const(c) = &node.kind {
+        if let glint::component::Primitive::Const(c) = &node.kind {
             let v = c.format.real_of(c.code);
             reals.extend([v, -v, 1.0 - v]);
         }

@@ -1,7 +1,7 @@
 //! Saturate/clamp: converts a value into another format, clamping what does not fit, and
 //! optionally clamps it further to a real range [min, max].
 
-use super::{Describe, Env, Fault, Kind, Source};
+use super::{Describe, Env, Fault, Primitive, Source};
 use crate::format::{Fit, Format, Round};
 use serde::Deserialize;
 
@@ -12,7 +12,7 @@ fn truncate() -> Round {
 /// `Sat(name, a, format, round, min, max)`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SaturateDesc {
+pub struct SatDesc {
     /// Component name.
     pub name: String,
     /// The input.
@@ -32,7 +32,7 @@ pub struct SaturateDesc {
 
 /// An elaborated saturating converter.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Saturate {
+pub struct Sat {
     /// Input format.
     pub a: Format,
     /// Output format.
@@ -45,7 +45,7 @@ pub struct Saturate {
     pub max: i128,
 }
 
-impl Describe for SaturateDesc {
+impl Describe for SatDesc {
     fn name(&self) -> &str {
         &self.name
     }
@@ -58,7 +58,7 @@ impl Describe for SaturateDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let out = self.format;
         let bound = |value: Option<f64>, field: &'static str, default: i128| match value {
             None => Ok(default),
@@ -82,7 +82,7 @@ impl Describe for SaturateDesc {
         let a = inputs[0];
         let shift_up = (out.frac - a.frac).max(0) as i64;
         super::expect_intermediate(a.width as i64 + shift_up, "conversion")?;
-        Ok(Kind::Sat(Saturate {
+        Ok(Primitive::Sat(Sat {
             a,
             out,
             round: self.round,
@@ -92,7 +92,7 @@ impl Describe for SaturateDesc {
     }
 }
 
-impl Saturate {
+impl Sat {
     /// The converted, clamped code and whether it was clamped.
     #[inline]
     pub fn eval(&self, a: u64) -> (u64, Fit) {
@@ -113,8 +113,8 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn sat(a: &str, out: &str, min: Option<f64>, max: Option<f64>) -> Kind {
-        let desc = SaturateDesc {
+    fn sat(a: &str, out: &str, min: Option<f64>, max: Option<f64>) -> Primitive {
+        let desc = SatDesc {
             name: "s".into(),
             a: "a".into(),
             format: fmt(out),
@@ -149,7 +149,7 @@ mod tests {
         assert_eq!(eval(&s, &[0x1000]), (0, Fit::Saturated)); // 1.0 → 0
         assert_eq!(eval(&s, &[0x8000]), (0xC000, Fit::Saturated)); // −8 → −4
         assert_eq!(eval(&s, &[0xF000]), (0xF000, Fit::Exact));
-        let desc = SaturateDesc {
+        let desc = SatDesc {
             name: "s".into(),
             a: "a".into(),
             format: fmt("u1.15"),

@@ -1,6 +1,6 @@
 //! Comparator: compares the real values of two inputs of any formats, exactly.
 
-use super::{Describe, Env, Fault, Kind, Source};
+use super::{Describe, Env, Fault, Primitive, Source};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -38,7 +38,7 @@ impl CmpOp {
 /// `Cmp(name, op, a, b)`: output `y` is 1 when `a op b` holds.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CompareDesc {
+pub struct CmpDesc {
     /// Component name.
     pub name: String,
     /// The comparison.
@@ -51,7 +51,7 @@ pub struct CompareDesc {
 
 /// An elaborated comparator.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Compare {
+pub struct Cmp {
     /// The comparison.
     pub op: CmpOp,
     /// Format of `a`.
@@ -60,7 +60,7 @@ pub struct Compare {
     pub b: Format,
 }
 
-impl Describe for CompareDesc {
+impl Describe for CmpDesc {
     fn name(&self) -> &str {
         &self.name
     }
@@ -73,7 +73,7 @@ impl Describe for CompareDesc {
         Some(Format::BIT)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let (a, b) = (inputs[0], inputs[1]);
         let frac = a.frac.max(b.frac);
         let bits =
@@ -82,11 +82,11 @@ impl Describe for CompareDesc {
             field: Some("b"),
             ..f
         })?;
-        Ok(Kind::Cmp(Compare { op: self.op, a, b }))
+        Ok(Primitive::Cmp(Cmp { op: self.op, a, b }))
     }
 }
 
-impl Compare {
+impl Cmp {
     /// 1 when the comparison holds, else 0.
     #[inline]
     pub fn eval(&self, a: u64, b: u64) -> u64 {
@@ -110,8 +110,8 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn cmp(op: CmpOp, a: &str, b: &str) -> Kind {
-        let desc = CompareDesc {
+    fn cmp(op: CmpOp, a: &str, b: &str) -> Primitive {
+        let desc = CmpDesc {
             name: "c".into(),
             op,
             a: "a".into(),

@@ -1,8 +1,10 @@
 //! Constant: a fixed code, e.g. a comparator threshold or a coefficient. Its value is a number
 //! or a coefficient of a minimax fit ([`ConstValue`]).
 
-use super::const_value::ConstValue;
-use super::{Describe, Env, Fault, Kind, Source};
+pub mod value;
+
+use value::ConstValue;
+use super::{Describe, Env, Fault, Primitive, Source};
 use crate::format::Format;
 use serde::Deserialize;
 
@@ -41,7 +43,7 @@ impl Describe for ConstDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, _: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, _: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let value = self
             .value
             .resolve()
@@ -52,7 +54,7 @@ impl Describe for ConstDesc {
                 format!("value {} {e} ({})", self.value, self.format),
             )
         })?;
-        Ok(Kind::Const(Const {
+        Ok(Primitive::Const(Const {
             format: self.format,
             code,
         }))
