@@ -3,7 +3,7 @@
 //! widths, signedness, binary points, rounding and overflow modes.
 
 use glint::component::{
-    self, AddDesc, AddOp, CmpOp, CmpDesc, Describe, Env, Ins, Primitive, MulDesc, SatDesc,
+    self, AddDesc, AddOp, CmpDesc, CmpOp, Describe, Env, Ins, MulDesc, Primitive, SatDesc,
     ShiftDesc,
 };
 use glint::format::{Format, Overflow, Round};

@@ -25,7 +25,9 @@ fn readmemh_and_the_packed_image_hold_every_word() {
             String::from_utf8_lossy(&out.stderr)
         );
         for node in &net.nodes {
-            let Primitive::Rom(rom) = &node.kind else { continue };
+            let Primitive::Rom(rom) = &node.kind else {
+                continue;
+            };
             roms += 1;
             let stem = node.name.replace('.', "__");
             let width = rom.format.width as usize;

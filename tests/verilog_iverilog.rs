@@ -95,7 +95,9 @@ impl Coverage {
                     s.overflow
                 )),
                 Primitive::Sat(s) => tags.push(format!("Sat {:?}", s.round)),
-                Primitive::Cmp(c) => tags.push(format!("Cmp {:?} {}{}", c.op, sign(c.a), sign(c.b))),
+                Primitive::Cmp(c) => {
+                    tags.push(format!("Cmp {:?} {}{}", c.op, sign(c.a), sign(c.b)))
+                }
                 Primitive::Mux(m)
                     if (m.count as u64)
                         < 1 << net.signals[node.inputs[0] as usize].format.width =>

@@ -80,7 +80,9 @@ fn export_roms(args: RomArgs) -> Result<()> {
     }
     let mut written = Vec::new();
     for node in &net.nodes {
-        let Primitive::Rom(r) = &node.kind else { continue };
+        let Primitive::Rom(r) = &node.kind else {
+            continue;
+        };
         let stem = node.name.replace('.', "__");
         let (hex, bin) = (
             args.output.join(format!("{stem}.hex")),

@@ -1,8 +1,14 @@
 //! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and fitted
 //! into its output format.
 
+use super::Ins;
 use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format, Overflow, Round};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// Add or subtract.
@@ -77,6 +83,10 @@ impl Add {
 }
 
 impl Describe for AddDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -102,6 +112,132 @@ impl Describe for AddDesc {
             round: self.round,
             overflow: self.overflow,
         }))
+    }
+}
+
+impl Component for Add {
+    fn format(&self) -> Format {
+        self.out
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins.get(0), ins.get(1))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::of(self.overflow))
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let frac = self.exact_frac();
+        let a = inputs[0].shl(frac - self.a.frac);
+        let b = inputs[1].shl(frac - self.b.frac);
+        let exact = match self.op {
+            AddOp::Add => range::Interval {
+                lo: a.lo + b.lo,
+                hi: a.hi + b.hi,
+            },
+            AddOp::Sub => range::Interval {
+                lo: a.lo - b.hi,
+                hi: a.hi - b.lo,
+            },
+        };
+        range::into_format(
+            exact.rescale(frac, self.out.frac, self.round),
+            self.out,
+            self.overflow,
+        )
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let frac = self.exact_frac();
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (cost::signed_width(self.a) + sa).max(cost::signed_width(self.b) + sb) + 1;
+        let (lo_a, hi_a) = cost::int_range(net, input(0));
+        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let (lo_b, hi_b) = (lo_b << sb, hi_b << sb);
+        let (lo_a, hi_a) = (lo_a << sa, hi_a << sa);
+        let range = match self.op {
+            AddOp::Add => (lo_a + lo_b, hi_a + hi_b),
+            AddOp::Sub => (lo_a - hi_b, hi_a - lo_b),
+        };
+        let rq = cost::Requantize::new(w, frac, range, self.out, self.round, self.overflow);
+        // Below the coarser operand's LSB one operand is zero: the sum bits are wires.
+        let low = sa.max(sb);
+        let bits = (rq.top + 1).saturating_sub(low);
+        let adder =
+            if cost::constant(net, input(0)).is_some() || cost::constant(net, input(1)).is_some() {
+                let cells = bits.saturating_sub(1);
+                cost::Cost::new(
+                    cells as f64 * cost::gate::HALF_ADDER,
+                    bits,
+                    format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
+                )
+            } else {
+                let cells = bits.saturating_sub(1);
+                cost::Cost::new(
+                    cells as f64 * cost::gate::FULL_ADDER
+                        + if bits > 0 {
+                            cost::gate::HALF_ADDER
+                        } else {
+                            0.0
+                        },
+                    2 * bits,
+                    format!(
+                        "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
+                    ),
+                )
+            };
+        adder.then(rq.cost(true))
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        let op = match self.op {
+            crate::component::AddOp::Add => "+",
+            crate::component::AddOp::Sub => "-",
+        };
+        format!("{} {op} {} -> {}", f(0), f(1), self.out)
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        let f = |i: usize| ins[i].1.to_string();
+        format!(
+            "Add {} {} {} -> {}, {:?}, {:?}",
+            f(0),
+            if self.op == AddOp::Add { "+" } else { "-" },
+            f(1),
+            self.out,
+            self.round,
+            self.overflow
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let frac = self.exact_frac();
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb) + 1;
+        let sum = hdl.helper(y, "exact", w, false);
+        let a = hdl.aligned(&ins[0].0, self.a, sa, w);
+        let b = hdl.aligned(&ins[1].0, self.b, sb, w);
+        let op = match self.op {
+            AddOp::Add => "+",
+            AddOp::Sub => "-",
+        };
+        hdl.assign(&sum, &format!("{a} {op} {b}"));
+        hdl.requantize(
+            y,
+            &sum,
+            frac,
+            self.out,
+            self.round,
+            verilog::Limit::of(self.overflow, self.out),
+        );
     }
 }
 

@@ -1,7 +1,14 @@
 //! Comparator: compares the real values of two inputs of any formats, exactly.
 
+use super::Ins;
+use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// A comparison.
@@ -61,6 +68,10 @@ pub struct Cmp {
 }
 
 impl Describe for CmpDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -102,6 +113,59 @@ impl Cmp {
             CmpOp::Ne => a != b,
         };
         holds as u64
+    }
+}
+
+impl Component for Cmp {
+    fn format(&self) -> Format {
+        Format::BIT
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        (self.eval(ins.get(0), ins.get(1)), Fit::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, range::Interval { lo: 0, hi: 1 })
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        cost::compare(
+            self,
+            cost::constant(net, input(0)),
+            cost::constant(net, input(1)),
+        )
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} {} {}", f(0), self.op.symbol(), f(1))
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        let f = |i: usize| ins[i].1.to_string();
+        format!("Cmp {} {} {}", f(0), self.op.symbol(), f(1))
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let frac = self.a.frac.max(self.b.frac);
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb);
+        let a = hdl.aligned(&ins[0].0, self.a, sa, w);
+        let b = hdl.aligned(&ins[1].0, self.b, sb, w);
+        hdl.assign(
+            y,
+            &format!("$signed({a}) {} $signed({b})", self.op.symbol()),
+        );
     }
 }
 

@@ -1,7 +1,13 @@
 //! Concatenation: bit fields side by side, the first part in the high bits. Wiring only.
 
+use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
+use crate::export::verilog::{self, Writer};
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// `Concat(name, parts: [...], format)`: `y = {parts[0], parts[1], …}`.
@@ -27,6 +33,10 @@ pub struct Concat {
 }
 
 impl Describe for ConcatDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -78,6 +88,47 @@ impl Concat {
             let shifted = if w == 64 { 0 } else { acc << w };
             shifted | ins.get(i)
         })
+    }
+}
+
+impl Component for Concat {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        (self.eval(ins), Fit::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, range::Interval::of(self.format))
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        cost::Cost::wiring("concatenation: wiring")
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        let parts: Vec<String> = (0..inputs.len()).map(f).collect();
+        format!("{{{}}} -> {}", parts.join(", "), self.format)
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!("Concat {} parts -> {}", self.widths.len(), self.format)
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let parts: Vec<Option<String>> = ins.iter().map(|(id, _)| Some(hdl.all(id))).collect();
+        hdl.assign(y, &verilog::concat(parts));
     }
 }
 

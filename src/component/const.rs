@@ -3,10 +3,17 @@
 
 pub mod value;
 
-use value::ConstValue;
+use super::Ins;
+use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use value::ConstValue;
 
 /// `Const(name, format, value)`: the real `value` rounded to nearest in `format`; `value` is a
 /// number or `Fit(…)`.
@@ -31,6 +38,10 @@ pub struct Const {
 }
 
 impl Describe for ConstDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -58,6 +69,48 @@ impl Describe for ConstDesc {
             format: self.format,
             code,
         }))
+    }
+}
+
+impl Component for Const {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, _ins: Ins) -> (u64, Fit) {
+        (self.code, Fit::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, range::Interval::point(self.format.int_of(self.code)))
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        cost::Cost::wiring("constant: wiring")
+    }
+
+    fn summary(&self, _inputs: &[Format]) -> String {
+        format!("{} = {}", self.format, self.format.decimal_of(self.code))
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Const {} = {}",
+            self.format,
+            self.format.decimal_of(self.code)
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, _ins: &[(String, Format)], _node: &Node) {
+        hdl.assign(y, &verilog::lit(self.format.width, self.code as i128))
     }
 }
 

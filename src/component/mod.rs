@@ -17,17 +17,21 @@ pub mod sat;
 pub mod shift;
 pub mod slice;
 
-use crate::format::{Fit, Format};
+use crate::export::verilog::Writer;
+use crate::format::{Fit, Format, Overflow};
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost::Cost;
 use serde::Deserialize;
 use std::path::Path;
 
 pub use add::{Add, AddDesc, AddOp};
 pub use cmp::{Cmp, CmpDesc, CmpOp};
 pub use concat::{Concat, ConcatDesc};
-pub use r#const::{Const, ConstDesc};
 pub use mul::{Mul, MulDesc};
 pub use mux::{Mux, MuxDesc};
 pub use priority::{Priority, PriorityDesc};
+pub use r#const::{Const, ConstDesc};
 pub use reg::{Reg, RegDesc};
 pub use rom::{Rom, RomDesc};
 pub use sat::{Sat, SatDesc};
@@ -37,36 +41,85 @@ pub use slice::{Slice, SliceDesc};
 /// Largest number of inputs a multiplexer, concatenation or priority encoder may have.
 pub const MAX_FAN_IN: usize = 4096;
 
-/// A component as written in a pipeline file: `Primitive(name: "…", …)`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(rename = "Component")]
-pub enum ComponentDesc {
-    /// A constant value.
-    Const(ConstDesc),
-    /// A read-only memory.
-    Rom(RomDesc),
-    /// A comparator.
-    Cmp(CmpDesc),
-    /// A multiplexer.
-    Mux(MuxDesc),
-    /// A multiplier.
-    Mul(MulDesc),
-    /// An adder or subtractor.
-    Add(AddDesc),
-    /// A D flip-flop register with enable.
-    Reg(RegDesc),
-    /// A shifter by a constant or a variable amount.
-    Shift(ShiftDesc),
-    /// A bit slice.
-    Slice(SliceDesc),
-    /// A concatenation of bit fields.
-    Concat(ConcatDesc),
-    /// A saturating format conversion and clamp.
-    Sat(SatDesc),
-    /// A priority encoder.
-    Priority(PriorityDesc),
-    /// An instance of another pipeline file.
-    Instance(InstanceDesc),
+/// The one registration of every primitive kind: `Kind(Desc) "doc"`, in RON's order. It
+/// declares [`ComponentDesc`] (the RON enum) and [`Primitive`] (the elaborated one); every
+/// match over kinds is generated here or is exhaustive, so a kind added to this list but
+/// missing a method of [`Describe`] or [`Component`] does not compile.
+macro_rules! primitives {
+    ($($kind:ident($desc:ident) $doc:literal,)*) => {
+        /// A component as written in a pipeline file: `Kind(name: "…", …)`.
+        #[derive(Clone, Debug, Deserialize)]
+        #[serde(rename = "Component")]
+        pub enum ComponentDesc {
+            $(#[doc = $doc] $kind($desc),)*
+            /// An instance of another pipeline file.
+            Instance(InstanceDesc),
+        }
+
+        impl ComponentDesc {
+            /// The description as a primitive component, `None` for an instance.
+            pub fn primitive(&self) -> Option<&dyn Describe> {
+                match self {
+                    $(ComponentDesc::$kind(d) => Some(d),)*
+                    ComponentDesc::Instance(_) => None,
+                }
+            }
+
+            /// The description as a primitive component to edit, `None` for an instance.
+            pub fn primitive_mut(&mut self) -> Option<&mut dyn Describe> {
+                match self {
+                    $(ComponentDesc::$kind(d) => Some(d),)*
+                    ComponentDesc::Instance(_) => None,
+                }
+            }
+        }
+
+        /// An elaborated primitive component: its kind, parameters and resolved formats.
+        #[derive(Clone, Debug, PartialEq)]
+        pub enum Primitive {
+            $(#[doc = concat!("See [`", stringify!($kind), "`].")] $kind($kind),)*
+        }
+
+        impl Primitive {
+            /// What the kind knows about itself.
+            pub fn component(&self) -> &dyn Component {
+                match self {
+                    $(Primitive::$kind(c) => c,)*
+                }
+            }
+
+            /// The combinational function: the output code for these inputs, and how it
+            /// fitted. A register's function is its next state.
+            #[inline]
+            pub fn eval(&self, ins: Ins) -> (u64, Fit) {
+                match self {
+                    $(Primitive::$kind(c) => Component::eval(c, ins),)*
+                }
+            }
+
+            /// The kind's name as written in RON.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(Primitive::$kind(_) => stringify!($kind),)*
+                }
+            }
+        }
+    };
+}
+
+primitives! {
+    Const(ConstDesc) "A constant value.",
+    Rom(RomDesc) "A read-only memory.",
+    Cmp(CmpDesc) "A comparator.",
+    Mux(MuxDesc) "A multiplexer.",
+    Mul(MulDesc) "A multiplier.",
+    Add(AddDesc) "An adder or subtractor.",
+    Reg(RegDesc) "A D flip-flop register with enable.",
+    Shift(ShiftDesc) "A shifter by a constant or a variable amount.",
+    Slice(SliceDesc) "A bit slice.",
+    Concat(ConcatDesc) "A concatenation of bit fields.",
+    Sat(SatDesc) "A saturating format conversion and clamp.",
+    Priority(PriorityDesc) "A priority encoder.",
 }
 
 /// An instance of another pipeline, flattened into this one at elaboration.
@@ -115,29 +168,11 @@ impl<'de> Deserialize<'de> for Bindings {
 impl ComponentDesc {
     /// The component's name.
     pub fn name(&self) -> &str {
-        match self {
-            ComponentDesc::Instance(i) => &i.name,
-            other => other.primitive().expect("not an instance").name(),
+        match (self, self.primitive()) {
+            (_, Some(p)) => p.name(),
+            (ComponentDesc::Instance(i), None) => &i.name,
+            (_, None) => unreachable!("only an instance is not a primitive"),
         }
-    }
-
-    /// The description as a primitive component, `None` for an instance.
-    pub fn primitive(&self) -> Option<&dyn Describe> {
-        Some(match self {
-            ComponentDesc::Const(d) => d,
-            ComponentDesc::Rom(d) => d,
-            ComponentDesc::Cmp(d) => d,
-            ComponentDesc::Mux(d) => d,
-            ComponentDesc::Mul(d) => d,
-            ComponentDesc::Add(d) => d,
-            ComponentDesc::Reg(d) => d,
-            ComponentDesc::Shift(d) => d,
-            ComponentDesc::Slice(d) => d,
-            ComponentDesc::Concat(d) => d,
-            ComponentDesc::Sat(d) => d,
-            ComponentDesc::Priority(d) => d,
-            ComponentDesc::Instance(_) => return None,
-        })
     }
 }
 
@@ -231,6 +266,9 @@ pub trait Describe {
     fn declared_format(&self) -> Option<Format>;
     /// Checks the formats reaching its inputs (in `sources` order) and builds the component.
     fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Primitive, Fault>;
+    /// The declared format that sets a width and rounds to it, which the width search may
+    /// narrow or widen (`None`: nothing to adjust).
+    fn adjustable_format(&mut self) -> Option<&mut Format>;
 }
 
 /// The input values of one evaluation: the signal array and the component's input signals.
@@ -265,104 +303,69 @@ impl<'a> Ins<'a> {
     }
 }
 
-/// An elaborated component: its kind, parameters and resolved formats.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Primitive {
-    /// See [`Const`].
-    Const(Const),
-    /// See [`Rom`].
-    Rom(Rom),
-    /// See [`Cmp`].
-    Cmp(Cmp),
-    /// See [`Mux`].
-    Mux(Mux),
-    /// See [`Mul`].
-    Mul(Mul),
-    /// See [`Add`].
-    Add(Add),
-    /// See [`Reg`].
-    Reg(Reg),
-    /// See [`Shift`].
-    Shift(Shift),
-    /// See [`Slice`].
-    Slice(Slice),
-    /// See [`Concat`].
-    Concat(Concat),
-    /// See [`Sat`].
-    Sat(Sat),
-    /// See [`Priority`].
-    Priority(Priority),
-}
-
 impl Primitive {
-    /// The combinational function: the output code for these inputs, and how it fitted. A
-    /// register's function is its next state.
-    #[inline]
-    pub fn eval(&self, ins: Ins) -> (u64, Fit) {
-        match self {
-            Primitive::Const(c) => (c.code, Fit::Exact),
-            Primitive::Rom(c) => c.eval(ins.get(0)),
-            Primitive::Cmp(c) => (c.eval(ins.get(0), ins.get(1)), Fit::Exact),
-            Primitive::Mux(c) => c.eval(ins),
-            Primitive::Mul(c) => c.eval(ins.get(0), ins.get(1)),
-            Primitive::Add(c) => c.eval(ins.get(0), ins.get(1)),
-            Primitive::Reg(c) => unreachable!("register `{c:?}` has no combinational function"),
-            Primitive::Shift(c) => c.eval(ins),
-            Primitive::Slice(c) => (c.eval(ins.get(0)), Fit::Exact),
-            Primitive::Concat(c) => (c.eval(ins), Fit::Exact),
-            Primitive::Sat(c) => c.eval(ins.get(0)),
-            Primitive::Priority(c) => (c.eval(ins), Fit::Exact),
-        }
-    }
-
     /// The output port's format.
     pub fn format(&self) -> Format {
-        match self {
-            Primitive::Const(c) => c.format,
-            Primitive::Rom(c) => c.format,
-            Primitive::Cmp(_) => Format::BIT,
-            Primitive::Mux(c) => c.format,
-            Primitive::Mul(c) => c.out,
-            Primitive::Add(c) => c.out,
-            Primitive::Reg(c) => c.format,
-            Primitive::Shift(c) => c.out,
-            Primitive::Slice(c) => c.format,
-            Primitive::Concat(c) => c.format,
-            Primitive::Sat(c) => c.out,
-            Primitive::Priority(c) => c.format,
-        }
-    }
-
-    /// The kind's name as written in RON.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Primitive::Const(_) => "Const",
-            Primitive::Rom(_) => "Rom",
-            Primitive::Cmp(_) => "Cmp",
-            Primitive::Mux(_) => "Mux",
-            Primitive::Mul(_) => "Mul",
-            Primitive::Add(_) => "Add",
-            Primitive::Reg(_) => "Reg",
-            Primitive::Shift(_) => "Shift",
-            Primitive::Slice(_) => "Slice",
-            Primitive::Concat(_) => "Concat",
-            Primitive::Sat(_) => "Sat",
-            Primitive::Priority(_) => "Priority",
-        }
+        self.component().format()
     }
 
     /// The output port's name.
     pub fn output_port(&self) -> &'static str {
-        match self {
-            Primitive::Reg(_) => "q",
-            _ => "y",
-        }
+        self.component().output_port()
     }
 
     /// True for state elements, which break combinational paths.
     pub fn is_register(&self) -> bool {
         matches!(self, Primitive::Reg(_))
     }
+}
+
+/// Which count a component's misfits go to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Misfit {
+    /// Clamped to the output's range.
+    Saturated,
+    /// High bits dropped.
+    Wrapped,
+    /// A select or address past the last entry.
+    Unmapped,
+}
+
+impl Misfit {
+    /// The misfit an output overflow mode gives.
+    pub fn of(overflow: Overflow) -> Misfit {
+        match overflow {
+            Overflow::Saturate => Misfit::Saturated,
+            Overflow::Wrap => Misfit::Wrapped,
+        }
+    }
+}
+
+/// What an elaborated component kind knows about itself, beyond its description
+/// ([`Describe`]): every backend, analysis and report reads a kind through this, so a new kind
+/// is one file implementing it plus one line in `primitives!`. (The kernel's specialised ops
+/// are chosen by an exhaustive match in `kernel::op::lower`.)
+pub trait Component {
+    /// The output port's format.
+    fn format(&self) -> Format;
+    /// The output port's name (`y`; a register's is `q`).
+    fn output_port(&self) -> &'static str;
+    /// The combinational function: the output code for these inputs, and how it fitted (a
+    /// register's function is its next state, applied by the simulators, so it has none).
+    fn eval(&self, ins: Ins) -> (u64, Fit);
+    /// The count its misfits go to, `None` when it never misfits.
+    fn misfit(&self) -> Option<Misfit>;
+    /// Range transfer: from the integers each input can hold (in its format's scale), whether
+    /// the output can misfit and what integers it can hold (over-approximated).
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval);
+    /// Area and delay in the cost model ([`crate::report::cost`]), as node `node` of `net`.
+    fn cost(&self, net: &Netlist, node: &Node) -> Cost;
+    /// The report's one-line summary of its formats, given its input formats.
+    fn summary(&self, inputs: &[Format]) -> String;
+    /// The Verilog comment above it: what it computes.
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String;
+    /// Its Verilog: drives `y` from the inputs `ins` (identifier and format).
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], node: &Node);
 }
 
 /// Checks that a port's format is exactly `want`.

@@ -1,9 +1,16 @@
 //! Multiplier: the exact product of two fixed-point inputs, rounded and fitted into its output
 //! format.
 
+use super::Ins;
 use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format, Overflow, Round};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 
 /// `Mul(name, a, b, format, round, overflow)`: `y = a · b` in `format`.
 #[derive(Clone, Debug, Deserialize)]
@@ -39,6 +46,10 @@ pub struct Mul {
 }
 
 impl Describe for MulDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -77,6 +88,117 @@ impl Mul {
             self.round,
             self.overflow,
         )
+    }
+}
+
+impl Component for Mul {
+    fn format(&self) -> Format {
+        self.out
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins.get(0), ins.get(1))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::of(self.overflow))
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let (a, b) = (inputs[0], inputs[1]);
+        let corners = [a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi];
+        let exact = range::Interval {
+            lo: *corners.iter().min().unwrap(),
+            hi: *corners.iter().max().unwrap(),
+        };
+        let exact = exact.rescale(self.a.frac + self.b.frac, self.out.frac, self.round);
+        range::into_format(exact, self.out, self.overflow)
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let (wa, wb) = (self.a.width, self.b.width);
+        let w = cost::signed_width(self.a) + cost::signed_width(self.b);
+        let (lo_a, hi_a) = cost::int_range(net, input(0));
+        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let corners = [lo_a * lo_b, lo_a * hi_b, hi_a * lo_b, hi_a * hi_b];
+        let range = (
+            *corners.iter().min().expect("four"),
+            *corners.iter().max().expect("four"),
+        );
+        let rq = cost::Requantize::new(
+            w,
+            self.a.frac + self.b.frac,
+            range,
+            self.out,
+            self.round,
+            self.overflow,
+        );
+        let top = rq.top.min(wa + wb - 1);
+        let core = match (cost::constant(net, input(0)), cost::constant(net, input(1))) {
+            (Some(k), _) => cost::constant_multiplier(k, self.a, self.b, top),
+            (_, Some(k)) => cost::constant_multiplier(k, self.b, self.a, top),
+            _ => cost::array_multiplier(self.a, self.b, top),
+        };
+        core.then(rq.cost(true))
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} * {} -> {}", f(0), f(1), self.out)
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        let f = |i: usize| ins[i].1.to_string();
+        format!(
+            "Mul {} * {} -> {}, {:?}, {:?}",
+            f(0),
+            f(1),
+            self.out,
+            self.round,
+            self.overflow
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        // The product of the raw codes, corrected for each signed factor: a signed code
+        // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
+        // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
+        let (wa, wb) = (self.a.width, self.b.width);
+        let w = verilog::signed_width(self.a) + verilog::signed_width(self.b);
+        let product = hdl.helper(y, "exact", w, false);
+        let (a, b) = (&ins[0].0, &ins[1].0);
+        let a_zext = hdl.int_of(a, Format::uint(wa), w);
+        let b_zext = hdl.int_of(b, Format::uint(wb), w);
+        let mut expr = format!("{a_zext} * {b_zext}");
+        for (signed, sign_of, other, shift) in
+            [(self.a.signed, a, b, wa), (self.b.signed, b, a, wb)]
+        {
+            if signed {
+                let mask = hdl.sign_copies(sign_of, w).expect("w > 0");
+                let other_w = hdl.width(other);
+                let whole = hdl.all(other);
+                let shifted = verilog::concat([
+                    verilog::zeros(w - other_w - shift),
+                    Some(whole),
+                    verilog::zeros(shift),
+                ]);
+                let _ = write!(expr, " - ({mask} & {shifted})");
+            }
+        }
+        hdl.assign(&product, &expr);
+        hdl.requantize(
+            y,
+            &product,
+            self.a.frac + self.b.frac,
+            self.out,
+            self.round,
+            verilog::Limit::of(self.overflow, self.out),
+        );
     }
 }
 

@@ -1,8 +1,14 @@
 //! Multiplexer: N data inputs of one format, an unsigned select.
 
 use super::{expect_format, expect_uint, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 
 /// `Mux(name, sel, inputs: [...])`: `y = inputs[sel]`; a select past the last input gives 0.
 #[derive(Clone, Debug, Deserialize)]
@@ -26,6 +32,10 @@ pub struct Mux {
 }
 
 impl Describe for MuxDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -90,6 +100,112 @@ impl Mux {
         } else {
             (0, Fit::Unmapped)
         }
+    }
+}
+
+impl Component for Mux {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::Unmapped)
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let mut out = inputs[1];
+        for i in 2..=self.count {
+            out = out.union(inputs[i]);
+        }
+        let can = inputs[0].hi >= self.count as i128;
+        if can {
+            out = out.union(range::Interval::point(0));
+        }
+        (can, out)
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let format = |i: usize| net.signals[node.inputs[i] as usize].format;
+        let sel_bits = format(0).width;
+        let data: Vec<Option<u64>> = (1..node.inputs.len())
+            .map(|i| cost::constant(net, input(i)))
+            .collect();
+        let count = self.count as u64;
+        let gates = cost::mux_tree(
+            &data,
+            node.inputs[1..].to_vec(),
+            sel_bits,
+            self.format.width,
+        );
+        let delay = if count <= 2 {
+            1
+        } else {
+            2 * cost::clog2(count)
+        };
+        cost::Cost::new(
+                gates,
+                delay,
+                format!(
+                    "{count}-input multiplexer of {} bits: MUX2 tree, 3 per bit per input beyond the first, constants folded",
+                    self.format.width
+                ),
+            )
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} × {}, sel {}", self.count, self.format, f(0))
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Mux {} inputs of {}; 0 past the end",
+            self.count, self.format
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let w = self.format.width;
+        let sel = hdl.all(&ins[0].0);
+        let sw = ins[0].1.width;
+        let f = hdl.names.claim(&format!("{y}__select"));
+        let sel_arg = hdl.names.claim(&format!("{y}__sel"));
+        let data_arg = hdl.names.claim(&format!("{y}__data"));
+        let mut text = format!(
+            "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
+            verilog::range(w),
+            verilog::range(sw),
+            self.count as u32 * w - 1
+        );
+        for i in 0..self.count as u32 {
+            let part = if w == 1 {
+                format!("{data_arg}[{i}]")
+            } else {
+                format!("{data_arg}[{}:{}]", i * w + w - 1, i * w)
+            };
+            let _ = writeln!(text, "                {sw}'d{i}: {f} = {part};");
+        }
+        let _ = writeln!(
+            text,
+            "                default: {f} = {};\n            endcase\n        end\n    endfunction",
+            verilog::lit(w, 0)
+        );
+        hdl.body.push_str(&text);
+        let data: Vec<Option<String>> = ins[1..]
+            .iter()
+            .rev()
+            .map(|(id, _)| Some(hdl.all(id)))
+            .collect();
+        hdl.assign(y, &format!("{f}({sel}, {})", verilog::concat(data)));
     }
 }
 

@@ -2,8 +2,15 @@
 //! is. It turns a row of comparator outputs into a multiplexer select.
 
 use super::{expect_bit, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 
 /// `Priority(name, inputs: [...])`: `y = min { i : inputs[i] = 1 }`, or `len(inputs)`.
 #[derive(Clone, Debug, Deserialize)]
@@ -30,6 +37,10 @@ pub fn bits_for(n: usize) -> u32 {
 }
 
 impl Describe for PriorityDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -67,6 +78,76 @@ impl Priority {
         (0..self.count)
             .find(|&i| ins.get(i) != 0)
             .unwrap_or(self.count) as u64
+    }
+}
+
+impl Component for Priority {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        (self.eval(ins), Fit::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (
+            false,
+            range::Interval {
+                lo: 0,
+                hi: self.count as i128,
+            },
+        )
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        let n = self.count as f64;
+        cost::Cost::new(
+            (3.0 * (n - 1.0)).max(cost::gate::INV),
+            self.count as u32,
+            format!("{} requests: 3 × ({} − 1)", self.count, self.count),
+        )
+    }
+
+    fn summary(&self, _inputs: &[Format]) -> String {
+        format!("{} -> {}", self.count, self.format)
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!("Priority {} requests -> {}", self.count, self.format)
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let w = self.format.width;
+        let f = hdl.names.claim(&format!("{y}__encode"));
+        let arg = hdl.names.claim(&format!("{y}__requests"));
+        let mut text = format!(
+            "    function {}{f};\n        input {}{arg};\n        begin\n            {f} = {w}'d{};\n",
+            verilog::range(w),
+            verilog::range(self.count as u32),
+            self.count
+        );
+        for i in (0..self.count).rev() {
+            let bit = if self.count == 1 {
+                arg.clone()
+            } else {
+                format!("{arg}[{i}]")
+            };
+            let _ = writeln!(text, "            if ({bit}) {f} = {w}'d{i};");
+        }
+        text.push_str("        end\n    endfunction\n");
+        hdl.body.push_str(&text);
+        let requests: Vec<Option<String>> =
+            ins.iter().rev().map(|(id, _)| Some(hdl.all(id))).collect();
+        hdl.assign(y, &format!("{f}({})", verilog::concat(requests)));
     }
 }
 

@@ -1,9 +1,17 @@
 //! Register: a D flip-flop of any width, with an optional enable and a reset value. It takes `d`
 //! on the rising clock edge when `en` is 1 (or always, without `en`), and holds it otherwise.
 
+use super::Ins;
 use super::{expect_bit, expect_format, Describe, Env, Fault, Primitive, Source};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 
 /// `Reg(name, d, en, reset, format)`: output `q`.
 #[derive(Clone, Debug, Deserialize)]
@@ -36,6 +44,10 @@ pub struct Reg {
 }
 
 impl Describe for RegDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        self.format.as_mut()
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -70,6 +82,77 @@ impl Describe for RegDesc {
             reset,
             has_enable: self.en.is_some(),
         }))
+    }
+}
+
+impl Component for Reg {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "q"
+    }
+
+    fn eval(&self, _ins: Ins) -> (u64, Fit) {
+        unreachable!("register `{self:?}` has no combinational function")
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        unreachable!("registers are not combinational")
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        let w = self.format.width as f64;
+        if self.has_enable {
+            cost::Cost::new(
+                w * (cost::gate::DFF + cost::gate::MUX2),
+                0,
+                format!("{w} flip-flops with enable × (DFF 4 + MUX2 3)"),
+            )
+        } else {
+            cost::Cost::new(w * cost::gate::DFF, 0, format!("{w} flip-flops × DFF 4"))
+        }
+    }
+
+    fn summary(&self, _inputs: &[Format]) -> String {
+        if self.has_enable {
+            format!("{}, enable", self.format)
+        } else {
+            self.format.to_string()
+        }
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Reg {}{}, power-on {}",
+            self.format,
+            if self.has_enable { " with enable" } else { "" },
+            self.format.decimal_of(self.reset)
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let d = hdl.all(&ins[0].0);
+        let clk = hdl.all("clk");
+        let _ = writeln!(
+            hdl.body,
+            "    initial {y} = {};",
+            verilog::lit(self.format.width, self.reset as i128)
+        );
+        if self.has_enable {
+            let en = hdl.all(&ins[1].0);
+            let _ = writeln!(
+                hdl.body,
+                "    always @(posedge {clk}) begin\n        if ({en}) {y} <= {d};\n    end"
+            );
+        } else {
+            let _ = writeln!(hdl.body, "    always @(posedge {clk}) {y} <= {d};");
+        }
     }
 }
 

@@ -2,9 +2,16 @@
 //! named function sampled at points laid out in segments (as the paper samples log2 of the
 //! cosine), from a list of real values, or from a hex file of raw codes.
 
+use super::Ins;
 use super::{expect_uint, Describe, Env, Fault, Primitive, Source};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 use std::io::BufRead;
 
 /// Largest ROM glint builds, in entries.
@@ -196,6 +203,10 @@ fn hex(path: &str, format: Format, env: &Env) -> Result<Vec<u64>, Fault> {
 }
 
 impl Describe for RomDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -235,6 +246,113 @@ impl Describe for RomDesc {
             addr_width: addr.width,
             words,
         }))
+    }
+}
+
+impl Component for Rom {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins.get(0))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::Unmapped)
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let addr = inputs[0];
+        let mut words = self.words.iter().map(|&w| self.format.int_of(w));
+        let first = range::Interval::point(words.next().expect("ROMs are not empty"));
+        let mut out = words.fold(first, |acc, w| acc.union(range::Interval::point(w)));
+        let can = addr.hi >= self.words.len() as i128;
+        if can {
+            out = out.union(range::Interval::point(0));
+        }
+        (can, out)
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        let e = self.words.len() as u64;
+        // The address bits that select a word; any above them only gate every word line.
+        let a = self.addr_width.min(cost::clog2(e).max(1));
+        let above = self.addr_width - a;
+        let predecode = (1u64 << a.div_ceil(2)) + (1u64 << (a / 2));
+        let gates =
+            cost::gate::AND2 * (e + predecode + above as u64) as f64 + cost::gate::INV * a as f64;
+        cost::Cost {
+                gates,
+                rom_bits: self.bits(),
+                delay: 2 + cost::clog2(self.addr_width as u64) + cost::clog2(e),
+                formula: format!(
+                    "address decoding of {e} words from {a} bits: 1.5 × ({e} word lines + {predecode} predecoded{}) + 0.5 × {a}; storage {e} × {} bits",
+                    if above > 0 { format!(" + {above} high address bits") } else { String::new() },
+                    self.format.width
+                ),
+            }
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} × {}, addr {}", self.words.len(), self.format, f(0))
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Rom {} entries of {}, {}-bit address; 0 past the end",
+            self.words.len(),
+            self.format,
+            self.addr_width
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], node: &Node) {
+        let net = hdl.net;
+        let addr = hdl.all(&ins[0].0);
+        if hdl.options.rom_modules {
+            let module = verilog::rom_module_name(net, node);
+            let inst = hdl.names.claim(&format!("{y}__rom"));
+            let _ = writeln!(
+                hdl.body,
+                "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
+            );
+            let body = match hdl.rom_style {
+                verilog::RomStyle::Case => format!(
+                    "{}    assign data_out = lookup(addr_in);\n",
+                    verilog::rom_function(self, "lookup", "addr")
+                ),
+                verilog::RomStyle::Array => {
+                    verilog::rom_array(self, "words", "addr_in", "data_out")
+                }
+            };
+            let _ = write!(
+                hdl.submodules,
+                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{body}endmodule\n",
+                node.name,
+                net.name,
+                self.words.len(),
+                self.format,
+                self.bits(),
+                verilog::range(self.addr_width),
+                verilog::range(self.format.width),
+            );
+        } else if hdl.rom_style == verilog::RomStyle::Array {
+            let table = hdl.names.claim(&format!("{y}__words"));
+            let text = verilog::rom_array(self, &table, &addr, y);
+            hdl.body.push_str(&text);
+        } else {
+            let f = hdl.names.claim(&format!("{y}__lookup"));
+            let arg = hdl.names.claim(&format!("{y}__addr"));
+            let text = verilog::rom_function(self, &f, &arg);
+            hdl.body.push_str(&text);
+            hdl.assign(y, &format!("{f}({addr})"));
+        }
     }
 }
 

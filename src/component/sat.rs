@@ -1,8 +1,14 @@
 //! Saturate/clamp: converts a value into another format, clamping what does not fit, and
 //! optionally clamps it further to a real range [min, max].
 
+use super::Ins;
+use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format, Round};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 fn truncate() -> Round {
@@ -46,6 +52,10 @@ pub struct Sat {
 }
 
 impl Describe for SatDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -105,6 +115,78 @@ impl Sat {
         } else {
             (self.out.code_of(int), Fit::Exact)
         }
+    }
+}
+
+impl Component for Sat {
+    fn format(&self) -> Format {
+        self.out
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins.get(0))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::Saturated)
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let exact = inputs[0].rescale(self.a.frac, self.out.frac, self.round);
+        if exact.within(self.min, self.max) {
+            (false, exact)
+        } else {
+            (
+                true,
+                range::Interval {
+                    lo: exact.lo.clamp(self.min, self.max),
+                    hi: exact.hi.clamp(self.min, self.max),
+                },
+            )
+        }
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let (lo, hi) = cost::int_range(net, input(0));
+        let limit = Some((self.min, self.max));
+        let rq = cost::Requantize::with_limit(
+            cost::signed_width(self.a),
+            self.a.frac,
+            (lo, hi),
+            self.out,
+            self.round,
+            limit,
+        );
+        cost::Cost::wiring("conversion").then(rq.cost(false))
+    }
+
+    fn summary(&self, _inputs: &[Format]) -> String {
+        format!("{} -> {}", self.a, self.out)
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Sat {} -> {}, {:?}, clamped to [{}, {}]",
+            self.a,
+            self.out,
+            self.round,
+            self.out.decimal_of(self.out.code_of(self.min)),
+            self.out.decimal_of(self.out.code_of(self.max))
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let src = hdl.int_vector(y, &ins[0].0, self.a);
+        let limit = verilog::Limit::Clamp {
+            min: self.min,
+            max: self.max,
+        };
+        hdl.requantize(y, &src, self.a.frac, self.out, self.round, limit);
     }
 }
 

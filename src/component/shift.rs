@@ -3,7 +3,12 @@
 //! result; the defaults, `Truncate` and `Wrap`, are what plain shifted wires do.
 
 use super::{expect_intermediate, expect_uint, Describe, Env, Fault, Ins, Primitive, Source};
+use super::{Component, Misfit};
+use crate::export::verilog::{self, Writer};
 use crate::format::{Fit, Format, Overflow, Round};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// Shift direction.
@@ -68,6 +73,10 @@ pub struct Shift {
 }
 
 impl Describe for ShiftDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        self.format.as_mut()
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -141,12 +150,215 @@ impl Shift {
     }
 }
 
+impl Component for Shift {
+    fn format(&self) -> Format {
+        self.out
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        self.eval(ins)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::of(self.overflow))
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        match self.by {
+            Some(by) => {
+                let by = by.min(192);
+                let from = match self.dir {
+                    Dir::Left => self.a.frac - by as i32,
+                    Dir::Right => self.a.frac + by as i32,
+                };
+                range::into_format(
+                    inputs[0].rescale(from, self.out.frac, self.round),
+                    self.out,
+                    self.overflow,
+                )
+            }
+            None => (true, range::Interval::of(self.out)),
+        }
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let format = |i: usize| net.signals[node.inputs[i] as usize].format;
+        let (lo, hi) = cost::int_range(net, input(0));
+        match self.by {
+            Some(by) => {
+                let frac = match self.dir {
+                    Dir::Left => self.a.frac - by as i32,
+                    Dir::Right => self.a.frac + by as i32,
+                };
+                let rq = cost::Requantize::new(
+                    cost::signed_width(self.a),
+                    frac,
+                    (lo, hi),
+                    self.out,
+                    self.round,
+                    self.overflow,
+                );
+                cost::Cost::wiring(&format!("shift by {by}: wiring")).then(rq.cost(false))
+            }
+            None => {
+                let k = format(1).width;
+                let max_amount = (1i128 << k) - 1;
+                let (barrel_width, rq) = match self.dir {
+                    Dir::Left => {
+                        let w = cost::signed_width(self.a) + max_amount as u32;
+                        let range = (lo.min(lo << max_amount), hi.max(hi << max_amount));
+                        (
+                            w,
+                            cost::Requantize::new(
+                                w,
+                                self.a.frac,
+                                range,
+                                self.out,
+                                self.round,
+                                self.overflow,
+                            ),
+                        )
+                    }
+                    Dir::Right => {
+                        let l = (self.out.frac - self.a.frac).max(0);
+                        let w = cost::signed_width(self.a) + l as u32;
+                        let range = (lo.min(0) << l, hi.max(0) << l);
+                        (
+                            w,
+                            cost::Requantize::new(
+                                w,
+                                self.a.frac + l,
+                                range,
+                                self.out,
+                                self.round,
+                                self.overflow,
+                            ),
+                        )
+                    }
+                };
+                let live = barrel_width.min(rq.top + 1);
+                cost::Cost::new(
+                    cost::gate::SHIFT_CELL * (live * k) as f64,
+                    k + 1,
+                    format!("barrel shifter, {live} bits × {k} stages × 2.9"),
+                )
+                .then(rq.cost(false))
+            }
+        }
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        let dir = match self.dir {
+            crate::component::shift::Dir::Left => "<<",
+            crate::component::shift::Dir::Right => ">>",
+        };
+        let by = self.by.map_or_else(|| f(1), |k| k.to_string());
+        format!("{} {dir} {by} -> {}", self.a, self.out)
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        format!(
+            "Shift {} {:?} by {} -> {}, {:?}, {:?}",
+            self.a,
+            self.dir,
+            self.by.map_or_else(|| ins[1].0.clone(), |k| k.to_string()),
+            self.out,
+            self.round,
+            self.overflow
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let a = &ins[0].0;
+        let limit = verilog::Limit::of(self.overflow, self.out);
+        match (self.by, self.dir) {
+            (Some(by), dir) => {
+                let src = hdl.int_vector(y, a, self.a);
+                let frac = match dir {
+                    Dir::Left => self.a.frac - by as i32,
+                    Dir::Right => self.a.frac + by as i32,
+                };
+                hdl.requantize(y, &src, frac, self.out, self.round, limit);
+            }
+            (None, Dir::Left) => {
+                let amount = ins[1].0.clone();
+                let max_amount = (1u32 << ins[1].1.width) - 1;
+                let w = verilog::signed_width(self.a) + max_amount;
+                let t = hdl.helper(y, "shifted", w, false);
+                let int = hdl.int_of(a, self.a, w);
+                let amount = hdl.all(&amount);
+                hdl.assign(&t, &format!("{int} << {amount}"));
+                hdl.requantize(y, &t, self.a.frac, self.out, self.round, limit);
+            }
+            (None, Dir::Right) => {
+                // Left-align so that no amount needs a left shift: x = a·2^l has at least the
+                // output's fraction bits; then y = round(x / 2^(amount + k)), k ≥ 0.
+                let amount = ins[1].0.clone();
+                let l = (self.out.frac - self.a.frac).max(0) as u32;
+                let k = (self.a.frac + l as i32 - self.out.frac) as u32;
+                match self.round {
+                    Round::Truncate => {
+                        let w = verilog::signed_width(self.a) + l;
+                        let x = hdl.helper(y, "aligned", w, true);
+                        let aligned = hdl.aligned(a, self.a, l, w);
+                        hdl.assign(&x, &aligned);
+                        let t = hdl.helper(y, "shifted", w, false);
+                        let amount = hdl.all(&amount);
+                        let x = hdl.all(&x);
+                        hdl.assign(&t, &format!("{x} >>> {amount}"));
+                        hdl.requantize(
+                            y,
+                            &t,
+                            self.a.frac + l as i32,
+                            self.out,
+                            Round::Truncate,
+                            limit,
+                        );
+                    }
+                    Round::HalfUp => {
+                        // round(x / 2^s) = floor((floor(2x / 2^s) + 1) / 2), and the floor of
+                        // 2x / 2^s can be taken in two steps: k bits, then `amount` bits.
+                        let w2 = (verilog::signed_width(self.a) + l + 1).max(k + 2);
+                        let x2 = hdl.helper(y, "aligned", w2, false);
+                        let aligned = hdl.aligned(a, self.a, l + 1, w2);
+                        hdl.assign(&x2, &aligned);
+                        let ws = w2 - k;
+                        let xs = hdl.helper(y, "floor", ws, true);
+                        let kept = hdl.bits(&x2, w2 - 1, k);
+                        hdl.assign(&xs, &kept);
+                        let t = hdl.helper(y, "shifted", ws, false);
+                        let amount = hdl.all(&amount);
+                        let xs = hdl.all(&xs);
+                        hdl.assign(&t, &format!("{xs} >>> {amount}"));
+                        let u = hdl.helper(y, "round", ws + 1, false);
+                        let ext = hdl.sign_extend(&t, ws + 1);
+                        hdl.assign(&u, &format!("{ext} + {}", verilog::lit(ws + 1, 1)));
+                        hdl.requantize(y, &u, self.out.frac + 1, self.out, Round::Truncate, limit);
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn shift(dir: Dir, by: Option<u32>, amount: bool, ins: &[&str], out: Option<&str>) -> Primitive {
+    fn shift(
+        dir: Dir,
+        by: Option<u32>,
+        amount: bool,
+        ins: &[&str],
+        out: Option<&str>,
+    ) -> Primitive {
         let desc = ShiftDesc {
             name: "sh".into(),
             a: "a".into(),

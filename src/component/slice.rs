@@ -1,8 +1,15 @@
 //! Bit slice: bits `hi..=lo` of a code, read as an unsigned integer unless a format says
 //! otherwise. No arithmetic: it is wiring.
 
+use super::Ins;
+use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
+use crate::export::verilog::Writer;
+use crate::format::Fit;
 use crate::format::Format;
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// `Slice(name, a, hi, lo, format)`: `y = a[hi:lo]`.
@@ -40,6 +47,10 @@ impl SliceDesc {
 }
 
 impl Describe for SliceDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -89,6 +100,70 @@ impl Slice {
     #[inline]
     pub fn eval(&self, a: u64) -> u64 {
         (a >> self.lo) & self.format.mask()
+    }
+}
+
+impl Component for Slice {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, Fit) {
+        (self.eval(ins.get(0)), Fit::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let a = inputs[0];
+        let top = self.lo + self.format.width; // one past the highest bit taken
+        let exact = !self.format.signed && a.lo >= 0 && a.hi < 1i128 << top;
+        if exact {
+            (
+                false,
+                range::Interval {
+                    lo: a.lo >> self.lo,
+                    hi: a.hi >> self.lo,
+                },
+            )
+        } else {
+            (false, range::Interval::of(self.format))
+        }
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        cost::Cost::wiring("slice: wiring")
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!(
+            "{}[{}:{}] -> {}",
+            f(0),
+            self.lo + self.format.width - 1,
+            self.lo,
+            self.format
+        )
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Slice bits {}..{} as {}",
+            self.lo + self.format.width - 1,
+            self.lo,
+            self.format
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let bits = hdl.bits(&ins[0].0, self.lo + self.format.width - 1, self.lo);
+        hdl.assign(y, &bits);
     }
 }
 

@@ -42,7 +42,9 @@ mod tests {
     fn images_pack_entries_lsb_first() {
         let net = crate::netlist::load("fig2_cosn").unwrap();
         for node in &net.nodes {
-            let Primitive::Rom(rom) = &node.kind else { continue };
+            let Primitive::Rom(rom) = &node.kind else {
+                continue;
+            };
             let bytes = image(rom).into_vec();
             let width = rom.format.width as usize;
             assert_eq!(bytes.len(), (rom.words.len() * width).div_ceil(8));

@@ -16,9 +16,6 @@
 //! `verilator --lint-only -Wall` passes without waivers.
 
 use super::names::Names;
-use crate::component::add::AddOp;
-use crate::component::shift::Dir;
-use crate::component::Primitive;
 use crate::format::{Format, Overflow, Round};
 use crate::netlist::{Netlist, Node, NodeId};
 use std::collections::HashMap;
@@ -97,7 +94,7 @@ pub fn ports(net: &Netlist) -> Ports {
 
 /// How a result that does not fit is limited.
 #[derive(Clone, Copy, Debug)]
-enum Limit {
+pub(crate) enum Limit {
     /// Keep the low bits.
     Wrap,
     /// Clamp to [min, max], integers of the output format.
@@ -105,7 +102,7 @@ enum Limit {
 }
 
 impl Limit {
-    fn of(overflow: Overflow, out: Format) -> Limit {
+    pub(crate) fn of(overflow: Overflow, out: Format) -> Limit {
         match overflow {
             Overflow::Wrap => Limit::Wrap,
             Overflow::Saturate => Limit::Clamp {
@@ -122,11 +119,11 @@ struct Tracked {
     read: Vec<bool>,
 }
 
-struct Writer<'n> {
-    net: &'n Netlist,
-    options: &'n Options,
-    rom_style: RomStyle,
-    names: Names,
+pub struct Writer<'n> {
+    pub(crate) net: &'n Netlist,
+    pub(crate) options: &'n Options,
+    pub(crate) rom_style: RomStyle,
+    pub(crate) names: Names,
     module: String,
     /// Identifier of each signal.
     signal: Vec<String>,
@@ -135,17 +132,17 @@ struct Writer<'n> {
     tracked: HashMap<String, Tracked>,
     /// Declaration order of tracked identifiers, for a deterministic `unused` list.
     order: Vec<String>,
-    body: String,
-    submodules: String,
+    pub(crate) body: String,
+    pub(crate) submodules: String,
 }
 
 /// Bits of the narrowest two's complement vector holding every integer of `f`.
-fn signed_width(f: Format) -> u32 {
+pub(crate) fn signed_width(f: Format) -> u32 {
     f.width + u32::from(!f.signed)
 }
 
 /// `[w-1:0] ` for vectors, nothing for scalars.
-fn range(width: u32) -> String {
+pub(crate) fn range(width: u32) -> String {
     if width == 1 {
         String::new()
     } else {
@@ -154,7 +151,7 @@ fn range(width: u32) -> String {
 }
 
 /// Hexadecimal digits of the two's complement of `value` in `width` bits.
-fn hex_digits(width: u32, value: i128) -> String {
+pub(crate) fn hex_digits(width: u32, value: i128) -> String {
     let bit = |i: u32| -> bool {
         if i < 127 {
             (value >> i) & 1 == 1
@@ -175,17 +172,17 @@ fn hex_digits(width: u32, value: i128) -> String {
 }
 
 /// An unsigned literal: `value` (two's complement) in `width` bits.
-fn lit(width: u32, value: i128) -> String {
+pub(crate) fn lit(width: u32, value: i128) -> String {
     format!("{width}'h{}", hex_digits(width, value))
 }
 
 /// A signed literal, for comparisons with `$signed` operands.
-fn slit(width: u32, value: i128) -> String {
+pub(crate) fn slit(width: u32, value: i128) -> String {
     format!("{width}'sh{}", hex_digits(width, value))
 }
 
 /// The literal 2^k in `width` bits (k may exceed 127).
-fn pow2_lit(width: u32, k: u32) -> String {
+pub(crate) fn pow2_lit(width: u32, k: u32) -> String {
     let digits = width.div_ceil(4);
     let text: String = (0..digits)
         .rev()
@@ -201,12 +198,12 @@ fn pow2_lit(width: u32, k: u32) -> String {
 }
 
 /// `n` zero bits, or nothing.
-fn zeros(n: u32) -> Option<String> {
+pub(crate) fn zeros(n: u32) -> Option<String> {
     (n > 0).then(|| format!("{n}'h0"))
 }
 
 /// A concatenation of the parts given; a single part stands alone.
-fn concat(parts: impl IntoIterator<Item = Option<String>>) -> String {
+pub(crate) fn concat(parts: impl IntoIterator<Item = Option<String>>) -> String {
     let parts: Vec<String> = parts.into_iter().flatten().collect();
     if parts.len() == 1 {
         parts.into_iter().next().expect("one part")
@@ -216,7 +213,7 @@ fn concat(parts: impl IntoIterator<Item = Option<String>>) -> String {
 }
 
 /// Integer range of a `width`-bit two's complement vector, clamped to what i128 holds.
-fn int_range(width: u32) -> (i128, i128) {
+pub(crate) fn int_range(width: u32) -> (i128, i128) {
     if width >= 127 {
         (i128::MIN, i128::MAX)
     } else {
@@ -273,7 +270,7 @@ impl<'n> Writer<'n> {
         writer
     }
 
-    fn track(&mut self, id: &str, width: u32) {
+    pub(crate) fn track(&mut self, id: &str, width: u32) {
         self.tracked.insert(
             id.to_string(),
             Tracked {
@@ -284,19 +281,19 @@ impl<'n> Writer<'n> {
         self.order.push(id.to_string());
     }
 
-    fn width(&self, id: &str) -> u32 {
+    pub(crate) fn width(&self, id: &str) -> u32 {
         self.tracked[id].width
     }
 
     /// Reads every bit of `id`.
-    fn all(&mut self, id: &str) -> String {
+    pub(crate) fn all(&mut self, id: &str) -> String {
         let t = self.tracked.get_mut(id).expect("declared");
         t.read.iter_mut().for_each(|b| *b = true);
         id.to_string()
     }
 
     /// Reads bits `hi..=lo` of `id`.
-    fn bits(&mut self, id: &str, hi: u32, lo: u32) -> String {
+    pub(crate) fn bits(&mut self, id: &str, hi: u32, lo: u32) -> String {
         let t = self.tracked.get_mut(id).expect("declared");
         let width = t.width;
         assert!(hi < width && lo <= hi, "bits {hi}:{lo} of {id}");
@@ -313,13 +310,13 @@ impl<'n> Writer<'n> {
     }
 
     /// The top bit of `id`.
-    fn msb(&mut self, id: &str) -> String {
+    pub(crate) fn msb(&mut self, id: &str) -> String {
         let w = self.width(id);
         self.bits(id, w - 1, w - 1)
     }
 
     /// `n` copies of the top bit of `id`, or nothing.
-    fn sign_copies(&mut self, id: &str, n: u32) -> Option<String> {
+    pub(crate) fn sign_copies(&mut self, id: &str, n: u32) -> Option<String> {
         (n > 0).then(|| {
             let msb = self.msb(id);
             if n == 1 {
@@ -331,7 +328,7 @@ impl<'n> Writer<'n> {
     }
 
     /// `id`, a `width`-bit two's complement vector, sign-extended to `to` bits.
-    fn sign_extend(&mut self, id: &str, to: u32) -> String {
+    pub(crate) fn sign_extend(&mut self, id: &str, to: u32) -> String {
         let w = self.width(id);
         assert!(to >= w);
         let copies = self.sign_copies(id, to - w);
@@ -340,7 +337,7 @@ impl<'n> Writer<'n> {
     }
 
     /// The integer the code on `id` stands for in format `f`, in `to` bits.
-    fn int_of(&mut self, id: &str, f: Format, to: u32) -> String {
+    pub(crate) fn int_of(&mut self, id: &str, f: Format, to: u32) -> String {
         if f.signed {
             self.sign_extend(id, to)
         } else {
@@ -351,13 +348,13 @@ impl<'n> Writer<'n> {
     }
 
     /// The integer of `id` in format `f`, times 2^shift, in `to` bits.
-    fn aligned(&mut self, id: &str, f: Format, shift: u32, to: u32) -> String {
+    pub(crate) fn aligned(&mut self, id: &str, f: Format, shift: u32, to: u32) -> String {
         let int = self.int_of(id, f, to - shift);
         concat([Some(int), zeros(shift)])
     }
 
     /// Declares a helper vector for the component whose output is `owner`.
-    fn helper(&mut self, owner: &str, what: &str, width: u32, signed: bool) -> String {
+    pub(crate) fn helper(&mut self, owner: &str, what: &str, width: u32, signed: bool) -> String {
         let id = self.names.claim(&format!("{owner}__{what}"));
         let sign = if signed { "signed " } else { "" };
         let _ = writeln!(self.body, "    wire {sign}{}{id};", range(width));
@@ -365,14 +362,14 @@ impl<'n> Writer<'n> {
         id
     }
 
-    fn assign(&mut self, lhs: &str, rhs: &str) {
+    pub(crate) fn assign(&mut self, lhs: &str, rhs: &str) {
         let _ = writeln!(self.body, "    assign {lhs} = {rhs};");
     }
 
     /// Emits `dest = fit(rescale(src))`: `src` holds a `width`-bit two's complement integer with
     /// `from_frac` fraction bits; the result is `out`'s code, rounded and limited as asked.
     /// This is `Format::requantize` (or `Sat::eval` with a clamp range) in gates.
-    fn requantize(
+    pub(crate) fn requantize(
         &mut self,
         dest: &str,
         src: &str,
@@ -422,7 +419,7 @@ impl<'n> Writer<'n> {
     }
 
     /// Emits `dest = out's code of the integer on q`, limited as asked.
-    fn fit(&mut self, dest: &str, q: &str, out: Format, limit: Limit) {
+    pub(crate) fn fit(&mut self, dest: &str, q: &str, out: Format, limit: Limit) {
         let wq = self.width(q);
         let w = out.width;
         let (qmin, qmax) = int_range(wq);
@@ -462,7 +459,7 @@ impl<'n> Writer<'n> {
 
     /// The integer of a signal as a vector of its own: the signal itself when signed, else the
     /// code with a 0 above it.
-    fn int_vector(&mut self, owner: &str, id: &str, f: Format) -> String {
+    pub(crate) fn int_vector(&mut self, owner: &str, id: &str, f: Format) -> String {
         if f.signed {
             id.to_string()
         } else {
@@ -585,290 +582,10 @@ impl<'n> Writer<'n> {
             self.body,
             "\n    // {}: {} ({})",
             node.name,
-            describe(&node.kind, &ins),
+            node.kind.component().verilog_comment(&ins),
             ascii(&at)
         );
-        match &node.kind {
-            Primitive::Const(c) => self.assign(&y, &lit(c.format.width, c.code as i128)),
-            Primitive::Slice(s) => {
-                let bits = self.bits(&ins[0].0, s.lo + s.format.width - 1, s.lo);
-                self.assign(&y, &bits);
-            }
-            Primitive::Concat(_) => {
-                let parts: Vec<Option<String>> =
-                    ins.iter().map(|(id, _)| Some(self.all(id))).collect();
-                self.assign(&y, &concat(parts));
-            }
-            Primitive::Cmp(c) => self.compare(&y, c, &ins),
-            Primitive::Add(c) => self.add(&y, c, &ins),
-            Primitive::Mul(c) => self.mul(&y, c, &ins),
-            Primitive::Sat(c) => self.saturate(&y, c, &ins),
-            Primitive::Shift(c) => self.shift(&y, c, &ins),
-            Primitive::Mux(c) => self.mux(&y, c, &ins),
-            Primitive::Rom(r) => self.rom(&y, r, node, &ins),
-            Primitive::Priority(p) => self.priority(&y, p, &ins),
-            Primitive::Reg(r) => self.register(&y, r, &ins),
-        }
-    }
-
-    /// A comparator: both operands aligned to the finer LSB, compared as signed vectors.
-    fn compare(&mut self, y: &str, c: &crate::component::Cmp, ins: &[(String, Format)]) {
-        let frac = c.a.frac.max(c.b.frac);
-        let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
-        let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
-        let a = self.aligned(&ins[0].0, c.a, sa, w);
-        let b = self.aligned(&ins[1].0, c.b, sb, w);
-        self.assign(y, &format!("$signed({a}) {} $signed({b})", c.op.symbol()));
-    }
-
-    /// An adder: both operands aligned, summed exactly, then rounded and fitted.
-    fn add(&mut self, y: &str, c: &crate::component::Add, ins: &[(String, Format)]) {
-        let frac = c.exact_frac();
-        let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
-        let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb) + 1;
-        let sum = self.helper(y, "exact", w, false);
-        let a = self.aligned(&ins[0].0, c.a, sa, w);
-        let b = self.aligned(&ins[1].0, c.b, sb, w);
-        let op = match c.op {
-            AddOp::Add => "+",
-            AddOp::Sub => "-",
-        };
-        self.assign(&sum, &format!("{a} {op} {b}"));
-        self.requantize(y, &sum, frac, c.out, c.round, Limit::of(c.overflow, c.out));
-    }
-
-    /// A multiplier: the exact product, then rounded and fitted.
-    fn mul(&mut self, y: &str, c: &crate::component::Mul, ins: &[(String, Format)]) {
-        // The product of the raw codes, corrected for each signed factor: a signed code
-        // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
-        // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
-        let (wa, wb) = (c.a.width, c.b.width);
-        let w = signed_width(c.a) + signed_width(c.b);
-        let product = self.helper(y, "exact", w, false);
-        let (a, b) = (&ins[0].0, &ins[1].0);
-        let a_zext = self.int_of(a, Format::uint(wa), w);
-        let b_zext = self.int_of(b, Format::uint(wb), w);
-        let mut expr = format!("{a_zext} * {b_zext}");
-        for (signed, sign_of, other, shift) in [(c.a.signed, a, b, wa), (c.b.signed, b, a, wb)] {
-            if signed {
-                let mask = self.sign_copies(sign_of, w).expect("w > 0");
-                let other_w = self.width(other);
-                let whole = self.all(other);
-                let shifted = concat([zeros(w - other_w - shift), Some(whole), zeros(shift)]);
-                let _ = write!(expr, " - ({mask} & {shifted})");
-            }
-        }
-        self.assign(&product, &expr);
-        self.requantize(
-            y,
-            &product,
-            c.a.frac + c.b.frac,
-            c.out,
-            c.round,
-            Limit::of(c.overflow, c.out),
-        );
-    }
-
-    /// A saturating conversion: rescaled, then clamped to its range.
-    fn saturate(&mut self, y: &str, c: &crate::component::Sat, ins: &[(String, Format)]) {
-        let src = self.int_vector(y, &ins[0].0, c.a);
-        let limit = Limit::Clamp {
-            min: c.min,
-            max: c.max,
-        };
-        self.requantize(y, &src, c.a.frac, c.out, c.round, limit);
-    }
-
-    /// A multiplexer: a function with a case statement, 0 past the last input.
-    fn mux(&mut self, y: &str, c: &crate::component::Mux, ins: &[(String, Format)]) {
-        let w = c.format.width;
-        let sel = self.all(&ins[0].0);
-        let sw = ins[0].1.width;
-        let f = self.names.claim(&format!("{y}__select"));
-        let sel_arg = self.names.claim(&format!("{y}__sel"));
-        let data_arg = self.names.claim(&format!("{y}__data"));
-        let mut text = format!(
-            "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
-            range(w),
-            range(sw),
-            c.count as u32 * w - 1
-        );
-        for i in 0..c.count as u32 {
-            let part = if w == 1 {
-                format!("{data_arg}[{i}]")
-            } else {
-                format!("{data_arg}[{}:{}]", i * w + w - 1, i * w)
-            };
-            let _ = writeln!(text, "                {sw}'d{i}: {f} = {part};");
-        }
-        let _ = writeln!(
-            text,
-            "                default: {f} = {};\n            endcase\n        end\n    endfunction",
-            lit(w, 0)
-        );
-        self.body.push_str(&text);
-        let data: Vec<Option<String>> = ins[1..]
-            .iter()
-            .rev()
-            .map(|(id, _)| Some(self.all(id)))
-            .collect();
-        self.assign(y, &format!("{f}({sel}, {})", concat(data)));
-    }
-
-    /// A ROM: a function with a case statement or an initialised array (in the module or a
-    /// module of its own), 0 past the last word.
-    fn rom(&mut self, y: &str, r: &crate::component::Rom, node: &Node, ins: &[(String, Format)]) {
-        let net = self.net;
-        let addr = self.all(&ins[0].0);
-        if self.options.rom_modules {
-            let module = rom_module_name(net, node);
-            let inst = self.names.claim(&format!("{y}__rom"));
-            let _ = writeln!(
-                self.body,
-                "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
-            );
-            let body = match self.rom_style {
-                RomStyle::Case => format!(
-                    "{}    assign data_out = lookup(addr_in);\n",
-                    rom_function(r, "lookup", "addr")
-                ),
-                RomStyle::Array => rom_array(r, "words", "addr_in", "data_out"),
-            };
-            let _ = write!(
-                self.submodules,
-                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{body}endmodule\n",
-                node.name,
-                net.name,
-                r.words.len(),
-                r.format,
-                r.bits(),
-                range(r.addr_width),
-                range(r.format.width),
-            );
-        } else if self.rom_style == RomStyle::Array {
-            let table = self.names.claim(&format!("{y}__words"));
-            let text = rom_array(r, &table, &addr, y);
-            self.body.push_str(&text);
-        } else {
-            let f = self.names.claim(&format!("{y}__lookup"));
-            let arg = self.names.claim(&format!("{y}__addr"));
-            let text = rom_function(r, &f, &arg);
-            self.body.push_str(&text);
-            self.assign(y, &format!("{f}({addr})"));
-        }
-    }
-
-    /// A priority encoder: a function in which the first request set wins.
-    fn priority(&mut self, y: &str, p: &crate::component::Priority, ins: &[(String, Format)]) {
-        let w = p.format.width;
-        let f = self.names.claim(&format!("{y}__encode"));
-        let arg = self.names.claim(&format!("{y}__requests"));
-        let mut text = format!(
-            "    function {}{f};\n        input {}{arg};\n        begin\n            {f} = {w}'d{};\n",
-            range(w),
-            range(p.count as u32),
-            p.count
-        );
-        for i in (0..p.count).rev() {
-            let bit = if p.count == 1 {
-                arg.clone()
-            } else {
-                format!("{arg}[{i}]")
-            };
-            let _ = writeln!(text, "            if ({bit}) {f} = {w}'d{i};");
-        }
-        text.push_str("        end\n    endfunction\n");
-        self.body.push_str(&text);
-        let requests: Vec<Option<String>> =
-            ins.iter().rev().map(|(id, _)| Some(self.all(id))).collect();
-        self.assign(y, &format!("{f}({})", concat(requests)));
-    }
-
-    /// A register: its power-on value, then `d` on each rising edge (when enabled).
-    fn register(&mut self, y: &str, r: &crate::component::Reg, ins: &[(String, Format)]) {
-        let d = self.all(&ins[0].0);
-        let clk = self.all("clk");
-        let _ = writeln!(
-            self.body,
-            "    initial {y} = {};",
-            lit(r.format.width, r.reset as i128)
-        );
-        if r.has_enable {
-            let en = self.all(&ins[1].0);
-            let _ = writeln!(
-                self.body,
-                "    always @(posedge {clk}) begin\n        if ({en}) {y} <= {d};\n    end"
-            );
-        } else {
-            let _ = writeln!(self.body, "    always @(posedge {clk}) {y} <= {d};");
-        }
-    }
-
-    /// A shifter: a constant shift moves the binary point (wiring, then the output's rounding
-    /// and overflow); a variable one is a barrel shifter.
-    fn shift(&mut self, y: &str, c: &crate::component::Shift, ins: &[(String, Format)]) {
-        let a = &ins[0].0;
-        let limit = Limit::of(c.overflow, c.out);
-        match (c.by, c.dir) {
-            (Some(by), dir) => {
-                let src = self.int_vector(y, a, c.a);
-                let frac = match dir {
-                    Dir::Left => c.a.frac - by as i32,
-                    Dir::Right => c.a.frac + by as i32,
-                };
-                self.requantize(y, &src, frac, c.out, c.round, limit);
-            }
-            (None, Dir::Left) => {
-                let amount = ins[1].0.clone();
-                let max_amount = (1u32 << ins[1].1.width) - 1;
-                let w = signed_width(c.a) + max_amount;
-                let t = self.helper(y, "shifted", w, false);
-                let int = self.int_of(a, c.a, w);
-                let amount = self.all(&amount);
-                self.assign(&t, &format!("{int} << {amount}"));
-                self.requantize(y, &t, c.a.frac, c.out, c.round, limit);
-            }
-            (None, Dir::Right) => {
-                // Left-align so that no amount needs a left shift: x = a·2^l has at least the
-                // output's fraction bits; then y = round(x / 2^(amount + k)), k ≥ 0.
-                let amount = ins[1].0.clone();
-                let l = (c.out.frac - c.a.frac).max(0) as u32;
-                let k = (c.a.frac + l as i32 - c.out.frac) as u32;
-                match c.round {
-                    Round::Truncate => {
-                        let w = signed_width(c.a) + l;
-                        let x = self.helper(y, "aligned", w, true);
-                        let aligned = self.aligned(a, c.a, l, w);
-                        self.assign(&x, &aligned);
-                        let t = self.helper(y, "shifted", w, false);
-                        let amount = self.all(&amount);
-                        let x = self.all(&x);
-                        self.assign(&t, &format!("{x} >>> {amount}"));
-                        self.requantize(y, &t, c.a.frac + l as i32, c.out, Round::Truncate, limit);
-                    }
-                    Round::HalfUp => {
-                        // round(x / 2^s) = floor((floor(2x / 2^s) + 1) / 2), and the floor of
-                        // 2x / 2^s can be taken in two steps: k bits, then `amount` bits.
-                        let w2 = (signed_width(c.a) + l + 1).max(k + 2);
-                        let x2 = self.helper(y, "aligned", w2, false);
-                        let aligned = self.aligned(a, c.a, l + 1, w2);
-                        self.assign(&x2, &aligned);
-                        let ws = w2 - k;
-                        let xs = self.helper(y, "floor", ws, true);
-                        let kept = self.bits(&x2, w2 - 1, k);
-                        self.assign(&xs, &kept);
-                        let t = self.helper(y, "shifted", ws, false);
-                        let amount = self.all(&amount);
-                        let xs = self.all(&xs);
-                        self.assign(&t, &format!("{xs} >>> {amount}"));
-                        let u = self.helper(y, "round", ws + 1, false);
-                        let ext = self.sign_extend(&t, ws + 1);
-                        self.assign(&u, &format!("{ext} + {}", lit(ws + 1, 1)));
-                        self.requantize(y, &u, c.out.frac + 1, c.out, Round::Truncate, limit);
-                    }
-                }
-            }
-        }
+        node.kind.component().verilog(self, &y, &ins, node);
     }
 }
 
@@ -900,7 +617,7 @@ fn unread_ranges(id: &str, t: &Tracked) -> Vec<String> {
 }
 
 /// A function `name(arg)` returning the ROM entry at address `arg`, 0 past the end.
-fn rom_function(r: &crate::component::Rom, name: &str, arg: &str) -> String {
+pub(crate) fn rom_function(r: &crate::component::Rom, name: &str, arg: &str) -> String {
     let w = r.format.width;
     let aw = r.addr_width;
     let mut text = format!(
@@ -925,7 +642,7 @@ fn rom_function(r: &crate::component::Rom, name: &str, arg: &str) -> String {
 
 /// An array `table` holding the ROM's words from an `initial` block, and `out` assigned the
 /// word at `addr` (0 past the last word, when the address reaches past it).
-fn rom_array(r: &crate::component::Rom, table: &str, addr: &str, out: &str) -> String {
+pub(crate) fn rom_array(r: &crate::component::Rom, table: &str, addr: &str, out: &str) -> String {
     let w = r.format.width;
     let words = r.words.len();
     let mut text = format!(
@@ -957,70 +674,6 @@ fn rom_array(r: &crate::component::Rom, table: &str, addr: &str, out: &str) -> S
         let _ = writeln!(text, "    assign {out} = {table}[{index}];");
     }
     text
-}
-
-/// One line saying what a component computes, for the comment above it.
-fn describe(kind: &Primitive, ins: &[(String, Format)]) -> String {
-    let f = |i: usize| ins[i].1.to_string();
-    match kind {
-        Primitive::Const(c) => format!("Const {} = {}", c.format, c.format.decimal_of(c.code)),
-        Primitive::Rom(r) => format!(
-            "Rom {} entries of {}, {}-bit address; 0 past the end",
-            r.words.len(),
-            r.format,
-            r.addr_width
-        ),
-        Primitive::Cmp(c) => format!("Cmp {} {} {}", f(0), c.op.symbol(), f(1)),
-        Primitive::Mux(m) => format!("Mux {} inputs of {}; 0 past the end", m.count, m.format),
-        Primitive::Mul(m) => format!(
-            "Mul {} * {} -> {}, {:?}, {:?}",
-            f(0),
-            f(1),
-            m.out,
-            m.round,
-            m.overflow
-        ),
-        Primitive::Add(a) => format!(
-            "Add {} {} {} -> {}, {:?}, {:?}",
-            f(0),
-            if a.op == AddOp::Add { "+" } else { "-" },
-            f(1),
-            a.out,
-            a.round,
-            a.overflow
-        ),
-        Primitive::Reg(r) => format!(
-            "Reg {}{}, power-on {}",
-            r.format,
-            if r.has_enable { " with enable" } else { "" },
-            r.format.decimal_of(r.reset)
-        ),
-        Primitive::Shift(s) => format!(
-            "Shift {} {:?} by {} -> {}, {:?}, {:?}",
-            s.a,
-            s.dir,
-            s.by.map_or_else(|| ins[1].0.clone(), |k| k.to_string()),
-            s.out,
-            s.round,
-            s.overflow
-        ),
-        Primitive::Slice(s) => format!(
-            "Slice bits {}..{} as {}",
-            s.lo + s.format.width - 1,
-            s.lo,
-            s.format
-        ),
-        Primitive::Concat(c) => format!("Concat {} parts -> {}", c.widths.len(), c.format),
-        Primitive::Sat(s) => format!(
-            "Sat {} -> {}, {:?}, clamped to [{}, {}]",
-            s.a,
-            s.out,
-            s.round,
-            s.out.decimal_of(s.out.code_of(s.min)),
-            s.out.decimal_of(s.out.code_of(s.max))
-        ),
-        Primitive::Priority(p) => format!("Priority {} requests -> {}", p.count, p.format),
-    }
 }
 
 #[cfg(test)]

@@ -29,9 +29,8 @@ pub mod word;
 
 pub use engine::Run;
 
-use crate::component::Primitive;
+use crate::component::{Misfit, Primitive};
 use crate::error::Result;
-use crate::format::Overflow;
 use crate::netlist::{Netlist, NodeId};
 use crate::sim::{FitCounts, Outcome, ResultRow, Trace};
 use crate::stimulus::Stimulus;
@@ -41,14 +40,6 @@ use op::Op;
 const INPUT_GROUP: u64 = 1;
 /// Most source groups a program tells apart; the rest share the last bit.
 const MAX_GROUPS: usize = 64;
-
-/// Which of a node's misfits a counter counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Misfit {
-    Saturated,
-    Wrapped,
-    Unmapped,
-}
 
 /// A run of ops that depend on the same source groups, evaluated together.
 #[derive(Clone, Debug)]
@@ -196,22 +187,6 @@ pub struct Program {
     bubble: Option<Vec<(usize, usize)>>,
 }
 
-/// Primitive of misfit a node can produce.
-fn misfit_kind(kind: &Primitive) -> Misfit {
-    let overflow = |o: Overflow| match o {
-        Overflow::Saturate => Misfit::Saturated,
-        Overflow::Wrap => Misfit::Wrapped,
-    };
-    match kind {
-        Primitive::Rom(_) | Primitive::Mux(_) => Misfit::Unmapped,
-        Primitive::Sat(_) => Misfit::Saturated,
-        Primitive::Mul(c) => overflow(c.overflow),
-        Primitive::Add(c) => overflow(c.overflow),
-        Primitive::Shift(c) => overflow(c.overflow),
-        _ => Misfit::Saturated,
-    }
-}
-
 impl Program {
     /// Compiles a netlist.
     pub fn new(net: &Netlist) -> Program {
@@ -276,7 +251,8 @@ impl Program {
         for &n in &comb {
             let node = &net.nodes[n];
             let fit = misfits[n].then(|| {
-                counters.push((n, misfit_kind(&node.kind)));
+                let misfit = node.kind.component().misfit();
+                counters.push((n, misfit.expect("a node that can misfit names its misfit")));
                 counters.len() as u32 - 1
             });
             let mask = sources[node.output as usize];

@@ -14,9 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::word::{Elem, Int};
-use crate::component::{
-    add::AddOp, shift::Dir, Add, CmpOp, Cmp, Ins, Primitive, Mul, Sat, Shift,
-};
+use crate::component::{add::AddOp, shift::Dir, Add, Cmp, CmpOp, Ins, Mul, Primitive, Sat, Shift};
 use crate::format::{Fit, Format, Overflow, Round};
 
 /// `L` lanes of one signal.
@@ -414,7 +412,9 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
         FitTo::new(out, bounds, overflow, may_misfit, bits)
     };
     match kind {
-        Primitive::Const(_) | Primitive::Reg(_) => unreachable!("constants and registers are not ops"),
+        Primitive::Const(_) | Primitive::Reg(_) => {
+            unreachable!("constants and registers are not ops")
+        }
         Primitive::Slice(c) => Op::Slice {
             a: inputs[0],
             y,

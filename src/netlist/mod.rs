@@ -54,7 +54,7 @@ pub struct Signal {
 pub struct Node {
     /// Hierarchical name.
     pub name: String,
-    /// Primitive, parameters and formats.
+    /// The elaborated primitive: kind, parameters and formats.
     pub kind: Primitive,
     /// Input signals, in port order.
     pub inputs: Vec<SignalId>,

@@ -30,9 +30,7 @@
 //! it overestimates multiplexers of constants (up to 1.7×, where logic synthesis finds smaller
 //! two-level forms) and the smallest (4-bit) components.
 
-use crate::component::add::AddOp;
 use crate::component::cmp::CmpOp;
-use crate::component::shift::Dir;
 use crate::component::{Cmp, Primitive};
 use crate::format::{Format, Overflow, Round};
 use crate::netlist::{Netlist, NodeId, SignalId};
@@ -85,7 +83,7 @@ pub struct Cost {
 }
 
 impl Cost {
-    fn new(gates: f64, delay: u32, formula: impl Into<String>) -> Cost {
+    pub(crate) fn new(gates: f64, delay: u32, formula: impl Into<String>) -> Cost {
         Cost {
             gates,
             rom_bits: 0,
@@ -94,12 +92,12 @@ impl Cost {
         }
     }
 
-    fn wiring(what: &str) -> Cost {
+    pub(crate) fn wiring(what: &str) -> Cost {
         Cost::new(0.0, 0, what)
     }
 
     /// This cost followed by `then` (areas add, delays add).
-    fn then(mut self, then: Cost) -> Cost {
+    pub(crate) fn then(mut self, then: Cost) -> Cost {
         self.gates += then.gates;
         self.delay += then.delay;
         if !then.formula.is_empty() {
@@ -109,7 +107,7 @@ impl Cost {
     }
 }
 
-fn clog2(n: u64) -> u32 {
+pub(crate) fn clog2(n: u64) -> u32 {
     if n <= 1 {
         0
     } else {
@@ -118,12 +116,12 @@ fn clog2(n: u64) -> u32 {
 }
 
 /// Bits of the narrowest two's complement vector holding every integer of `f`.
-fn signed_width(f: Format) -> u32 {
+pub(crate) fn signed_width(f: Format) -> u32 {
     f.width + u32::from(!f.signed)
 }
 
 /// The code of a signal that a constant drives.
-fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
+pub(crate) fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
     match net.driver_node(signal).map(|n| &n.kind) {
         Some(Primitive::Const(c)) => Some(c.code),
         _ => None,
@@ -131,7 +129,7 @@ fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
 }
 
 /// The integers a signal can hold: its constant's, or its format's range.
-fn int_range(net: &Netlist, signal: SignalId) -> (i128, i128) {
+pub(crate) fn int_range(net: &Netlist, signal: SignalId) -> (i128, i128) {
     let f = net.signals[signal as usize].format;
     match constant(net, signal) {
         Some(code) => (f.int_of(code), f.int_of(code)),
@@ -142,191 +140,12 @@ fn int_range(net: &Netlist, signal: SignalId) -> (i128, i128) {
 /// The cost of one node of `net`.
 pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
     let node = &net.nodes[n];
-    let input = |i: usize| node.inputs[i];
-    let format = |i: usize| net.signals[node.inputs[i] as usize].format;
-    match &node.kind {
-        Primitive::Const(_) => Cost::wiring("constant: wiring"),
-        Primitive::Slice(_) => Cost::wiring("slice: wiring"),
-        Primitive::Concat(_) => Cost::wiring("concatenation: wiring"),
-        Primitive::Reg(r) => {
-            let w = r.format.width as f64;
-            if r.has_enable {
-                Cost::new(
-                    w * (gate::DFF + gate::MUX2),
-                    0,
-                    format!("{w} flip-flops with enable × (DFF 4 + MUX2 3)"),
-                )
-            } else {
-                Cost::new(w * gate::DFF, 0, format!("{w} flip-flops × DFF 4"))
-            }
-        }
-        Primitive::Add(a) => {
-            let frac = a.exact_frac();
-            let (sa, sb) = ((frac - a.a.frac) as u32, (frac - a.b.frac) as u32);
-            let w = (signed_width(a.a) + sa).max(signed_width(a.b) + sb) + 1;
-            let (lo_a, hi_a) = int_range(net, input(0));
-            let (lo_b, hi_b) = int_range(net, input(1));
-            let (lo_b, hi_b) = (lo_b << sb, hi_b << sb);
-            let (lo_a, hi_a) = (lo_a << sa, hi_a << sa);
-            let range = match a.op {
-                AddOp::Add => (lo_a + lo_b, hi_a + hi_b),
-                AddOp::Sub => (lo_a - hi_b, hi_a - lo_b),
-            };
-            let rq = Requantize::new(w, frac, range, a.out, a.round, a.overflow);
-            // Below the coarser operand's LSB one operand is zero: the sum bits are wires.
-            let low = sa.max(sb);
-            let bits = (rq.top + 1).saturating_sub(low);
-            let adder = if constant(net, input(0)).is_some() || constant(net, input(1)).is_some() {
-                let cells = bits.saturating_sub(1);
-                Cost::new(
-                    cells as f64 * gate::HALF_ADDER,
-                    bits,
-                    format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
-                )
-            } else {
-                let cells = bits.saturating_sub(1);
-                Cost::new(
-                    cells as f64 * gate::FULL_ADDER + if bits > 0 { gate::HALF_ADDER } else { 0.0 },
-                    2 * bits,
-                    format!(
-                        "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
-                    ),
-                )
-            };
-            adder.then(rq.cost(true))
-        }
-        Primitive::Mul(m) => {
-            let (wa, wb) = (m.a.width, m.b.width);
-            let w = signed_width(m.a) + signed_width(m.b);
-            let (lo_a, hi_a) = int_range(net, input(0));
-            let (lo_b, hi_b) = int_range(net, input(1));
-            let corners = [lo_a * lo_b, lo_a * hi_b, hi_a * lo_b, hi_a * hi_b];
-            let range = (
-                *corners.iter().min().expect("four"),
-                *corners.iter().max().expect("four"),
-            );
-            let rq = Requantize::new(w, m.a.frac + m.b.frac, range, m.out, m.round, m.overflow);
-            let top = rq.top.min(wa + wb - 1);
-            let core = match (constant(net, input(0)), constant(net, input(1))) {
-                (Some(k), _) => constant_multiplier(k, m.a, m.b, top),
-                (_, Some(k)) => constant_multiplier(k, m.b, m.a, top),
-                _ => array_multiplier(m.a, m.b, top),
-            };
-            core.then(rq.cost(true))
-        }
-        Primitive::Cmp(c) => compare(c, constant(net, input(0)), constant(net, input(1))),
-        Primitive::Mux(m) => {
-            let sel_bits = format(0).width;
-            let data: Vec<Option<u64>> = (1..node.inputs.len())
-                .map(|i| constant(net, input(i)))
-                .collect();
-            let count = m.count as u64;
-            let gates = mux_tree(&data, node.inputs[1..].to_vec(), sel_bits, m.format.width);
-            let delay = if count <= 2 { 1 } else { 2 * clog2(count) };
-            Cost::new(
-                gates,
-                delay,
-                format!(
-                    "{count}-input multiplexer of {} bits: MUX2 tree, 3 per bit per input beyond the first, constants folded",
-                    m.format.width
-                ),
-            )
-        }
-        Primitive::Rom(r) => {
-            let e = r.words.len() as u64;
-            // The address bits that select a word; any above them only gate every word line.
-            let a = r.addr_width.min(clog2(e).max(1));
-            let above = r.addr_width - a;
-            let predecode = (1u64 << a.div_ceil(2)) + (1u64 << (a / 2));
-            let gates = gate::AND2 * (e + predecode + above as u64) as f64 + gate::INV * a as f64;
-            Cost {
-                gates,
-                rom_bits: r.bits(),
-                delay: 2 + clog2(r.addr_width as u64) + clog2(e),
-                formula: format!(
-                    "address decoding of {e} words from {a} bits: 1.5 × ({e} word lines + {predecode} predecoded{}) + 0.5 × {a}; storage {e} × {} bits",
-                    if above > 0 { format!(" + {above} high address bits") } else { String::new() },
-                    r.format.width
-                ),
-            }
-        }
-        Primitive::Priority(p) => {
-            let n = p.count as f64;
-            Cost::new(
-                (3.0 * (n - 1.0)).max(gate::INV),
-                p.count as u32,
-                format!("{} requests: 3 × ({} − 1)", p.count, p.count),
-            )
-        }
-        Primitive::Sat(s) => {
-            let (lo, hi) = int_range(net, input(0));
-            let limit = Some((s.min, s.max));
-            let rq = Requantize::with_limit(
-                signed_width(s.a),
-                s.a.frac,
-                (lo, hi),
-                s.out,
-                s.round,
-                limit,
-            );
-            Cost::wiring("conversion").then(rq.cost(false))
-        }
-        Primitive::Shift(s) => {
-            let (lo, hi) = int_range(net, input(0));
-            match s.by {
-                Some(by) => {
-                    let frac = match s.dir {
-                        Dir::Left => s.a.frac - by as i32,
-                        Dir::Right => s.a.frac + by as i32,
-                    };
-                    let rq = Requantize::new(
-                        signed_width(s.a),
-                        frac,
-                        (lo, hi),
-                        s.out,
-                        s.round,
-                        s.overflow,
-                    );
-                    Cost::wiring(&format!("shift by {by}: wiring")).then(rq.cost(false))
-                }
-                None => {
-                    let k = format(1).width;
-                    let max_amount = (1i128 << k) - 1;
-                    let (barrel_width, rq) = match s.dir {
-                        Dir::Left => {
-                            let w = signed_width(s.a) + max_amount as u32;
-                            let range = (lo.min(lo << max_amount), hi.max(hi << max_amount));
-                            (
-                                w,
-                                Requantize::new(w, s.a.frac, range, s.out, s.round, s.overflow),
-                            )
-                        }
-                        Dir::Right => {
-                            let l = (s.out.frac - s.a.frac).max(0);
-                            let w = signed_width(s.a) + l as u32;
-                            let range = (lo.min(0) << l, hi.max(0) << l);
-                            (
-                                w,
-                                Requantize::new(w, s.a.frac + l, range, s.out, s.round, s.overflow),
-                            )
-                        }
-                    };
-                    let live = barrel_width.min(rq.top + 1);
-                    Cost::new(
-                        gate::SHIFT_CELL * (live * k) as f64,
-                        k + 1,
-                        format!("barrel shifter, {live} bits × {k} stages × 2.9"),
-                    )
-                    .then(rq.cost(false))
-                }
-            }
-        }
-    }
+    node.kind.component().cost(net, node)
 }
 
 /// An unsigned array multiplier over the product columns up to `top` (the columns above it
 /// feed nothing), with a correction subtraction for each signed factor.
-fn array_multiplier(a: Format, b: Format, top: u32) -> Cost {
+pub(crate) fn array_multiplier(a: Format, b: Format, top: u32) -> Cost {
     let (wa, wb) = (a.width as i64, b.width as i64);
     let top = top as i64;
     let mut products = 0i64;
@@ -357,7 +176,7 @@ fn array_multiplier(a: Format, b: Format, top: u32) -> Cost {
 /// A multiplier by a constant: the partial products of the constant's zero bits vanish, so it
 /// is one adder per one bit beyond the first, each as wide as the other factor (and the
 /// correction of a signed other factor).
-fn constant_multiplier(code: u64, f: Format, other: Format, top: u32) -> Cost {
+pub(crate) fn constant_multiplier(code: u64, f: Format, other: Format, top: u32) -> Cost {
     let value = f.int_of(code);
     let ones = value.unsigned_abs().count_ones();
     let adders = ones.saturating_sub(1);
@@ -378,7 +197,7 @@ fn constant_multiplier(code: u64, f: Format, other: Format, top: u32) -> Cost {
     )
 }
 
-fn compare(c: &Cmp, ka: Option<u64>, kb: Option<u64>) -> Cost {
+pub(crate) fn compare(c: &Cmp, ka: Option<u64>, kb: Option<u64>) -> Cost {
     let frac = c.a.frac.max(c.b.frac);
     let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
     let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
@@ -472,7 +291,12 @@ enum Leaf {
 
 /// Area of a MUX2 tree over `data` (constant codes where known), with constants folded and
 /// equal subtrees shared, as synthesis does.
-fn mux_tree(data: &[Option<u64>], signals: Vec<SignalId>, sel_bits: u32, width: u32) -> f64 {
+pub(crate) fn mux_tree(
+    data: &[Option<u64>],
+    signals: Vec<SignalId>,
+    sel_bits: u32,
+    width: u32,
+) -> f64 {
     let leaves_per_bit = 1usize << sel_bits.min(16);
     let mut shared: HashMap<(u32, Leaf, Leaf), Leaf> = HashMap::new();
     let mut inverted = std::collections::HashSet::new();
@@ -549,9 +373,9 @@ fn mux_tree(data: &[Option<u64>], signals: Vec<SignalId>, sel_bits: u32, width: 
 }
 
 /// The rounding and overflow stage that fits an exact result into its output format.
-struct Requantize {
+pub(crate) struct Requantize {
     /// Highest bit of the exact result the output depends on.
-    top: u32,
+    pub(crate) top: u32,
     /// Bits dropped below the output's LSB.
     shift: i32,
     /// Bits kept (the rounding incrementer's width).
@@ -565,7 +389,7 @@ struct Requantize {
 }
 
 impl Requantize {
-    fn new(
+    pub(crate) fn new(
         width: u32,
         from_frac: i32,
         range: (i128, i128),
@@ -579,7 +403,7 @@ impl Requantize {
 
     /// `width` bits of exact result with `from_frac` fraction bits, whose integers lie in
     /// `range`, into `out`; `limit` is the clamp range (None wraps).
-    fn with_limit(
+    pub(crate) fn with_limit(
         width: u32,
         from_frac: i32,
         range: (i128, i128),
@@ -620,7 +444,7 @@ impl Requantize {
     /// The stage's cost; `after_adder` when it follows a carry chain, which the rounding
     /// increment joins (otherwise it is an incrementer of its own, whose carries are an AND
     /// chain that synthesis balances into a tree: ⌈log2 kept⌉ + 1 levels and the final XOR).
-    fn cost(&self, after_adder: bool) -> Cost {
+    pub(crate) fn cost(&self, after_adder: bool) -> Cost {
         let mut cost = Cost::wiring("");
         if self.round == Round::HalfUp && self.shift > 0 {
             cost = cost.then(Cost::new(

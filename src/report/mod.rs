@@ -15,6 +15,7 @@ pub mod table2d;
 pub mod yosys;
 
 use crate::component::Primitive;
+use crate::format::Format;
 use crate::netlist::{Netlist, NodeId, SignalId};
 use cost::Cost;
 use std::collections::VecDeque;
@@ -30,7 +31,7 @@ pub struct ComponentReport {
     pub node: NodeId,
     /// Hierarchical name.
     pub name: String,
-    /// Primitive as written in RON.
+    /// Kind as written in RON.
     pub kind: &'static str,
     /// Its formats, e.g. `u10.0 * s4.16 -> s4.12`.
     pub formats: String,
@@ -113,49 +114,12 @@ impl Report {
 /// Formats of a component, for the report.
 fn formats(net: &Netlist, n: NodeId) -> String {
     let node = &net.nodes[n];
-    let f = |i: usize| net.signals[node.inputs[i] as usize].format.to_string();
-    match &node.kind {
-        Primitive::Const(c) => format!("{} = {}", c.format, c.format.decimal_of(c.code)),
-        Primitive::Rom(r) => format!("{} × {}, addr {}", r.words.len(), r.format, f(0)),
-        Primitive::Cmp(c) => format!("{} {} {}", f(0), c.op.symbol(), f(1)),
-        Primitive::Mux(m) => format!("{} × {}, sel {}", m.count, m.format, f(0)),
-        Primitive::Mul(m) => format!("{} * {} -> {}", f(0), f(1), m.out),
-        Primitive::Add(a) => {
-            let op = match a.op {
-                crate::component::AddOp::Add => "+",
-                crate::component::AddOp::Sub => "-",
-            };
-            format!("{} {op} {} -> {}", f(0), f(1), a.out)
-        }
-        Primitive::Reg(r) => {
-            if r.has_enable {
-                format!("{}, enable", r.format)
-            } else {
-                r.format.to_string()
-            }
-        }
-        Primitive::Shift(s) => {
-            let dir = match s.dir {
-                crate::component::shift::Dir::Left => "<<",
-                crate::component::shift::Dir::Right => ">>",
-            };
-            let by = s.by.map_or_else(|| f(1), |k| k.to_string());
-            format!("{} {dir} {by} -> {}", s.a, s.out)
-        }
-        Primitive::Slice(s) => format!(
-            "{}[{}:{}] -> {}",
-            f(0),
-            s.lo + s.format.width - 1,
-            s.lo,
-            s.format
-        ),
-        Primitive::Concat(c) => {
-            let parts: Vec<String> = (0..node.inputs.len()).map(f).collect();
-            format!("{{{}}} -> {}", parts.join(", "), c.format)
-        }
-        Primitive::Sat(s) => format!("{} -> {}", s.a, s.out),
-        Primitive::Priority(p) => format!("{} -> {}", p.count, p.format),
-    }
+    let inputs: Vec<Format> = node
+        .inputs
+        .iter()
+        .map(|&s| net.signals[s as usize].format)
+        .collect();
+    node.kind.component().summary(&inputs)
 }
 
 /// Shortest distance in registers from `sources` to every signal (`None`: unreachable).

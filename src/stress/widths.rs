@@ -117,16 +117,7 @@ pub struct Together {
 /// The format field a component declares, if it declares one that sets a width and rounds to
 /// it (slices and concatenations only reinterpret bits, so they are not searched).
 fn declared_format(c: &mut ComponentDesc) -> Option<&mut Format> {
-    match c {
-        ComponentDesc::Const(d) => Some(&mut d.format),
-        ComponentDesc::Rom(d) => Some(&mut d.format),
-        ComponentDesc::Mul(d) => Some(&mut d.format),
-        ComponentDesc::Add(d) => Some(&mut d.format),
-        ComponentDesc::Sat(d) => Some(&mut d.format),
-        ComponentDesc::Reg(d) => d.format.as_mut(),
-        ComponentDesc::Shift(d) => d.format.as_mut(),
-        _ => None,
-    }
+    c.primitive_mut()?.adjustable_format()
 }
 
 /// The format a member declares in its file's description.
@@ -282,7 +273,8 @@ fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
             .filter(|n| n.inputs.contains(&node.output))
             .map(|n| &n.kind)
             .collect();
-        let threshold = !readers.is_empty() && readers.iter().all(|k| matches!(k, Primitive::Cmp(_)));
+        let threshold =
+            !readers.is_empty() && readers.iter().all(|k| matches!(k, Primitive::Cmp(_)));
         if threshold || c.format.real_of(c.code).fract() == 0.0 {
             let (prefix, name) = split_name(&node.name);
             if let Some(j) = find(prefix, name, false) {
