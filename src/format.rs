@@ -49,7 +49,7 @@ pub enum Overflow {
 
 /// What happened to a value when it was fitted into a format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Fit {
+pub enum FitOutcome {
     /// It fitted.
     #[default]
     Exact,
@@ -146,17 +146,17 @@ impl Format {
 
     /// Fits an integer (in this format's scale) into the code space.
     #[inline]
-    pub fn fit(self, int: i128, overflow: Overflow) -> (u64, Fit) {
+    pub fn fit(self, int: i128, overflow: Overflow) -> (u64, FitOutcome) {
         if int < self.min_int() || int > self.max_int() {
             match overflow {
                 Overflow::Saturate => {
                     let clamped = int.clamp(self.min_int(), self.max_int());
-                    (self.code_of(clamped), Fit::Saturated)
+                    (self.code_of(clamped), FitOutcome::Saturated)
                 }
-                Overflow::Wrap => (self.code_of(int), Fit::Wrapped),
+                Overflow::Wrap => (self.code_of(int), FitOutcome::Wrapped),
             }
         } else {
-            (self.code_of(int), Fit::Exact)
+            (self.code_of(int), FitOutcome::Exact)
         }
     }
 
@@ -168,7 +168,7 @@ impl Format {
         from_frac: i32,
         round: Round,
         overflow: Overflow,
-    ) -> (u64, Fit) {
+    ) -> (u64, FitOutcome) {
         self.fit(rescale(int, from_frac, self.frac, round), overflow)
     }
 
@@ -467,11 +467,11 @@ mod tests {
         // 0.625 = 10/16 at 4 fraction bits → 2.5 LSBs of 2 fraction bits.
         assert_eq!(
             out.requantize(10, 4, Round::Truncate, Overflow::Wrap),
-            (2, Fit::Exact)
+            (2, FitOutcome::Exact)
         );
         assert_eq!(
             out.requantize(10, 4, Round::HalfUp, Overflow::Wrap),
-            (3, Fit::Exact)
+            (3, FitOutcome::Exact)
         );
         // −0.625 → −2.5 LSBs: truncate floors to −3, half-up gives −2.
         assert_eq!(
@@ -485,21 +485,21 @@ mod tests {
         // 2.0 does not fit s2.2 (max 1.75).
         assert_eq!(
             out.requantize(8, 2, Round::Truncate, Overflow::Saturate),
-            (7, Fit::Saturated)
+            (7, FitOutcome::Saturated)
         );
         assert_eq!(
             out.requantize(8, 2, Round::Truncate, Overflow::Wrap),
-            (8, Fit::Wrapped)
+            (8, FitOutcome::Wrapped)
         );
         assert_eq!(out.int_of(8), -8);
         assert_eq!(
             out.requantize(-9, 2, Round::Truncate, Overflow::Saturate),
-            (8, Fit::Saturated)
+            (8, FitOutcome::Saturated)
         );
         // Moving to more fraction bits shifts left.
         assert_eq!(
             f("s4.8").requantize(3, 2, Round::Truncate, Overflow::Wrap),
-            (192, Fit::Exact)
+            (192, FitOutcome::Exact)
         );
     }
 

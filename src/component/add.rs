@@ -5,7 +5,7 @@ use super::Ins;
 use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
 use super::{Component, Misfit};
 use crate::export::verilog::{self, Writer};
-use crate::format::{Fit, Format, Overflow, Round};
+use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
@@ -70,7 +70,7 @@ impl Add {
 
     /// The result's code and how it fitted.
     #[inline]
-    pub fn eval(&self, a: u64, b: u64) -> (u64, Fit) {
+    pub fn eval(&self, a: u64, b: u64) -> (u64, FitOutcome) {
         let frac = self.exact_frac();
         let a = self.a.int_of(a) << (frac - self.a.frac) as u32;
         let b = self.b.int_of(b) << (frac - self.b.frac) as u32;
@@ -124,7 +124,7 @@ impl Component for Add {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         self.eval(ins.get(0), ins.get(1))
     }
 
@@ -270,7 +270,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&a, &[1, 1]), (3, Fit::Exact));
+        assert_eq!(eval(&a, &[1, 1]), (3, FitOutcome::Exact));
         // 1 − c in u1.15: 1.0 − 0.9921875 = 2^-7
         let d = add(
             AddOp::Sub,
@@ -280,7 +280,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, Fit::Exact));
+        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, FitOutcome::Exact));
     }
 
     #[test]
@@ -338,9 +338,9 @@ mod tests {
         // −0.3 + 0.2 < 0 → 0; 1.9 + 0.5 > max → 0xFFFF
         let minus = fmt("s4.12").code_of_real(-0.3, false).unwrap();
         let fifth = fmt("u0.16").code_of_real(0.2, false).unwrap();
-        assert_eq!(eval(&s, &[minus, fifth]), (0, Fit::Saturated));
+        assert_eq!(eval(&s, &[minus, fifth]), (0, FitOutcome::Saturated));
         let big = fmt("s4.12").code_of_real(1.9, false).unwrap();
-        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, Fit::Saturated));
+        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, FitOutcome::Saturated));
         let w = add(
             AddOp::Add,
             "u4.0",
@@ -349,7 +349,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&w, &[15, 2]), (1, Fit::Wrapped));
+        assert_eq!(eval(&w, &[15, 2]), (1, FitOutcome::Wrapped));
         let ws = add(
             AddOp::Sub,
             "s4.0",
@@ -359,6 +359,6 @@ mod tests {
             Overflow::Wrap,
         );
         // −8 − 1 wraps to +7
-        assert_eq!(eval(&ws, &[8, 1]), (7, Fit::Wrapped));
+        assert_eq!(eval(&ws, &[8, 1]), (7, FitOutcome::Wrapped));
     }
 }

@@ -4,7 +4,7 @@ use super::Ins;
 use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
 use crate::export::verilog::{self, Writer};
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::format::Format;
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
@@ -125,8 +125,8 @@ impl Component for Cmp {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
-        (self.eval(ins.get(0), ins.get(1)), Fit::Exact)
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        (self.eval(ins.get(0), ins.get(1)), FitOutcome::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

@@ -3,7 +3,7 @@
 use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
 use crate::export::verilog::{self, Writer};
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::format::Format;
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
@@ -100,8 +100,8 @@ impl Component for Concat {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
-        (self.eval(ins), Fit::Exact)
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        (self.eval(ins), FitOutcome::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

@@ -7,7 +7,7 @@ use super::Ins;
 use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
 use crate::export::verilog::{self, Writer};
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::format::Format;
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
@@ -81,8 +81,8 @@ impl Component for Const {
         "y"
     }
 
-    fn eval(&self, _ins: Ins) -> (u64, Fit) {
-        (self.code, Fit::Exact)
+    fn eval(&self, _ins: Ins) -> (u64, FitOutcome) {
+        (self.code, FitOutcome::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

@@ -18,7 +18,7 @@ pub mod shift;
 pub mod slice;
 
 use crate::export::verilog::Writer;
-use crate::format::{Fit, Format, Overflow};
+use crate::format::{FitOutcome, Format, Overflow};
 use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost::Cost;
@@ -91,7 +91,7 @@ macro_rules! primitives {
             /// The combinational function: the output code for these inputs, and how it
             /// fitted. A register's function is its next state.
             #[inline]
-            pub fn eval(&self, ins: Ins) -> (u64, Fit) {
+            pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
                 match self {
                     $(Primitive::$kind(c) => Component::eval(c, ins),)*
                 }
@@ -352,7 +352,7 @@ pub trait Component {
     fn output_port(&self) -> &'static str;
     /// The combinational function: the output code for these inputs, and how it fitted (a
     /// register's function is its next state, applied by the simulators, so it has none).
-    fn eval(&self, ins: Ins) -> (u64, Fit);
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome);
     /// The count its misfits go to, `None` when it never misfits.
     fn misfit(&self) -> Option<Misfit>;
     /// Range transfer: from the integers each input can hold (in its format's scale), whether
@@ -441,7 +441,7 @@ pub(crate) mod testing {
     }
 
     /// Evaluates a component on raw input codes.
-    pub fn eval(kind: &Primitive, codes: &[u64]) -> (u64, Fit) {
+    pub fn eval(kind: &Primitive, codes: &[u64]) -> (u64, FitOutcome) {
         let ids: Vec<u32> = (0..codes.len() as u32).collect();
         kind.eval(Ins::new(codes, &ids))
     }

@@ -3,7 +3,7 @@
 use super::{expect_format, expect_uint, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
 use super::{Component, Misfit};
 use crate::export::verilog::{self, Writer};
-use crate::format::{Fit, Format};
+use crate::format::{FitOutcome, Format};
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
@@ -93,12 +93,12 @@ impl Describe for MuxDesc {
 impl Mux {
     /// The selected input; 0 (reported as unmapped) when the select is past the last input.
     #[inline]
-    pub fn eval(&self, ins: Ins) -> (u64, Fit) {
+    pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         let sel = ins.get(0);
         if sel < self.count as u64 {
-            (ins.get(1 + sel as usize), Fit::Exact)
+            (ins.get(1 + sel as usize), FitOutcome::Exact)
         } else {
-            (0, Fit::Unmapped)
+            (0, FitOutcome::Unmapped)
         }
     }
 }
@@ -112,7 +112,7 @@ impl Component for Mux {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         self.eval(ins)
     }
 
@@ -225,9 +225,9 @@ mod tests {
     #[test]
     fn selects_and_zeroes_past_the_end() {
         let m = build(&desc(3), &["u2.0", "s4.12", "s4.12", "s4.12"]);
-        assert_eq!(eval(&m, &[0, 10, 20, 30]), (10, Fit::Exact));
-        assert_eq!(eval(&m, &[2, 10, 20, 30]), (30, Fit::Exact));
-        assert_eq!(eval(&m, &[3, 10, 20, 30]), (0, Fit::Unmapped));
+        assert_eq!(eval(&m, &[0, 10, 20, 30]), (10, FitOutcome::Exact));
+        assert_eq!(eval(&m, &[2, 10, 20, 30]), (30, FitOutcome::Exact));
+        assert_eq!(eval(&m, &[3, 10, 20, 30]), (0, FitOutcome::Unmapped));
     }
 
     #[test]

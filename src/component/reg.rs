@@ -5,7 +5,7 @@ use super::Ins;
 use super::{expect_bit, expect_format, Describe, Env, Fault, Primitive, Source};
 use super::{Component, Misfit};
 use crate::export::verilog::{self, Writer};
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::format::Format;
 use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
@@ -94,7 +94,7 @@ impl Component for Reg {
         "q"
     }
 
-    fn eval(&self, _ins: Ins) -> (u64, Fit) {
+    fn eval(&self, _ins: Ins) -> (u64, FitOutcome) {
         unreachable!("register `{self:?}` has no combinational function")
     }
 

@@ -6,7 +6,7 @@ use super::Ins;
 use super::{expect_uint, Describe, Env, Fault, Primitive, Source};
 use super::{Component, Misfit};
 use crate::export::verilog::{self, Writer};
-use crate::format::{Fit, Format};
+use crate::format::{FitOutcome, Format};
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
@@ -104,10 +104,10 @@ impl Rom {
 
     /// The entry at `addr`; 0, reported as unmapped, past the last entry.
     #[inline]
-    pub fn eval(&self, addr: u64) -> (u64, Fit) {
+    pub fn eval(&self, addr: u64) -> (u64, FitOutcome) {
         match self.words.get(addr as usize) {
-            Some(&w) => (w, Fit::Exact),
-            None => (0, Fit::Unmapped),
+            Some(&w) => (w, FitOutcome::Exact),
+            None => (0, FitOutcome::Unmapped),
         }
     }
 }
@@ -258,7 +258,7 @@ impl Component for Rom {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         self.eval(ins.get(0))
     }
 
@@ -394,14 +394,14 @@ mod tests {
         let f = fmt("s4.12");
         assert_eq!(r.words, vec![0x8000, f.code_of(-4096), f.code_of(-1700), 0]);
         assert_eq!(r.bits(), 64);
-        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), Fit::Exact));
+        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), FitOutcome::Exact));
     }
 
     #[test]
     fn reads_past_the_end_give_zero() {
         let kind = rom(Contents::Values(vec![0.25, 0.5, 0.75]), "u0.8", "u2.0").unwrap();
-        assert_eq!(eval(&kind, &[2]), (192, Fit::Exact));
-        assert_eq!(eval(&kind, &[3]), (0, Fit::Unmapped));
+        assert_eq!(eval(&kind, &[2]), (192, FitOutcome::Exact));
+        assert_eq!(eval(&kind, &[3]), (0, FitOutcome::Unmapped));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::Ins;
 use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
 use crate::export::verilog::{self, Writer};
-use crate::format::{Fit, Format, Round};
+use crate::format::{FitOutcome, Format, Round};
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
@@ -105,15 +105,15 @@ impl Describe for SatDesc {
 impl Sat {
     /// The converted, clamped code and whether it was clamped.
     #[inline]
-    pub fn eval(&self, a: u64) -> (u64, Fit) {
+    pub fn eval(&self, a: u64) -> (u64, FitOutcome) {
         let int = crate::format::rescale(self.a.int_of(a), self.a.frac, self.out.frac, self.round);
         if int < self.min || int > self.max {
             (
                 self.out.code_of(int.clamp(self.min, self.max)),
-                Fit::Saturated,
+                FitOutcome::Saturated,
             )
         } else {
-            (self.out.code_of(int), Fit::Exact)
+            (self.out.code_of(int), FitOutcome::Exact)
         }
     }
 }
@@ -127,7 +127,7 @@ impl Component for Sat {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         self.eval(ins.get(0))
     }
 
@@ -212,25 +212,25 @@ mod tests {
         let s = sat("s14.16", "s4.12", None, None);
         assert_eq!(
             eval(&s, &[fmt("s14.16").code_of(-500 << 16)]),
-            (0x8000, Fit::Saturated)
+            (0x8000, FitOutcome::Saturated)
         );
         assert_eq!(
             eval(&s, &[fmt("s14.16").code_of(-1 << 15)]),
-            (0xF800, Fit::Exact)
+            (0xF800, FitOutcome::Exact)
         );
         let widen = sat("s-4.16", "s4.16", None, None);
         assert_eq!(
             eval(&widen, &[0x800]),
-            (fmt("s4.16").code_of(-2048), Fit::Exact)
+            (fmt("s4.16").code_of(-2048), FitOutcome::Exact)
         );
     }
 
     #[test]
     fn clamps_to_a_range() {
         let s = sat("s4.12", "s4.12", Some(-4.0), Some(0.0));
-        assert_eq!(eval(&s, &[0x1000]), (0, Fit::Saturated)); // 1.0 → 0
-        assert_eq!(eval(&s, &[0x8000]), (0xC000, Fit::Saturated)); // −8 → −4
-        assert_eq!(eval(&s, &[0xF000]), (0xF000, Fit::Exact));
+        assert_eq!(eval(&s, &[0x1000]), (0, FitOutcome::Saturated)); // 1.0 → 0
+        assert_eq!(eval(&s, &[0x8000]), (0xC000, FitOutcome::Saturated)); // −8 → −4
+        assert_eq!(eval(&s, &[0xF000]), (0xF000, FitOutcome::Exact));
         let desc = SatDesc {
             name: "s".into(),
             a: "a".into(),

@@ -5,7 +5,7 @@
 use super::{expect_intermediate, expect_uint, Describe, Env, Fault, Ins, Primitive, Source};
 use super::{Component, Misfit};
 use crate::export::verilog::{self, Writer};
-use crate::format::{Fit, Format, Overflow, Round};
+use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
@@ -137,7 +137,7 @@ impl Describe for ShiftDesc {
 impl Shift {
     /// The shifted value's code and how it fitted.
     #[inline]
-    pub fn eval(&self, ins: Ins) -> (u64, Fit) {
+    pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         // Past 192 places every bit of any format is gone; clamping keeps the arithmetic in range.
         let amount = self.by.map_or_else(|| ins.get(1), u64::from).min(192) as i32;
         let int = self.a.int_of(ins.get(0));
@@ -159,7 +159,7 @@ impl Component for Shift {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
         self.eval(ins)
     }
 
@@ -381,7 +381,7 @@ mod tests {
         let r1 = shift(Dir::Right, Some(1), false, &["s4.12"], None);
         assert_eq!(eval(&r1, &[0xFFFF]).0, 0xFFFF);
         let l = shift(Dir::Left, Some(1), false, &["u4.0"], None);
-        assert_eq!(eval(&l, &[9]), (2, Fit::Wrapped));
+        assert_eq!(eval(&l, &[9]), (2, FitOutcome::Wrapped));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::Ins;
 use super::{Component, Misfit};
 use super::{Describe, Env, Fault, Primitive, Source};
 use crate::export::verilog::Writer;
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::format::Format;
 use crate::kernel::range::{self, Interval};
 use crate::netlist::{Netlist, Node};
@@ -112,8 +112,8 @@ impl Component for Slice {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, Fit) {
-        (self.eval(ins.get(0)), Fit::Exact)
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        (self.eval(ins.get(0)), FitOutcome::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

@@ -15,7 +15,7 @@
 
 use super::word::{Elem, Int};
 use crate::component::{add::AddOp, shift::Dir, Add, Cmp, CmpOp, Ins, Mul, Primitive, Sat, Shift};
-use crate::format::{Fit, Format, Overflow, Round};
+use crate::format::{FitOutcome, Format, Overflow, Round};
 
 /// `L` lanes of one signal.
 pub type Word<E, const L: usize> = [E; L];
@@ -331,11 +331,11 @@ pub enum Wide {
 impl Wide {
     /// The component's code and fit for input codes `ins`.
     #[inline]
-    pub fn eval(&self, ins: &[u64]) -> (u64, Fit) {
+    pub fn eval(&self, ins: &[u64]) -> (u64, FitOutcome) {
         match self {
             Wide::Add(c) => c.eval(ins[0], ins[1]),
             Wide::Mul(c) => c.eval(ins[0], ins[1]),
-            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), Fit::Exact),
+            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), FitOutcome::Exact),
             Wide::Sat(c) => c.eval(ins[0]),
             Wide::Shift(c) => {
                 let ids: [u32; 2] = [0, 1];
@@ -1064,7 +1064,7 @@ impl Op {
                     }
                     let (code, f) = kind.eval(&codes[..inputs.len()]);
                     out[l] = E::of(code);
-                    m[l] = E::bit(f != Fit::Exact);
+                    m[l] = E::bit(f != FitOutcome::Exact);
                 }
                 v[*y as usize] = out;
                 if let Some(slot) = fit {

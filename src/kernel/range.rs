@@ -75,7 +75,7 @@ pub fn into_format(exact: Interval, out: Format, overflow: Overflow) -> (bool, I
     }
 }
 
-/// For each node, whether it can ever produce a result other than `Fit::Exact`.
+/// For each node, whether it can ever produce a result other than `FitOutcome::Exact`.
 pub fn can_misfit(net: &Netlist) -> Vec<bool> {
     let mut ranges: Vec<Interval> = net.signals.iter().map(|s| Interval::of(s.format)).collect();
     let mut misfit = vec![false; net.nodes.len()];

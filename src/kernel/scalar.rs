@@ -12,7 +12,7 @@ use super::op::{Barrel, FitTo, Fits, IntOf, Op, Rescale, Wide};
 use super::{Options, Program, Run, Stream, INPUT_GROUP};
 use crate::component::CmpOp;
 use crate::error::{Error, Result};
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::sim::Trace;
 
 /// A value's index.
@@ -665,7 +665,7 @@ impl Inst {
                 }
                 let (code, fit) = kind.eval(&codes[..inputs.len()]);
                 at!(*y) = code;
-                record(v, *counter, fit != Fit::Exact, dt);
+                record(v, *counter, fit != FitOutcome::Exact, dt);
             }
         }
     }

@@ -56,7 +56,7 @@ impl FitRequest {
 
 /// A fitted polynomial and its error.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Fit {
+pub struct Approximation {
     /// `c_k` of `(x − origin)^k`, k = 0..=degree.
     pub coefficients: Vec<f64>,
     /// The expansion point.
@@ -71,7 +71,7 @@ pub struct Fit {
     pub iterations: usize,
 }
 
-impl Fit {
+impl Approximation {
     /// The polynomial at `x`.
     pub fn eval(&self, x: f64) -> f64 {
         horner(&self.coefficients, x - self.origin)
@@ -91,7 +91,7 @@ const MAX_ITERATIONS: usize = 60;
 const TOLERANCE: f64 = 1e-11;
 
 /// The best polynomial for `f` under `request`.
-pub fn fit(f: &dyn Fn(f64) -> f64, request: &FitRequest) -> Result<Fit, String> {
+pub fn fit(f: &dyn Fn(f64) -> f64, request: &FitRequest) -> Result<Approximation, String> {
     let FitRequest {
         lo,
         hi,
@@ -159,7 +159,7 @@ pub fn fit(f: &dyn Fn(f64) -> f64, request: &FitRequest) -> Result<Fit, String> 
         if exact || worst - least <= TOLERANCE * worst {
             let coefficients = level(f, &weight, &extrema, request)?;
             let err = |x: f64| weight(x) * (horner(&coefficients, x - origin) - f(x));
-            return Ok(Fit {
+            return Ok(Approximation {
                 max_error: max_abs(&err, lo, hi, &extrema),
                 extrema_errors: extrema.iter().map(|&x| err(x)).collect(),
                 coefficients,
@@ -188,7 +188,7 @@ fn lawson(
     f: &dyn Fn(f64) -> f64,
     weight: &dyn Fn(f64) -> f64,
     request: &FitRequest,
-) -> Result<Fit, String> {
+) -> Result<Approximation, String> {
     let FitRequest {
         lo,
         hi,
@@ -287,7 +287,7 @@ fn lawson(
     let err = |x: f64| weight(x) * (horner(&coefficients, x - origin) - f(x));
     let max_error = max_abs(&err, lo, hi, &[]);
     let extrema: Vec<f64> = extremal_points(&err, lo, hi).iter().map(|p| p.0).collect();
-    Ok(Fit {
+    Ok(Approximation {
         extrema_errors: extrema.iter().map(|&x| err(x)).collect(),
         coefficients,
         origin,
@@ -298,7 +298,7 @@ fn lawson(
 }
 
 /// The best polynomial for 2^x under `request`.
-pub fn fit_exp2(request: &FitRequest) -> Result<Fit, String> {
+pub fn fit_exp2(request: &FitRequest) -> Result<Approximation, String> {
     fit(&f64::exp2, request)
 }
 
@@ -475,7 +475,7 @@ mod tests {
     }
 
     /// The error equioscillates: alternating signs, equal magnitudes, and no larger error.
-    fn assert_equioscillates(fit: &Fit, points: usize) {
+    fn assert_equioscillates(fit: &Approximation, points: usize) {
         assert_eq!(fit.extrema.len(), points);
         let level = fit.extrema_errors[0].abs();
         for pair in fit.extrema_errors.windows(2) {

@@ -9,7 +9,7 @@ pub use run::{run, Outcome, ResultRow};
 
 use crate::component::{Ins, Primitive};
 use crate::error::Result;
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::netlist::{Netlist, NodeId, SignalId};
 
 /// Sees every settled cycle: waveform writers and recorders implement it.
@@ -90,7 +90,7 @@ impl<'n> Simulator<'n> {
             let node = &self.netlist.nodes[n];
             let (code, fit) = node.kind.eval(Ins::new(&self.values, &node.inputs));
             self.values[node.output as usize] = code;
-            if fit != Fit::Exact {
+            if fit != FitOutcome::Exact {
                 count(&mut self.fits[n], fit);
             }
         }
@@ -138,12 +138,12 @@ impl<'n> Simulator<'n> {
     }
 }
 
-fn count(counts: &mut FitCounts, fit: Fit) {
+fn count(counts: &mut FitCounts, fit: FitOutcome) {
     match fit {
-        Fit::Exact => {}
-        Fit::Saturated => counts.saturated += 1,
-        Fit::Wrapped => counts.wrapped += 1,
-        Fit::Unmapped => counts.unmapped += 1,
+        FitOutcome::Exact => {}
+        FitOutcome::Saturated => counts.saturated += 1,
+        FitOutcome::Wrapped => counts.wrapped += 1,
+        FitOutcome::Unmapped => counts.unmapped += 1,
     }
 }
 

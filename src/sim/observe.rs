@@ -10,16 +10,16 @@
 
 use super::FitCounts;
 use crate::component::Primitive;
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::netlist::{Driver, Netlist, NodeId};
 
 /// One evaluation that did not fit its format.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Misfit {
+pub struct FirstMisfit {
     /// The input codes of the row it computed on, in [`Netlist::inputs`] order.
     pub inputs: Vec<u64>,
     /// How it did not fit.
-    pub fit: Fit,
+    pub fit: FitOutcome,
 }
 
 /// What runs saw of every component (indexed like [`Netlist::nodes`]).
@@ -31,7 +31,7 @@ pub struct Observed {
     pub fits: Vec<FitCounts>,
     /// A misfit of each component that had one: the first seen in a run; across merged runs,
     /// the one whose inputs have the smallest key.
-    pub first_misfit: Vec<Option<Misfit>>,
+    pub first_misfit: Vec<Option<FirstMisfit>>,
 }
 
 impl Observed {
@@ -181,11 +181,11 @@ impl<'n> Observer<'n> {
                 continue;
             }
             let fit = if now.wrapped > was.wrapped {
-                Fit::Wrapped
+                FitOutcome::Wrapped
             } else if now.unmapped > was.unmapped {
-                Fit::Unmapped
+                FitOutcome::Unmapped
             } else {
-                Fit::Saturated
+                FitOutcome::Saturated
             };
             let f = &mut seen.fits[n];
             f.saturated += now.saturated - was.saturated;
@@ -197,7 +197,7 @@ impl<'n> Observer<'n> {
                     .get(row * inputs..(row + 1) * inputs)
                     .map(<[u64]>::to_vec)
                     .unwrap_or_default();
-                seen.first_misfit[n] = Some(Misfit { inputs, fit });
+                seen.first_misfit[n] = Some(FirstMisfit { inputs, fit });
             }
         }
     }

@@ -22,7 +22,7 @@ pub mod widths;
 
 use crate::accuracy::{self, Backend, SliceView, SliceVisitor};
 use crate::error::{Error, Result};
-use crate::format::{Fit, Format};
+use crate::format::{FitOutcome, Format};
 use crate::netlist::Netlist;
 use crate::reference::{Function, Targets};
 use crate::sim::observe::{observed_nodes, Observed};
@@ -528,8 +528,8 @@ pub fn check(
                     .map(|(p, &c)| p.format.real_of(c))
                     .collect();
                 let how = match m.fit {
-                    Fit::Wrapped => "wrapped",
-                    Fit::Unmapped => "read past the end",
+                    FitOutcome::Wrapped => "wrapped",
+                    FitOutcome::Unmapped => "read past the end",
                     _ => "saturated",
                 };
                 (point_of(&reals), how.to_string())

@@ -35,7 +35,7 @@ impl FitFunction {
 /// `Fit(function, lo, hi, degree, error, origin, octave, coefficient)`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct FitSpec {
+pub struct MinimaxSpec {
     /// The function approximated.
     pub function: FitFunction,
     /// Left end of the interval.
@@ -56,7 +56,7 @@ pub struct FitSpec {
     pub coefficient: usize,
 }
 
-impl FitSpec {
+impl MinimaxSpec {
     /// The coefficient's real value, or why it has none.
     pub fn value(&self) -> Result<f64, String> {
         if self.coefficient > self.degree {
@@ -108,7 +108,7 @@ pub enum ConstValue {
     /// A real number.
     Real(f64),
     /// A coefficient of a fit.
-    Fit(FitSpec),
+    Fit(MinimaxSpec),
 }
 
 impl ConstValue {
@@ -161,7 +161,7 @@ impl<'de> Deserialize<'de> for ConstValue {
                 Ok(ConstValue::Real(v as f64))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ConstValue, A::Error> {
-                FitSpec::deserialize(de::value::MapAccessDeserializer::new(map))
+                MinimaxSpec::deserialize(de::value::MapAccessDeserializer::new(map))
                     .map(ConstValue::Fit)
             }
         }
