@@ -33,18 +33,18 @@ pub enum Plain {
 
 fn code(net: &Netlist, name: &str) -> Option<u64> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
-    match &node.kind {
-        Primitive::Const(c) => Some(c.code),
-        _ => None,
-    }
+    let Primitive::Const(c) = &node.kind else {
+        return None;
+    };
+    Some(c.code)
 }
 
 fn rom(net: &Netlist, name: &str) -> Option<Vec<u16>> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
-    match &node.kind {
-        Primitive::Rom(r) => Some(r.words.iter().map(|&w| w as u16).collect()),
-        _ => None,
-    }
+    let Primitive::Rom(r) = &node.kind else {
+        return None;
+    };
+    Some(r.words.iter().map(|&w| w as u16).collect())
 }
 
 impl Exp2 {

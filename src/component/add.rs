@@ -1,9 +1,7 @@
 //! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and fitted
 //! into its output format.
 
-use super::Ins;
-use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
-use super::{Component, Misfit};
+use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::kernel::range::{self, Interval};
@@ -137,11 +135,11 @@ impl Component for Add {
         let a = inputs[0].shl(frac - self.a.frac);
         let b = inputs[1].shl(frac - self.b.frac);
         let exact = match self.op {
-            AddOp::Add => range::Interval {
+            AddOp::Add => Interval {
                 lo: a.lo + b.lo,
                 hi: a.hi + b.hi,
             },
-            AddOp::Sub => range::Interval {
+            AddOp::Sub => Interval {
                 lo: a.lo - b.hi,
                 hi: a.hi - b.lo,
             },

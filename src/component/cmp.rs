@@ -1,12 +1,9 @@
 //! Comparator: compares the real values of two inputs of any formats, exactly.
 
-use super::Ins;
-use super::{Component, Misfit};
-use super::{Describe, Env, Fault, Primitive, Source};
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
-use crate::format::FitOutcome;
-use crate::format::Format;
-use crate::kernel::range::{self, Interval};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -134,7 +131,7 @@ impl Component for Cmp {
     }
 
     fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
-        (false, range::Interval { lo: 0, hi: 1 })
+        (false, Interval { lo: 0, hi: 1 })
     }
 
     fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {

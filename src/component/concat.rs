@@ -1,11 +1,9 @@
 //! Concatenation: bit fields side by side, the first part in the high bits. Wiring only.
 
-use super::{Component, Misfit};
-use super::{Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN};
 use crate::export::verilog::{self, Writer};
-use crate::format::FitOutcome;
-use crate::format::Format;
-use crate::kernel::range::{self, Interval};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -109,7 +107,7 @@ impl Component for Concat {
     }
 
     fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
-        (false, range::Interval::of(self.format))
+        (false, Interval::of(self.format))
     }
 
     fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {

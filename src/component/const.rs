@@ -3,13 +3,10 @@
 
 pub mod value;
 
-use super::Ins;
-use super::{Component, Misfit};
-use super::{Describe, Env, Fault, Primitive, Source};
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
-use crate::format::FitOutcome;
-use crate::format::Format;
-use crate::kernel::range::{self, Interval};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -90,7 +87,7 @@ impl Component for Const {
     }
 
     fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
-        (false, range::Interval::point(self.format.int_of(self.code)))
+        (false, Interval::point(self.format.int_of(self.code)))
     }
 
     fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {

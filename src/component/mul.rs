@@ -1,9 +1,7 @@
 //! Multiplier: the exact product of two fixed-point inputs, rounded and fitted into its output
 //! format.
 
-use super::Ins;
-use super::{expect_intermediate, Describe, Env, Fault, Primitive, Source};
-use super::{Component, Misfit};
+use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::kernel::range::{self, Interval};
@@ -111,7 +109,7 @@ impl Component for Mul {
     fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
         let (a, b) = (inputs[0], inputs[1]);
         let corners = [a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi];
-        let exact = range::Interval {
+        let exact = Interval {
             lo: *corners.iter().min().unwrap(),
             hi: *corners.iter().max().unwrap(),
         };

@@ -1,10 +1,12 @@
 //! Multiplexer: N data inputs of one format, an unsigned select.
 
-use super::{expect_format, expect_uint, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
-use super::{Component, Misfit};
+use super::{
+    expect_format, expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
+    MAX_FAN_IN,
+};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::{self, Interval};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -127,7 +129,7 @@ impl Component for Mux {
         }
         let can = inputs[0].hi >= self.count as i128;
         if can {
-            out = out.union(range::Interval::point(0));
+            out = out.union(Interval::point(0));
         }
         (can, out)
     }

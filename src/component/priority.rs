@@ -1,12 +1,12 @@
 //! Priority encoder: the index of the first input that is 1, or the number of inputs when none
 //! is. It turns a row of comparator outputs into a multiplexer select.
 
-use super::{expect_bit, Describe, Env, Fault, Ins, Primitive, Source, MAX_FAN_IN};
-use super::{Component, Misfit};
+use super::{
+    expect_bit, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN,
+};
 use crate::export::verilog::{self, Writer};
-use crate::format::FitOutcome;
-use crate::format::Format;
-use crate::kernel::range::{self, Interval};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -101,7 +101,7 @@ impl Component for Priority {
     fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
         (
             false,
-            range::Interval {
+            Interval {
                 lo: 0,
                 hi: self.count as i128,
             },

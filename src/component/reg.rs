@@ -1,12 +1,11 @@
 //! Register: a D flip-flop of any width, with an optional enable and a reset value. It takes `d`
 //! on the rising clock edge when `en` is 1 (or always, without `en`), and holds it otherwise.
 
-use super::Ins;
-use super::{expect_bit, expect_format, Describe, Env, Fault, Primitive, Source};
-use super::{Component, Misfit};
+use super::{
+    expect_bit, expect_format, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
+};
 use crate::export::verilog::{self, Writer};
-use crate::format::FitOutcome;
-use crate::format::Format;
+use crate::format::{FitOutcome, Format};
 use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;

@@ -2,12 +2,10 @@
 //! named function sampled at points laid out in segments (as the paper samples log2 of the
 //! cosine), from a list of real values, or from a hex file of raw codes.
 
-use super::Ins;
-use super::{expect_uint, Describe, Env, Fault, Primitive, Source};
-use super::{Component, Misfit};
+use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::{self, Interval};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -269,11 +267,11 @@ impl Component for Rom {
     fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
         let addr = inputs[0];
         let mut words = self.words.iter().map(|&w| self.format.int_of(w));
-        let first = range::Interval::point(words.next().expect("ROMs are not empty"));
-        let mut out = words.fold(first, |acc, w| acc.union(range::Interval::point(w)));
+        let first = Interval::point(words.next().expect("ROMs are not empty"));
+        let mut out = words.fold(first, |acc, w| acc.union(Interval::point(w)));
         let can = addr.hi >= self.words.len() as i128;
         if can {
-            out = out.union(range::Interval::point(0));
+            out = out.union(Interval::point(0));
         }
         (can, out)
     }

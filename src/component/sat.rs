@@ -1,12 +1,10 @@
 //! Saturate/clamp: converts a value into another format, clamping what does not fit, and
 //! optionally clamps it further to a real range [min, max].
 
-use super::Ins;
-use super::{Component, Misfit};
-use super::{Describe, Env, Fault, Primitive, Source};
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format, Round};
-use crate::kernel::range::{self, Interval};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -142,7 +140,7 @@ impl Component for Sat {
         } else {
             (
                 true,
-                range::Interval {
+                Interval {
                     lo: exact.lo.clamp(self.min, self.max),
                     hi: exact.hi.clamp(self.min, self.max),
                 },

@@ -2,8 +2,10 @@
 //! (`amount`, a barrel shifter). The result goes into the output format like any arithmetic
 //! result; the defaults, `Truncate` and `Wrap`, are what plain shifted wires do.
 
-use super::{expect_intermediate, expect_uint, Describe, Env, Fault, Ins, Primitive, Source};
-use super::{Component, Misfit};
+use super::{
+    expect_intermediate, expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive,
+    Source,
+};
 use crate::export::verilog::{self, Writer};
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::kernel::range::{self, Interval};
@@ -181,7 +183,7 @@ impl Component for Shift {
                     self.overflow,
                 )
             }
-            None => (true, range::Interval::of(self.out)),
+            None => (true, Interval::of(self.out)),
         }
     }
 

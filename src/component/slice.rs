@@ -1,13 +1,10 @@
 //! Bit slice: bits `hi..=lo` of a code, read as an unsigned integer unless a format says
 //! otherwise. No arithmetic: it is wiring.
 
-use super::Ins;
-use super::{Component, Misfit};
-use super::{Describe, Env, Fault, Primitive, Source};
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::export::verilog::Writer;
-use crate::format::FitOutcome;
-use crate::format::Format;
-use crate::kernel::range::{self, Interval};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
 use crate::netlist::{Netlist, Node};
 use crate::report::cost;
 use serde::Deserialize;
@@ -127,13 +124,13 @@ impl Component for Slice {
         if exact {
             (
                 false,
-                range::Interval {
+                Interval {
                     lo: a.lo >> self.lo,
                     hi: a.hi >> self.lo,
                 },
             )
         } else {
-            (false, range::Interval::of(self.format))
+            (false, Interval::of(self.format))
         }
     }
 

@@ -284,9 +284,11 @@ impl Program {
         let resets = net
             .registers
             .iter()
-            .map(|&r| match &net.nodes[r].kind {
-                Primitive::Reg(reg) => (net.nodes[r].output, reg.reset),
-                _ => unreachable!(),
+            .map(|&r| {
+                let Primitive::Reg(reg) = &net.nodes[r].kind else {
+                    unreachable!("net.registers holds registers")
+                };
+                (net.nodes[r].output, reg.reset)
             })
             .collect();
         let mut program = Program {

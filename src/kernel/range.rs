@@ -81,10 +81,10 @@ pub fn can_misfit(net: &Netlist) -> Vec<bool> {
     let mut misfit = vec![false; net.nodes.len()];
     for (s, signal) in net.signals.iter().enumerate() {
         if let Driver::Node(n) = signal.driver {
-            match &net.nodes[n].kind {
-                Primitive::Const(c) => ranges[s] = Interval::point(c.format.int_of(c.code)),
-                Primitive::Reg(r) => ranges[s] = Interval::point(r.format.int_of(r.reset)),
-                _ => {}
+            if let Primitive::Const(c) = &net.nodes[n].kind {
+                ranges[s] = Interval::point(c.format.int_of(c.code));
+            } else if let Primitive::Reg(r) = &net.nodes[n].kind {
+                ranges[s] = Interval::point(r.format.int_of(r.reset));
             }
         }
     }

@@ -244,9 +244,11 @@ impl Elaborator {
             .components
             .iter()
             .enumerate()
-            .filter_map(|(i, c)| match c {
-                ComponentDesc::Instance(inst) => Some((i, inst.clone())),
-                _ => None,
+            .filter_map(|(i, c)| {
+                let ComponentDesc::Instance(inst) = c else {
+                    return None;
+                };
+                Some((i, inst.clone()))
             })
             .collect();
         for (ci, inst) in instances {

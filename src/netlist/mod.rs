@@ -141,9 +141,9 @@ impl Netlist {
     pub fn rom_bits(&self) -> u64 {
         self.nodes
             .iter()
-            .map(|n| match &n.kind {
-                Primitive::Rom(r) => r.bits(),
-                _ => 0,
+            .map(|n| {
+                let Primitive::Rom(r) = &n.kind else { return 0 };
+                r.bits()
             })
             .sum()
     }

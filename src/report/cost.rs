@@ -122,10 +122,10 @@ pub(crate) fn signed_width(f: Format) -> u32 {
 
 /// The code of a signal that a constant drives.
 pub(crate) fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
-    match net.driver_node(signal).map(|n| &n.kind) {
-        Some(Primitive::Const(c)) => Some(c.code),
-        _ => None,
-    }
+    let Some(Primitive::Const(c)) = net.driver_node(signal).map(|n| &n.kind) else {
+        return None;
+    };
+    Some(c.code)
 }
 
 /// The integers a signal can hold: its constant's, or its format's range.
