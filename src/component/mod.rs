@@ -1,6 +1,9 @@
-//! Register-transfer components. Each kind has its own file holding three things: its
-//! description as written in RON (`…Desc`), its elaboration (checking the formats that reach its
-//! inputs and fixing its output format), and its semantics (`eval`), which every backend follows.
+//! Register-transfer components. Each kind has its own file, named after it, holding its
+//! description as written in RON (`…Desc`, [`Describe`]: its elaboration, checking the formats
+//! that reach its inputs and fixing its output format) and what the elaborated kind knows about
+//! itself ([`Component`]: its semantics, which every backend follows, its misfits, range
+//! transfer, cost, report summary and Verilog). Kinds are registered once, in `primitives!`;
+//! `docs/adding-a-component.md` walks through adding one.
 //!
 //! Every primitive component has exactly one output port; its inputs are named ports.
 
@@ -344,7 +347,7 @@ impl Misfit {
 /// What an elaborated component kind knows about itself, beyond its description
 /// ([`Describe`]): every backend, analysis and report reads a kind through this, so a new kind
 /// is one file implementing it plus one line in `primitives!`. (The kernel's specialised ops
-/// are chosen by an exhaustive match in `kernel::op::lower`.)
+/// are chosen by an exhaustive match in `kernel::op::compile`.)
 pub trait Component {
     /// The output port's format.
     fn format(&self) -> Format;

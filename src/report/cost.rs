@@ -1,5 +1,6 @@
-//! The cost model, written down in one place: the area of each component kind in NAND2
-//! equivalents and its combinational depth in gate delays, as functions of its widths.
+//! The cost model: the area of each component kind in NAND2 equivalents and its combinational
+//! depth in gate delays, as functions of its widths. The table below states it; each kind's
+//! `Component::cost` (in its file under `src/component/`) computes it from the helpers here.
 //!
 //! Area is counted in the cells Yosys maps to (`abc -g AND,NAND,OR,NOR,XOR,XNOR,MUX`), each
 //! weighed by its CMOS transistor count over 4, the transistors of a NAND2 — the conversion
