@@ -4,14 +4,16 @@
 //! and without skipping, on stimuli with bubbles; and the kernel as the accuracy sweeps'
 //! backend, giving the reference backend's codes row for row.
 
+mod common;
 mod kernel_support;
 
+use common::random_stimulus;
 use glint::accuracy::{self, Backend, KernelBackend, SimBackend};
 use glint::kernel::{Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
 use glint::stimulus::Stimulus;
-use kernel_support::{load_synthetic, random_stimulus, Recorder};
+use kernel_support::{load_synthetic, Recorder};
 
 const ALL_OFF: Options = Options {
     skip_stages: false,

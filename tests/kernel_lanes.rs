@@ -2,12 +2,14 @@
 //! numbers, misfit counts, errors), whatever the lane count, and many streams split across
 //! threads come back in stream order, the same for every thread count.
 
+mod common;
 mod kernel_support;
 
+use common::random_stimulus;
 use glint::kernel::{Options, Program, Run, Stream};
 use glint::netlist::{self, PipelineSource};
 use glint::sim;
-use kernel_support::{load_synthetic, random_stimulus};
+use kernel_support::load_synthetic;
 
 /// Streams of different lengths (including empty ones) with bubbles.
 fn streams_for(net: &glint::netlist::Netlist, count: usize, seed: u64) -> Vec<Stream> {

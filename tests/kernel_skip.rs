@@ -3,6 +3,7 @@
 //! into a resting pipeline are not stepped; a netlist whose registers may take data while
 //! `in_valid` is low is never fast-forwarded.
 
+mod common;
 mod kernel_support;
 
 use glint::kernel::{Options, Program, Stream};
@@ -98,7 +99,7 @@ fn misfits_on_bubble_rows_are_still_counted() {
     let net = netlist::load_source(text, &PipelineSource::Text("sat.ron".into())).unwrap();
     let program = Program::new(&net);
     assert!(program.can_skip_stretches());
-    let stimulus = kernel_support::random_stimulus(&net, 5000, 8);
+    let stimulus = common::random_stimulus(&net, 5000, 8);
     let run = same_as_reference(&net, &stimulus);
     assert!(run.stepped < run.cycles);
     assert!(run.fits.iter().any(|f| f.saturated > 0));

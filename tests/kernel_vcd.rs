@@ -6,12 +6,13 @@
 mod common;
 mod kernel_support;
 
+use common::random_stimulus;
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::output::vcd::{VcdOptions, VcdTrace, PERIOD_NS};
 use glint::sim;
 use glint::stimulus::Stimulus;
-use kernel_support::{load_synthetic, random_stimulus, Recorder};
+use kernel_support::{load_synthetic, Recorder};
 
 fn reference_vcd(net: &Netlist, stimulus: &Stimulus, options: &VcdOptions) -> Vec<u8> {
     let mut out = Vec::new();

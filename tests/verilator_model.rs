@@ -55,7 +55,7 @@ fn shipped_and_random_pipelines_match_verilator() {
             let stimulus = if k < shipped_count {
                 edge_stimulus(net, 3000, 11)
             } else {
-                random::stimulus(net, 400, k as u64)
+                common::random_stimulus(net, 400, k as u64)
             };
             Stream::from_stimulus(&stimulus)
         })
@@ -114,7 +114,7 @@ fn rom_arrays_match_icarus() {
         }
     }
     for (seed, net) in (0..).zip(random_nets(&dir, 0..24)) {
-        let stimulus = random::stimulus(&net, 400, seed);
+        let stimulus = common::random_stimulus(&net, 400, seed);
         let file = export_arrays(&net, &dir, &Options::default());
         let context = format!("random pipeline {seed}, ROMs as arrays");
         check_every_cycle(&net, &stimulus, &dir, &iverilog, &[file], &context);

@@ -52,7 +52,7 @@ fn keywords_and_flattened_names_become_legal_and_distinct() {
         );
     }
     assert!(text.contains("exp2__mul_2") && text.contains("exp2__mul;"));
-    let stimulus = random::stimulus(&net, 500, 4);
+    let stimulus = common::random_stimulus(&net, 500, 4);
     let file = export(&net, &dir, &Options::default());
     check_every_cycle(&net, &stimulus, &dir, &iverilog, &[file], "awkward names");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -180,7 +180,7 @@ fn random_pipelines_match_icarus_on_every_cycle() {
         };
         let net = random::load(&dir, seed, 50, profile);
         coverage.record(&net);
-        let stimulus = random::stimulus(&net, 400, seed);
+        let stimulus = common::random_stimulus(&net, 400, seed);
         let file = export(&net, &dir, &Options::default());
         let context = format!(
             "random pipeline {seed} ({})",

@@ -358,7 +358,7 @@ fn yosys_netlists_of_random_pipelines_match_glint_on_every_cycle() {
             "random pipeline {seed}: Yosys took {:.1} s",
             started.elapsed().as_secs_f64()
         );
-        let stimulus = random::stimulus(&net, 300, seed);
+        let stimulus = common::random_stimulus(&net, 300, seed);
         let context = format!("Yosys's netlist of random pipeline {seed}");
         check_every_cycle(
             &net,

@@ -132,8 +132,8 @@ impl Component for Add {
 
     fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
         let frac = self.exact_frac();
-        let a = inputs[0].shl(frac - self.a.frac);
-        let b = inputs[1].shl(frac - self.b.frac);
+        let a = inputs[0].shifted_left(frac - self.a.frac);
+        let b = inputs[1].shifted_left(frac - self.b.frac);
         let exact = match self.op {
             AddOp::Add => Interval {
                 lo: a.lo + b.lo,

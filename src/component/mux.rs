@@ -123,10 +123,9 @@ impl Component for Mux {
     }
 
     fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
-        let mut out = inputs[1];
-        for i in 2..=self.count {
-            out = out.union(inputs[i]);
-        }
+        let mut out = inputs[2..=self.count]
+            .iter()
+            .fold(inputs[1], |acc, &d| acc.union(d));
         let can = inputs[0].hi >= self.count as i128;
         if can {
             out = out.union(Interval::point(0));

@@ -39,7 +39,7 @@ impl Interval {
         }
     }
 
-    pub fn shl(self, s: i32) -> Interval {
+    pub fn shifted_left(self, s: i32) -> Interval {
         Interval {
             lo: self.lo << s,
             hi: self.hi << s,

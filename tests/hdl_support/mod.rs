@@ -5,7 +5,6 @@
 pub mod random;
 
 use glint::export::verilog;
-use glint::format::Format;
 use glint::netlist::Netlist;
 use glint::sim::{self, NoTrace, Simulator};
 use glint::stimulus::{self, SplitMix64, Stimulus};
@@ -96,46 +95,6 @@ pub fn run(cmd: &mut Command) -> (String, String) {
     (stdout, stderr)
 }
 
-/// Codes of port format `f` worth testing inside [min, max]: the ends and their neighbours,
-/// zero, and the codes at and around every constant of the netlist, its negation and its
-/// complement to 1, and every power of two and its complement to 1 and negation.
-pub fn edge_codes(net: &Netlist, f: Format, min: f64, max: f64) -> Vec<u64> {
-    let mut reals = vec![min, max, 0.0, (min + max) / 2.0];
-    for node in &net.nodes {
-        if let glint::component::Primitive::Const(c) = &node.kind {
-            let v = c.format.real_of(c.code);
-            reals.extend([v, -v, 1.0 - v]);
-        }
-    }
-    for k in -f.frac - 1..=f.int_bits() + 1 {
-        let p = glint::format::pow2(k);
-        reals.extend([p, -p, 1.0 - p]);
-    }
-    let mut codes = Vec::new();
-    for r in reals {
-        if !(min..=max).contains(&r) {
-            continue;
-        }
-        let Ok(code) = f.code_of_real(r, true) else {
-            continue;
-        };
-        let int = f.int_of(code);
-        for d in -2i128..=2 {
-            let i = int + d;
-            if i < f.min_int() || i > f.max_int() {
-                continue;
-            }
-            let real = i as f64 * f.lsb();
-            if (min..=max).contains(&real) {
-                codes.push(f.code_of(i));
-            }
-        }
-    }
-    codes.sort_unstable();
-    codes.dedup();
-    codes
-}
-
 /// A stimulus of about `rows` rows: every edge code of every input (the other inputs random),
 /// the ends of every input against each other's edge codes, then random rows; about one row in
 /// ten is a bubble (`in_valid` low) so that enables are exercised.
@@ -144,7 +103,7 @@ pub fn edge_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
     let edges: Vec<Vec<u64>> = net
         .inputs
         .iter()
-        .map(|p| edge_codes(net, p.format, p.min, p.max))
+        .map(|p| crate::common::edge_codes(net, p.format, p.min, p.max))
         .collect();
     let mut codes: Vec<Vec<u64>> = Vec::new();
     let mut rng = SplitMix64::new(seed ^ 0x5eed);

@@ -6,7 +6,7 @@
 
 use glint::format::Format;
 use glint::netlist::Netlist;
-use glint::stimulus::{self, SplitMix64, Stimulus};
+use glint::stimulus::SplitMix64;
 use std::fmt::Write as _;
 
 /// How wide the random formats get.
@@ -442,36 +442,4 @@ pub fn load(dir: &std::path::Path, seed: u64, components: usize, profile: Profil
     std::fs::write(&path, &text).unwrap();
     glint::netlist::load(path.to_str().unwrap())
         .unwrap_or_else(|e| panic!("the generator wrote a bad pipeline: {e}\n{text}"))
-}
-
-/// `rows` rows for a pipeline with full-range inputs: a quarter are edge codes of each input
-/// (ends, zero, powers of two and their neighbours), the rest uniform over the code space;
-/// about one in eight is a bubble.
-pub fn stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
-    let mut rng = SplitMix64::new(seed);
-    let edges: Vec<Vec<u64>> = net
-        .inputs
-        .iter()
-        .map(|p| super::edge_codes(net, p.format, p.min, p.max))
-        .collect();
-    let codes: Vec<Vec<u64>> = (0..rows)
-        .map(|_| {
-            net.inputs
-                .iter()
-                .zip(&edges)
-                .map(|(p, e)| {
-                    if rng.next_u64().is_multiple_of(4) && !e.is_empty() {
-                        e[rng.next_u64() as usize % e.len()]
-                    } else {
-                        rng.next_u64() & p.format.mask()
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    let mut s = stimulus::from_codes(net, codes);
-    for row in s.rows.iter_mut() {
-        row.valid = !rng.next_u64().is_multiple_of(8);
-    }
-    s
 }

@@ -6,7 +6,7 @@
 use glint::format::Format;
 use glint::netlist::Netlist;
 use glint::sim::Trace;
-use glint::stimulus::{self, SplitMix64, Stimulus};
+use glint::stimulus::SplitMix64;
 
 /// Records every signal's code at every cycle.
 #[derive(Default)]
@@ -26,40 +26,6 @@ impl Trace for Recorder {
         self.finished = Some(cycles);
         Ok(())
     }
-}
-
-/// `rows` rows of codes uniform over each input's format (any code, in range or not), with
-/// bubbles: single ones and stretches, and stretches whose codes repeat the row before.
-pub fn random_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
-    let mut rng = SplitMix64::new(seed);
-    let mut codes: Vec<Vec<u64>> = Vec::with_capacity(rows);
-    let mut valid = Vec::with_capacity(rows);
-    while codes.len() < rows {
-        let kind = rng.next_u64() % 8;
-        let run = match kind {
-            0 => 1 + rng.next_u64() % 40, // a stretch of bubbles
-            1 => 1,                       // one bubble
-            _ => 1 + rng.next_u64() % 12, // valid rows
-        } as usize;
-        let repeat = rng.next_u64().is_multiple_of(2);
-        for _ in 0..run.min(rows - codes.len()) {
-            let row = match (repeat && kind == 0, codes.last()) {
-                (true, Some(last)) => last.clone(),
-                _ => net
-                    .inputs
-                    .iter()
-                    .map(|p| rng.next_u64() & p.format.mask())
-                    .collect(),
-            };
-            codes.push(row);
-            valid.push(kind > 1);
-        }
-    }
-    let mut s = stimulus::from_codes(net, codes);
-    for (row, v) in s.rows.iter_mut().zip(valid) {
-        row.valid = v;
-    }
-    s
 }
 
 /// A random synthetic netlist's RON text.
