@@ -9,7 +9,7 @@ mod hdl_support;
 
 use common::{glint, ok, temp_dir};
 use glint::builtin::BUILTINS;
-use glint::component::Kind;
+use glint::component::Primitive;
 use glint::netlist::{self, Netlist, PipelineSource};
 use glint::specialize::draft::Draft;
 use glint::specialize::verify::{check, Backend, Equivalence};
@@ -51,7 +51,7 @@ fn count(net: &Netlist, kind: &str) -> usize {
 fn rom_entries(net: &Netlist, name: &str) -> usize {
     let node = net.nodes.iter().find(|n| n.name == name).unwrap();
     match &node.kind {
-        Kind::Rom(r) => r.words.len(),
+        Primitive::Rom(r) => r.words.len(),
         other => panic!("{name} is {other:?}"),
     }
 }

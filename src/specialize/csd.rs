@@ -3,7 +3,7 @@
 //! adder rounding and overflowing exactly as the multiplier did.
 
 use super::draft::Draft;
-use crate::component::{add::AddOp, shift::Dir, Add, Kind, Mul, Shift};
+use crate::component::{add::AddOp, shift::Dir, Add, Mul, Primitive, Shift};
 use crate::format::{Format, Overflow, Round};
 
 /// The canonical signed digits of `k`: `(position, ±1)`, lowest first, no two adjacent.
@@ -51,7 +51,7 @@ fn holding(lo: i128, hi: i128, frac: i32) -> Option<Format> {
 /// the node keeps its name and becomes the last adder (or the one shifter). `None` when neither
 /// operand is a constant or an intermediate sum would not fit 64 bits.
 pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
-    let Kind::Mul(m) = draft.nodes[at].kind.clone() else {
+    let Primitive::Mul(m) = draft.nodes[at].kind.clone() else {
         return None;
     };
     let Mul {
@@ -74,7 +74,7 @@ pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
     let digits = csd_digits(k);
     if digits.is_empty() {
         let (code, _) = out.requantize(0, xf.frac + kf.frac, round, overflow);
-        draft.nodes[at].kind = Kind::Const(crate::component::Const { format: out, code });
+        draft.nodes[at].kind = Primitive::Const(crate::component::Const { format: out, code });
         draft.nodes[at].inputs.clear();
         return Some(Rewrite {
             constant: k,
@@ -110,7 +110,7 @@ pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
         } else {
             (term_format(e).ok()?, Round::Truncate, Overflow::Wrap)
         };
-        let kind = Kind::Shift(Shift {
+        let kind = Primitive::Shift(Shift {
             a: xf,
             out: format,
             dir,
@@ -157,7 +157,7 @@ pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
             )?;
             (f, Round::Truncate, Overflow::Wrap)
         };
-        let kind = Kind::Add(Add {
+        let kind = Primitive::Add(Add {
             op,
             a: acc_format,
             b: draft.format(term),

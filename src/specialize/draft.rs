@@ -1,7 +1,7 @@
 //! A netlist being rewritten: nodes over sources that can be redirected, removed and added, and
 //! its RON text, which elaborates back into a netlist like any pipeline file.
 
-use crate::component::{Const, Kind};
+use crate::component::{Const, Primitive};
 use crate::format::Format;
 use crate::netlist::{Driver, Netlist, Port, SignalId};
 use crate::reference::{Function, Reference};
@@ -25,7 +25,7 @@ pub struct DraftNode {
     /// Its name, an identifier (the netlist's hierarchical dots become `_`).
     pub name: String,
     /// Kind, parameters and formats.
-    pub kind: Kind,
+    pub kind: Primitive,
     /// Its inputs, in the kind's port order.
     pub inputs: Vec<Src>,
 }
@@ -90,7 +90,7 @@ impl Draft {
     }
 
     /// Adds a component and returns the source of its output.
-    pub fn add(&mut self, base: &str, kind: Kind, inputs: Vec<Src>) -> Src {
+    pub fn add(&mut self, base: &str, kind: Primitive, inputs: Vec<Src>) -> Src {
         let name = self.fresh_name(base);
         self.nodes.push(DraftNode { name, kind, inputs });
         Src::Node(self.nodes.len() - 1)
@@ -98,7 +98,7 @@ impl Draft {
 
     /// Adds a constant.
     pub fn add_const(&mut self, base: &str, format: Format, code: u64) -> Src {
-        self.add(base, Kind::Const(Const { format, code }), Vec::new())
+        self.add(base, Primitive::Const(Const { format, code }), Vec::new())
     }
 
     /// The format of what a source carries.
@@ -113,10 +113,12 @@ impl Draft {
     /// The code a source always carries, when it is a constant.
     pub fn constant(&self, src: Src) -> Option<u64> {
         match src {
-            Src::Node(n) => match &self.nodes[n].kind {
-                Kind::Const(c) => Some(c.code),
-                _ => None,
-            },
+            Src::Node(n) => {
+                let Primitive::Const(c) = &self.nodes[n].kind else {
+                    return None;
+                };
+                Some(c.code)
+            }
             _ => None,
         }
     }
@@ -283,12 +285,12 @@ impl Draft {
         };
         let name = format!("{:?}", n.name);
         match &n.kind {
-            Kind::Const(c) => format!(
+            Primitive::Const(c) => format!(
                 "Const(name: {name}, format: \"{}\", value: {})",
                 c.format,
                 c.format.decimal_of(c.code)
             ),
-            Kind::Rom(r) => {
+            Primitive::Rom(r) => {
                 let mut values = String::new();
                 for (i, &w) in r.words.iter().enumerate() {
                     if i % 8 == 0 {
@@ -304,9 +306,9 @@ impl Draft {
                     r.format
                 )
             }
-            Kind::Cmp(c) => format!("Cmp(name: {name}, op: {:?}, a: {}, b: {})", c.op, s(0), s(1)),
-            Kind::Mux(_) => format!("Mux(name: {name}, sel: {}, inputs: {})", s(0), list(1)),
-            Kind::Mul(m) => format!(
+            Primitive::Cmp(c) => format!("Cmp(name: {name}, op: {:?}, a: {}, b: {})", c.op, s(0), s(1)),
+            Primitive::Mux(_) => format!("Mux(name: {name}, sel: {}, inputs: {})", s(0), list(1)),
+            Primitive::Mul(m) => format!(
                 "Mul(name: {name}, a: {}, b: {}, format: \"{}\", round: {:?}, overflow: {:?})",
                 s(0),
                 s(1),
@@ -314,7 +316,7 @@ impl Draft {
                 m.round,
                 m.overflow
             ),
-            Kind::Add(a) => format!(
+            Primitive::Add(a) => format!(
                 "Add(name: {name}, op: {:?}, a: {}, b: {}, format: \"{}\", round: {:?}, overflow: {:?})",
                 a.op,
                 s(0),
@@ -323,7 +325,7 @@ impl Draft {
                 a.round,
                 a.overflow
             ),
-            Kind::Reg(r) => format!(
+            Primitive::Reg(r) => format!(
                 "Reg(name: {name}, d: {}{}, reset: {}, format: \"{}\")",
                 s(0),
                 if r.has_enable {
@@ -334,7 +336,7 @@ impl Draft {
                 r.format.decimal_of(r.reset),
                 r.format
             ),
-            Kind::Shift(sh) => format!(
+            Primitive::Shift(sh) => format!(
                 "Shift(name: {name}, a: {}, dir: {:?}, {}, format: \"{}\", round: {:?}, overflow: {:?})",
                 s(0),
                 sh.dir,
@@ -346,19 +348,19 @@ impl Draft {
                 sh.round,
                 sh.overflow
             ),
-            Kind::Slice(c) => format!(
+            Primitive::Slice(c) => format!(
                 "Slice(name: {name}, a: {}, hi: {}, lo: {}, format: \"{}\")",
                 s(0),
                 c.lo + c.format.width - 1,
                 c.lo,
                 c.format
             ),
-            Kind::Concat(c) => format!(
+            Primitive::Concat(c) => format!(
                 "Concat(name: {name}, parts: {}, format: \"{}\")",
                 list(0),
                 c.format
             ),
-            Kind::Sat(c) => {
+            Primitive::Sat(c) => {
                 let bound = |field: &str, int: i128, default: i128| {
                     if int == default {
                         String::new()
@@ -375,7 +377,7 @@ impl Draft {
                     bound("max", c.max, c.out.max_int())
                 )
             }
-            Kind::Priority(_) => format!("Priority(name: {name}, inputs: {})", list(0)),
+            Primitive::Priority(_) => format!("Priority(name: {name}, inputs: {})", list(0)),
         }
     }
 }

@@ -4,7 +4,7 @@
 use super::draft::{Draft, DraftNode, Src};
 use super::{csd, Notes};
 use crate::component::{
-    add::AddOp, compare::CmpOp, priority::bits_for, Add, Const, Ins, Kind, Priority, Rom, Saturate,
+    add::AddOp, cmp::CmpOp, priority::bits_for, Add, Const, Ins, Primitive, Priority, Rom, Sat,
     Slice,
 };
 use crate::format::{Format, Overflow, Round};
@@ -38,8 +38,8 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
     for n in 0..original {
         let node = &draft.nodes[n];
         let value = match &node.kind {
-            Kind::Const(_) => None,
-            Kind::Cmp(c) => decide(
+            Primitive::Const(_) => None,
+            Primitive::Cmp(c) => decide(
                 c.op,
                 input_range(n, 0),
                 c.a.frac,
@@ -68,7 +68,7 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
     // Selects: multiplexers of a constant select become wires; priority encoders stop at their
     // first input that is always 1; multiplexers lose the inputs their select cannot reach.
     for n in 0..original {
-        if !matches!(draft.nodes[n].kind, Kind::Mux(_)) {
+        if !matches!(draft.nodes[n].kind, Primitive::Mux(_)) {
             continue;
         }
         if let Some(sel) = draft.constant(draft.nodes[n].inputs[0]) {
@@ -103,14 +103,14 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
 
     // ROMs: only the entries the address reaches.
     for n in 0..original {
-        if matches!(draft.nodes[n].kind, Kind::Rom(_)) {
+        if matches!(draft.nodes[n].kind, Primitive::Rom(_)) {
             prune_rom(draft, n, input_range(n, 0), notes);
         }
     }
 
     // Multipliers by a constant.
     for n in 0..draft.nodes.len() {
-        if !matches!(draft.nodes[n].kind, Kind::Mul(_)) {
+        if !matches!(draft.nodes[n].kind, Primitive::Mul(_)) {
             continue;
         }
         let name = draft.nodes[n].name.clone();
@@ -122,7 +122,9 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
                 .rev()
                 .map(|&(e, d)| format!("{}2^{e}", if d > 0 { "+" } else { "-" }))
                 .collect();
-            let Kind::Mul(m) = before else { unreachable!() };
+            let Primitive::Mul(m) = before else {
+                unreachable!()
+            };
             notes.multipliers.push(format!(
                 "`{name}` ({} × {} → {}, {:?}, {:?}): by the constant {} = {}, {} adder(s)",
                 m.a,
@@ -143,7 +145,7 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
 
     if narrow {
         for n in 0..original {
-            if matches!(draft.nodes[n].kind, Kind::Reg(_)) {
+            if matches!(draft.nodes[n].kind, Primitive::Reg(_)) {
                 narrow_register(draft, n, range_of(n), notes);
             }
         }
@@ -197,7 +199,7 @@ fn fold(draft: &mut Draft, n: usize, code: u64, why: &str, notes: &mut Notes) {
         node.kind.name(),
         format.decimal_of(code)
     ));
-    node.kind = Kind::Const(Const { format, code });
+    node.kind = Primitive::Const(Const { format, code });
     node.inputs.clear();
 }
 
@@ -206,10 +208,12 @@ fn valid_chain(draft: &Draft, src: Src) -> bool {
     match src {
         Src::InValid => true,
         Src::Input(_) => false,
-        Src::Node(n) => match &draft.nodes[n].kind {
-            Kind::Reg(r) => !r.has_enable && valid_chain(draft, draft.nodes[n].inputs[0]),
-            _ => false,
-        },
+        Src::Node(n) => {
+            let Primitive::Reg(r) = &draft.nodes[n].kind else {
+                return false;
+            };
+            !r.has_enable && valid_chain(draft, draft.nodes[n].inputs[0])
+        }
     }
 }
 
@@ -221,12 +225,12 @@ fn fold_constants(draft: &mut Draft, notes: &mut Notes) {
         let mut changed = false;
         for n in 0..draft.nodes.len() {
             let node = &draft.nodes[n];
-            if matches!(node.kind, Kind::Const(_)) {
+            if matches!(node.kind, Primitive::Const(_)) {
                 continue;
             }
             let codes: Option<Vec<u64>> = node.inputs.iter().map(|&s| draft.constant(s)).collect();
             match &node.kind {
-                Kind::Reg(r) => {
+                Primitive::Reg(r) => {
                     let Some(d) = draft.constant(node.inputs[0]) else {
                         continue;
                     };
@@ -263,7 +267,7 @@ fn fold_constants(draft: &mut Draft, notes: &mut Notes) {
 fn truncate_mux(draft: &mut Draft, n: usize, keep: usize) {
     let node = &mut draft.nodes[n];
     node.inputs.truncate(keep + 1);
-    if let Kind::Mux(m) = &mut node.kind {
+    if let Primitive::Mux(m) = &mut node.kind {
         m.count = keep;
     }
 }
@@ -273,7 +277,7 @@ fn truncate_mux(draft: &mut Draft, n: usize, keep: usize) {
 /// multiplexers it selects drop the inputs of the requests dropped, so that each still reads
 /// what it read before. Only where multiplexer selects are all the encoder drives.
 fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
-    let Kind::Priority(p) = &draft.nodes[n].kind else {
+    let Primitive::Priority(p) = &draft.nodes[n].kind else {
         return;
     };
     let count = p.count;
@@ -293,7 +297,7 @@ fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
         .filter(|&m| draft.nodes[m].inputs.contains(&me))
         .collect();
     let only_selects = readers.iter().all(|&m| {
-        matches!(draft.nodes[m].kind, Kind::Mux(_))
+        matches!(draft.nodes[m].kind, Primitive::Mux(_))
             && draft.nodes[m].inputs[0] == me
             && !draft.nodes[m].inputs[1..].contains(&me)
     }) && !draft.outputs.iter().any(|(_, s)| *s == me)
@@ -313,7 +317,7 @@ fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
         return;
     }
     draft.nodes[n].inputs = kept.iter().map(|&i| requests[i]).collect();
-    draft.nodes[n].kind = Kind::Priority(Priority {
+    draft.nodes[n].kind = Primitive::Priority(Priority {
         count: kept.len(),
         format: Format::uint(bits_for(kept.len())),
     });
@@ -347,7 +351,7 @@ fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
             continue;
         }
         draft.nodes[m].inputs = std::iter::once(me).chain(new.iter().copied()).collect();
-        if let Kind::Mux(mx) = &mut draft.nodes[m].kind {
+        if let Primitive::Mux(mx) = &mut draft.nodes[m].kind {
             mx.count = new.len();
         }
     }
@@ -357,7 +361,7 @@ fn shrink_priority(draft: &mut Draft, n: usize, notes: &mut Notes) {
 /// through a subtractor `addr − lo` (counted in the netlist) when `lo > 0`, and with the address
 /// narrowed to the bits the range needs.
 fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut Notes) {
-    let Kind::Rom(rom) = draft.nodes[n].kind.clone() else {
+    let Primitive::Rom(rom) = draft.nodes[n].kind.clone() else {
         return;
     };
     let len = rom.words.len() as i128;
@@ -397,7 +401,7 @@ fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut No
         let base_format = draft.format(base);
         draft.add(
             &format!("{name}_addr"),
-            Kind::Add(Add {
+            Primitive::Add(Add {
                 op: AddOp::Sub,
                 a: addr_format,
                 b: base_format,
@@ -410,7 +414,7 @@ fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut No
     } else if width < rom.addr_width {
         draft.add(
             &format!("{name}_addr"),
-            Kind::Slice(Slice {
+            Primitive::Slice(Slice {
                 lo: 0,
                 format: narrowed,
             }),
@@ -436,7 +440,7 @@ fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut No
     ));
     draft.nodes[n] = DraftNode {
         name,
-        kind: Kind::Rom(Rom {
+        kind: Primitive::Rom(Rom {
             format: rom.format,
             addr_width: draft.format(new_addr).width,
             words,
@@ -449,7 +453,7 @@ fn prune_rom(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut No
 /// (a slice), the value comes out widened back to the register's format (sign or zero
 /// extension), so every reader sees the same codes.
 fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &mut Notes) {
-    let Kind::Reg(reg) = draft.nodes[n].kind.clone() else {
+    let Primitive::Reg(reg) = draft.nodes[n].kind.clone() else {
         return;
     };
     let f = reg.format;
@@ -469,7 +473,7 @@ fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &
     let d = draft.nodes[n].inputs[0];
     let slice = draft.add(
         &format!("{name}_d"),
-        Kind::Slice(Slice {
+        Primitive::Slice(Slice {
             lo: 0,
             format: narrow,
         }),
@@ -477,7 +481,7 @@ fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &
     );
     let widen = draft.add(
         &format!("{name}_q"),
-        Kind::Sat(Saturate {
+        Primitive::Sat(Sat {
             a: narrow,
             out: f,
             round: Round::Truncate,
@@ -490,7 +494,7 @@ fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &
     let Src::Node(w) = widen else { unreachable!() };
     draft.nodes[w].inputs[0] = Src::Node(n);
     draft.nodes[n].inputs[0] = slice;
-    draft.nodes[n].kind = Kind::Reg(crate::component::Reg {
+    draft.nodes[n].kind = Primitive::Reg(crate::component::Reg {
         format: narrow,
         reset: narrow.code_of(f.int_of(reg.reset)),
         has_enable: reg.has_enable,
