@@ -4,7 +4,7 @@
 //! elaborated netlist (they are data); the arithmetic is written out by hand from the
 //! pipeline files, and a test holds it to the simulator on many inputs.
 
-use crate::component::Kind;
+use crate::component::Primitive;
 use crate::netlist::Netlist;
 
 /// The Fig. 5 block: 2^x by a six-segment piecewise-linear table, exactly 1 at x = 0.
@@ -33,18 +33,18 @@ pub enum Plain {
 
 fn code(net: &Netlist, name: &str) -> Option<u64> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
-    match &node.kind {
-        Kind::Const(c) => Some(c.code),
-        _ => None,
-    }
+    let Primitive::Const(c) = &node.kind else {
+        return None;
+    };
+    Some(c.code)
 }
 
 fn rom(net: &Netlist, name: &str) -> Option<Vec<u16>> {
     let node = net.nodes.iter().find(|n| n.name == name)?;
-    match &node.kind {
-        Kind::Rom(r) => Some(r.words.iter().map(|&w| w as u16).collect()),
-        _ => None,
-    }
+    let Primitive::Rom(r) = &node.kind else {
+        return None;
+    };
+    Some(r.words.iter().map(|&w| w as u16).collect())
 }
 
 impl Exp2 {

@@ -2,9 +2,14 @@
 //! named function sampled at points laid out in segments (as the paper samples log2 of the
 //! cosine), from a list of real values, or from a hex file of raw codes.
 
-use super::{expect_uint, Describe, Env, Fault, Kind, Source};
-use crate::format::{Fit, Format};
+use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use std::fmt::Write;
 use std::io::BufRead;
 
 /// Largest ROM glint builds, in entries.
@@ -97,10 +102,10 @@ impl Rom {
 
     /// The entry at `addr`; 0, reported as unmapped, past the last entry.
     #[inline]
-    pub fn eval(&self, addr: u64) -> (u64, Fit) {
+    pub fn eval(&self, addr: u64) -> (u64, FitOutcome) {
         match self.words.get(addr as usize) {
-            Some(&w) => (w, Fit::Exact),
-            None => (0, Fit::Unmapped),
+            Some(&w) => (w, FitOutcome::Exact),
+            None => (0, FitOutcome::Unmapped),
         }
     }
 }
@@ -196,6 +201,10 @@ fn hex(path: &str, format: Format, env: &Env) -> Result<Vec<u64>, Fault> {
 }
 
 impl Describe for RomDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -208,7 +217,7 @@ impl Describe for RomDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], env: &Env) -> Result<Primitive, Fault> {
         let addr = inputs[0];
         expect_uint(&self.sources()[0], addr)?;
         let words = match &self.contents {
@@ -230,11 +239,118 @@ impl Describe for RomDesc {
                 ),
             ));
         }
-        Ok(Kind::Rom(Rom {
+        Ok(Primitive::Rom(Rom {
             format: self.format,
             addr_width: addr.width,
             words,
         }))
+    }
+}
+
+impl Component for Rom {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        self.eval(ins.get(0))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::Unmapped)
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let addr = inputs[0];
+        let mut words = self.words.iter().map(|&w| self.format.int_of(w));
+        let first = Interval::point(words.next().expect("ROMs are not empty"));
+        let mut out = words.fold(first, |acc, w| acc.union(Interval::point(w)));
+        let can = addr.hi >= self.words.len() as i128;
+        if can {
+            out = out.union(Interval::point(0));
+        }
+        (can, out)
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        let e = self.words.len() as u64;
+        // The address bits that select a word; any above them only gate every word line.
+        let a = self.addr_width.min(cost::clog2(e).max(1));
+        let above = self.addr_width - a;
+        let predecode = (1u64 << a.div_ceil(2)) + (1u64 << (a / 2));
+        let gates =
+            cost::gate::AND2 * (e + predecode + above as u64) as f64 + cost::gate::INV * a as f64;
+        cost::Cost {
+                gates,
+                rom_bits: self.bits(),
+                delay: 2 + cost::clog2(self.addr_width as u64) + cost::clog2(e),
+                formula: format!(
+                    "address decoding of {e} words from {a} bits: 1.5 × ({e} word lines + {predecode} predecoded{}) + 0.5 × {a}; storage {e} × {} bits",
+                    if above > 0 { format!(" + {above} high address bits") } else { String::new() },
+                    self.format.width
+                ),
+            }
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} × {}, addr {}", self.words.len(), self.format, f(0))
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Rom {} entries of {}, {}-bit address; 0 past the end",
+            self.words.len(),
+            self.format,
+            self.addr_width
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], node: &Node) {
+        let net = hdl.net;
+        let addr = hdl.all(&ins[0].0);
+        if hdl.options.rom_modules {
+            let module = verilog::rom_module_name(net, node);
+            let inst = hdl.names.claim(&format!("{y}__rom"));
+            let _ = writeln!(
+                hdl.body,
+                "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
+            );
+            let body = match hdl.rom_style {
+                verilog::RomStyle::Case => format!(
+                    "{}    assign data_out = lookup(addr_in);\n",
+                    verilog::rom_function(self, "lookup", "addr")
+                ),
+                verilog::RomStyle::Array => {
+                    verilog::rom_array(self, "words", "addr_in", "data_out")
+                }
+            };
+            let _ = write!(
+                hdl.submodules,
+                "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{body}endmodule\n",
+                node.name,
+                net.name,
+                self.words.len(),
+                self.format,
+                self.bits(),
+                verilog::range(self.addr_width),
+                verilog::range(self.format.width),
+            );
+        } else if hdl.rom_style == verilog::RomStyle::Array {
+            let table = hdl.names.claim(&format!("{y}__words"));
+            let text = verilog::rom_array(self, &table, &addr, y);
+            hdl.body.push_str(&text);
+        } else {
+            let f = hdl.names.claim(&format!("{y}__lookup"));
+            let arg = hdl.names.claim(&format!("{y}__addr"));
+            let text = verilog::rom_function(self, &f, &arg);
+            hdl.body.push_str(&text);
+            hdl.assign(y, &format!("{f}({addr})"));
+        }
     }
 }
 
@@ -243,7 +359,7 @@ mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn rom(contents: Contents, format: &str, addr: &str) -> Result<Kind, Fault> {
+    fn rom(contents: Contents, format: &str, addr: &str) -> Result<Primitive, Fault> {
         let desc = RomDesc {
             name: "rom".into(),
             addr: "a".into(),
@@ -271,19 +387,19 @@ mod tests {
             ],
         };
         let kind = rom(contents, "s4.12", "u2.0").unwrap();
-        let Kind::Rom(r) = &kind else { panic!() };
+        let Primitive::Rom(r) = &kind else { panic!() };
         // log2(0) saturates to −8; log2(0.5) = −1; log2(0.75) = −0.415 → −1700.4 → −1700; log2(1) = 0
         let f = fmt("s4.12");
         assert_eq!(r.words, vec![0x8000, f.code_of(-4096), f.code_of(-1700), 0]);
         assert_eq!(r.bits(), 64);
-        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), Fit::Exact));
+        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), FitOutcome::Exact));
     }
 
     #[test]
     fn reads_past_the_end_give_zero() {
         let kind = rom(Contents::Values(vec![0.25, 0.5, 0.75]), "u0.8", "u2.0").unwrap();
-        assert_eq!(eval(&kind, &[2]), (192, Fit::Exact));
-        assert_eq!(eval(&kind, &[3]), (0, Fit::Unmapped));
+        assert_eq!(eval(&kind, &[2]), (192, FitOutcome::Exact));
+        assert_eq!(eval(&kind, &[3]), (0, FitOutcome::Unmapped));
     }
 
     #[test]
@@ -328,7 +444,7 @@ mod tests {
             format: fmt("u0.8"),
             contents: Contents::Hex(file.into()),
         };
-        let Kind::Rom(r) = desc("t.hex").elaborate(&[fmt("u2.0")], &env).unwrap() else {
+        let Primitive::Rom(r) = desc("t.hex").elaborate(&[fmt("u2.0")], &env).unwrap() else {
             panic!()
         };
         assert_eq!(r.words, vec![0xff, 0x0a, 0x01]);

@@ -29,9 +29,8 @@ pub mod word;
 
 pub use engine::Run;
 
-use crate::component::Kind;
+use crate::component::{Misfit, Primitive};
 use crate::error::Result;
-use crate::format::Overflow;
 use crate::netlist::{Netlist, NodeId};
 use crate::sim::{FitCounts, Outcome, ResultRow, Trace};
 use crate::stimulus::Stimulus;
@@ -41,14 +40,6 @@ use op::Op;
 const INPUT_GROUP: u64 = 1;
 /// Most source groups a program tells apart; the rest share the last bit.
 const MAX_GROUPS: usize = 64;
-
-/// Which of a node's misfits a counter counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Misfit {
-    Saturated,
-    Wrapped,
-    Unmapped,
-}
 
 /// A run of ops that depend on the same source groups, evaluated together.
 #[derive(Clone, Debug)]
@@ -196,22 +187,6 @@ pub struct Program {
     bubble: Option<Vec<(usize, usize)>>,
 }
 
-/// Kind of misfit a node can produce.
-fn misfit_kind(kind: &Kind) -> Misfit {
-    let overflow = |o: Overflow| match o {
-        Overflow::Saturate => Misfit::Saturated,
-        Overflow::Wrap => Misfit::Wrapped,
-    };
-    match kind {
-        Kind::Rom(_) | Kind::Mux(_) => Misfit::Unmapped,
-        Kind::Sat(_) => Misfit::Saturated,
-        Kind::Mul(c) => overflow(c.overflow),
-        Kind::Add(c) => overflow(c.overflow),
-        Kind::Shift(c) => overflow(c.overflow),
-        _ => Misfit::Saturated,
-    }
-}
-
 impl Program {
     /// Compiles a netlist.
     pub fn new(net: &Netlist) -> Program {
@@ -223,7 +198,7 @@ impl Program {
         let mut keys: Vec<(bool, u32)> = Vec::new();
         for &r in &net.registers {
             let node = &net.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             let key = if reg.has_enable {
@@ -247,7 +222,7 @@ impl Program {
         let mut comb = Vec::new();
         for &n in &net.comb_order {
             let node = &net.nodes[n];
-            if let Kind::Const(c) = &node.kind {
+            if let Primitive::Const(c) = &node.kind {
                 consts.push((node.output, c.code));
                 continue;
             }
@@ -276,7 +251,8 @@ impl Program {
         for &n in &comb {
             let node = &net.nodes[n];
             let fit = misfits[n].then(|| {
-                counters.push((n, misfit_kind(&node.kind)));
+                let misfit = node.kind.component().misfit();
+                counters.push((n, misfit.expect("a node that can misfit names its misfit")));
                 counters.len() as u32 - 1
             });
             let mask = sources[node.output as usize];
@@ -308,9 +284,11 @@ impl Program {
         let resets = net
             .registers
             .iter()
-            .map(|&r| match &net.nodes[r].kind {
-                Kind::Reg(reg) => (net.nodes[r].output, reg.reset),
-                _ => unreachable!(),
+            .map(|&r| {
+                let Primitive::Reg(reg) = &net.nodes[r].kind else {
+                    unreachable!("net.registers holds registers")
+                };
+                (net.nodes[r].output, reg.reset)
             })
             .collect();
         let mut program = Program {
@@ -540,7 +518,7 @@ fn clock_order(net: &Netlist, group_of_signal: &[u64]) -> (Vec<RegOp>, bool) {
         .iter()
         .map(|&r| {
             let node = &net.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             RegOp {

@@ -7,9 +7,9 @@ mod run;
 
 pub use run::{run, Outcome, ResultRow};
 
-use crate::component::{Ins, Kind};
+use crate::component::{Ins, Primitive};
 use crate::error::Result;
-use crate::format::Fit;
+use crate::format::FitOutcome;
 use crate::netlist::{Netlist, NodeId, SignalId};
 
 /// Sees every settled cycle: waveform writers and recorders implement it.
@@ -58,7 +58,7 @@ impl<'n> Simulator<'n> {
         let mut values = vec![0u64; netlist.signals.len()];
         for &r in &netlist.registers {
             let node = &netlist.nodes[r];
-            if let Kind::Reg(reg) = &node.kind {
+            if let Primitive::Reg(reg) = &node.kind {
                 values[node.output as usize] = reg.reset;
             }
         }
@@ -90,7 +90,7 @@ impl<'n> Simulator<'n> {
             let node = &self.netlist.nodes[n];
             let (code, fit) = node.kind.eval(Ins::new(&self.values, &node.inputs));
             self.values[node.output as usize] = code;
-            if fit != Fit::Exact {
+            if fit != FitOutcome::Exact {
                 count(&mut self.fits[n], fit);
             }
         }
@@ -100,7 +100,7 @@ impl<'n> Simulator<'n> {
     pub fn clock(&mut self) {
         for (slot, &r) in self.next.iter_mut().zip(&self.netlist.registers) {
             let node = &self.netlist.nodes[r];
-            let Kind::Reg(reg) = &node.kind else {
+            let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
             let enabled = !reg.has_enable || self.values[node.inputs[1] as usize] != 0;
@@ -138,12 +138,12 @@ impl<'n> Simulator<'n> {
     }
 }
 
-fn count(counts: &mut FitCounts, fit: Fit) {
+fn count(counts: &mut FitCounts, fit: FitOutcome) {
     match fit {
-        Fit::Exact => {}
-        Fit::Saturated => counts.saturated += 1,
-        Fit::Wrapped => counts.wrapped += 1,
-        Fit::Unmapped => counts.unmapped += 1,
+        FitOutcome::Exact => {}
+        FitOutcome::Saturated => counts.saturated += 1,
+        FitOutcome::Wrapped => counts.wrapped += 1,
+        FitOutcome::Unmapped => counts.unmapped += 1,
     }
 }
 

@@ -1,7 +1,11 @@
 //! Comparator: compares the real values of two inputs of any formats, exactly.
 
-use super::{Describe, Env, Fault, Kind, Source};
-use crate::format::Format;
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// A comparison.
@@ -38,7 +42,7 @@ impl CmpOp {
 /// `Cmp(name, op, a, b)`: output `y` is 1 when `a op b` holds.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CompareDesc {
+pub struct CmpDesc {
     /// Component name.
     pub name: String,
     /// The comparison.
@@ -51,7 +55,7 @@ pub struct CompareDesc {
 
 /// An elaborated comparator.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Compare {
+pub struct Cmp {
     /// The comparison.
     pub op: CmpOp,
     /// Format of `a`.
@@ -60,7 +64,11 @@ pub struct Compare {
     pub b: Format,
 }
 
-impl Describe for CompareDesc {
+impl Describe for CmpDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -73,7 +81,7 @@ impl Describe for CompareDesc {
         Some(Format::BIT)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let (a, b) = (inputs[0], inputs[1]);
         let frac = a.frac.max(b.frac);
         let bits =
@@ -82,11 +90,11 @@ impl Describe for CompareDesc {
             field: Some("b"),
             ..f
         })?;
-        Ok(Kind::Cmp(Compare { op: self.op, a, b }))
+        Ok(Primitive::Cmp(Cmp { op: self.op, a, b }))
     }
 }
 
-impl Compare {
+impl Cmp {
     /// 1 when the comparison holds, else 0.
     #[inline]
     pub fn eval(&self, a: u64, b: u64) -> u64 {
@@ -105,13 +113,66 @@ impl Compare {
     }
 }
 
+impl Component for Cmp {
+    fn format(&self) -> Format {
+        Format::BIT
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        (self.eval(ins.get(0), ins.get(1)), FitOutcome::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, Interval { lo: 0, hi: 1 })
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        cost::compare(
+            self,
+            cost::constant(net, input(0)),
+            cost::constant(net, input(1)),
+        )
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        format!("{} {} {}", f(0), self.op.symbol(), f(1))
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        let f = |i: usize| ins[i].1.to_string();
+        format!("Cmp {} {} {}", f(0), self.op.symbol(), f(1))
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let frac = self.a.frac.max(self.b.frac);
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb);
+        let a = hdl.aligned(&ins[0].0, self.a, sa, w);
+        let b = hdl.aligned(&ins[1].0, self.b, sb, w);
+        hdl.assign(
+            y,
+            &format!("$signed({a}) {} $signed({b})", self.op.symbol()),
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn cmp(op: CmpOp, a: &str, b: &str) -> Kind {
-        let desc = CompareDesc {
+    fn cmp(op: CmpOp, a: &str, b: &str) -> Primitive {
+        let desc = CmpDesc {
             name: "c".into(),
             op,
             a: "a".into(),

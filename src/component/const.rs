@@ -1,10 +1,16 @@
 //! Constant: a fixed code, e.g. a comparator threshold or a coefficient. Its value is a number
 //! or a coefficient of a minimax fit ([`ConstValue`]).
 
-use super::const_value::ConstValue;
-use super::{Describe, Env, Fault, Kind, Source};
-use crate::format::Format;
+pub mod value;
+
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
+use value::ConstValue;
 
 /// `Const(name, format, value)`: the real `value` rounded to nearest in `format`; `value` is a
 /// number or `Fit(…)`.
@@ -29,6 +35,10 @@ pub struct Const {
 }
 
 impl Describe for ConstDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -41,7 +51,7 @@ impl Describe for ConstDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, _: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, _: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let value = self
             .value
             .resolve()
@@ -52,10 +62,52 @@ impl Describe for ConstDesc {
                 format!("value {} {e} ({})", self.value, self.format),
             )
         })?;
-        Ok(Kind::Const(Const {
+        Ok(Primitive::Const(Const {
             format: self.format,
             code,
         }))
+    }
+}
+
+impl Component for Const {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, _ins: Ins) -> (u64, FitOutcome) {
+        (self.code, FitOutcome::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, Interval::point(self.format.int_of(self.code)))
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        cost::Cost::wiring("constant: wiring")
+    }
+
+    fn summary(&self, _inputs: &[Format]) -> String {
+        format!("{} = {}", self.format, self.format.decimal_of(self.code))
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!(
+            "Const {} = {}",
+            self.format,
+            self.format.decimal_of(self.code)
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, _ins: &[(String, Format)], _node: &Node) {
+        hdl.assign(y, &verilog::lit(self.format.width, self.code as i128))
     }
 }
 
