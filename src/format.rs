@@ -229,7 +229,14 @@ impl Format {
 
     /// The exact decimal value of a code: a dyadic rational always ends, so nothing is rounded.
     pub fn decimal_of(self, code: u64) -> String {
-        exact_decimal(self.int_of(code), self.frac)
+        let mut text = Vec::new();
+        self.write_decimal(code, &mut text);
+        String::from_utf8(text).expect("ASCII digits")
+    }
+
+    /// Appends [`Format::decimal_of`]'s text to `out`, without allocating.
+    pub fn write_decimal(self, code: u64, out: &mut Vec<u8>) {
+        exact_decimal(self.int_of(code), self.frac, out)
     }
 }
 
@@ -289,9 +296,11 @@ pub fn rescale(int: i128, from_frac: i32, to_frac: i32, round: Round) -> i128 {
     }
 }
 
-fn exact_decimal(int: i128, frac: i32) -> String {
+fn exact_decimal(int: i128, frac: i32, text: &mut Vec<u8>) {
+    let mut digits = itoa::Buffer::new();
     if frac <= 0 {
-        return (int << (-frac) as u32).to_string();
+        text.extend_from_slice(digits.format(int << (-frac) as u32).as_bytes());
+        return;
     }
     let negative = int < 0;
     let magnitude = int.unsigned_abs();
@@ -303,21 +312,29 @@ fn exact_decimal(int: i128, frac: i32) -> String {
         (1u128 << frac) - 1
     };
     let mut rest = magnitude & mask;
-    let mut text = String::new();
     if negative && magnitude != 0 {
-        text.push('-');
+        text.push(b'-');
     }
-    text.push_str(&whole.to_string());
+    text.extend_from_slice(digits.format(whole).as_bytes());
     if rest != 0 {
-        text.push('.');
-        // rest < 2^frac ≤ 2^64, so rest·10 fits in u128.
-        while rest != 0 {
-            rest *= 10;
-            text.push(char::from(b'0' + (rest >> frac) as u8));
-            rest &= mask;
+        text.push(b'.');
+        if frac <= 60 {
+            // rest·10 < 2^64: the digits in u64 arithmetic.
+            let (mut rest, mask) = (rest as u64, mask as u64);
+            while rest != 0 {
+                rest *= 10;
+                text.push(b'0' + (rest >> frac) as u8);
+                rest &= mask;
+            }
+        } else {
+            // rest < 2^frac ≤ 2^64, so rest·10 fits in u128.
+            while rest != 0 {
+                rest *= 10;
+                text.push(b'0' + (rest >> frac) as u8);
+                rest &= mask;
+            }
         }
     }
-    text
 }
 
 impl fmt::Display for Format {

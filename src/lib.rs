@@ -21,6 +21,7 @@ pub mod reference;
 pub mod report;
 pub mod sim;
 pub mod stimulus;
+pub mod streaming;
 pub mod stress;
 pub mod sweep;
 

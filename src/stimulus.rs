@@ -95,101 +95,121 @@ fn code_of(
     Ok((code, clamped))
 }
 
-/// Reads a stimulus CSV for `netlist`; `file` names it in errors. With `clamp`, values out of a
-/// port's range are clamped and counted instead of rejected.
-pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Result<Stimulus> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let Some((header_line, header)) = lines.next() else {
-        return Err(
-            Error::new("the stimulus is empty: it needs a header naming the inputs").in_file(file),
-        );
-    };
-    let at = |line: usize, column: usize| {
-        Some(Pos {
-            line: line + 1,
-            column,
-        })
-    };
-    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
-    let mut port_of_column = Vec::new();
-    let mut valid_column = None;
-    for (c, name) in columns.iter().enumerate() {
-        let col = column_offset(header, c);
-        if *name == "valid" {
-            valid_column = Some(c);
-            port_of_column.push(None);
-        } else if let Some(p) = netlist.inputs.iter().position(|p| p.name == *name) {
-            if port_of_column.contains(&Some(p)) {
-                return Err(
-                    Error::new(format!("column `{}` appears twice", printable(name)))
-                        .in_file(file)
-                        .at(at(header_line, col)),
-                );
+/// The header of a stimulus CSV: the input port (or the `valid` bit) each column holds.
+#[derive(Clone, Debug)]
+pub struct CsvColumns {
+    names: Vec<String>,
+    port_of_column: Vec<Option<usize>>,
+    valid_column: Option<usize>,
+}
+
+/// Whether a line of a stimulus CSV holds data (not blank, not a `#` comment).
+pub fn is_data_line(line: &str) -> bool {
+    !line.trim().is_empty() && !line.trim_start().starts_with('#')
+}
+
+fn at(line: usize, column: usize) -> Option<Pos> {
+    Some(Pos {
+        line: line + 1,
+        column,
+    })
+}
+
+impl CsvColumns {
+    /// Reads the header line `header` (0-based line `header_line` of `file`) for `netlist`.
+    pub fn parse(
+        header: &str,
+        header_line: usize,
+        file: &str,
+        netlist: &Netlist,
+    ) -> Result<CsvColumns> {
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let mut port_of_column = Vec::new();
+        let mut valid_column = None;
+        for (c, name) in names.iter().enumerate() {
+            let col = column_offset(header, c);
+            if *name == "valid" {
+                valid_column = Some(c);
+                port_of_column.push(None);
+            } else if let Some(p) = netlist.inputs.iter().position(|p| p.name == *name) {
+                if port_of_column.contains(&Some(p)) {
+                    return Err(
+                        Error::new(format!("column `{}` appears twice", printable(name)))
+                            .in_file(file)
+                            .at(at(header_line, col)),
+                    );
+                }
+                port_of_column.push(Some(p));
+            } else {
+                let inputs: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
+                return Err(Error::new(format!(
+                    "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
+                    printable(name),
+                    netlist.name,
+                    inputs.join(", ")
+                ))
+                .in_file(file)
+                .at(at(header_line, col)));
             }
-            port_of_column.push(Some(p));
-        } else {
-            let names: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
+        }
+        if let Some(missing) = netlist
+            .inputs
+            .iter()
+            .enumerate()
+            .find(|(p, _)| !port_of_column.contains(&Some(*p)))
+        {
             return Err(Error::new(format!(
-                "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
-                printable(name),
-                netlist.name,
-                names.join(", ")
+                "the header has no column for input `{}`",
+                missing.1.name
             ))
             .in_file(file)
-            .at(at(header_line, col)));
+            .at(at(header_line, 1)));
         }
+        Ok(CsvColumns {
+            names: names.iter().map(|n| n.to_string()).collect(),
+            port_of_column,
+            valid_column,
+        })
     }
-    if let Some(missing) = netlist
-        .inputs
-        .iter()
-        .enumerate()
-        .find(|(p, _)| !port_of_column.contains(&Some(*p)))
-    {
-        return Err(Error::new(format!(
-            "the header has no column for input `{}`",
-            missing.1.name
-        ))
-        .in_file(file)
-        .at(at(header_line, 1)));
-    }
-    let mut stimulus = Stimulus::default();
-    for (row_index, (line_no, line)) in lines.enumerate() {
-        let row_label = row_index + 1;
-        if row_label > MAX_ROWS {
+
+    /// Reads data line `line` (0-based line `line_no` of `file`), the `row_label`-th row, into
+    /// `codes` and `reals` (one per input port); returns its valid bit and whether a value was
+    /// clamped.
+    #[allow(clippy::too_many_arguments)]
+    pub fn parse_row(
+        &self,
+        line: &str,
+        line_no: usize,
+        row_label: usize,
+        file: &str,
+        netlist: &Netlist,
+        clamp: bool,
+        codes: &mut [u64],
+        reals: &mut [f64],
+    ) -> Result<(bool, bool)> {
+        let columns = &self.names;
+        let fields = line.split(',').map(str::trim);
+        let count = fields.clone().count();
+        if count != columns.len() {
             return Err(Error::new(format!(
-                "row {row_label}: a stimulus holds at most {MAX_ROWS} rows (2^24); split it into \
-                 several files"
-            ))
-            .in_file(file)
-            .at(at(line_no, 1)));
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != columns.len() {
-            return Err(Error::new(format!(
-                "{} fields, the header has {}",
-                fields.len(),
+                "{count} fields, the header has {}",
                 columns.len()
             ))
             .in_file(file)
             .at(at(line_no, 1))
             .about(format!("row {row_label}")));
         }
-        let mut codes = vec![0u64; netlist.inputs.len()];
-        let mut reals = vec![0f64; netlist.inputs.len()];
         let mut valid = true;
         let mut row_clamped = false;
-        for (c, field) in fields.iter().enumerate() {
+        for (c, field) in fields.enumerate() {
             let fail = |m: String| {
                 Error::new(m)
                     .in_file(file)
                     .at(at(line_no, column_offset(line, c)))
                     .about(format!("row {row_label} column `{}`", columns[c]))
             };
-            if Some(c) == valid_column {
-                valid = match *field {
+            if Some(c) == self.valid_column {
+                valid = match field {
                     "1" => true,
                     "0" => false,
                     _ => {
@@ -207,13 +227,46 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
             if value.is_infinite() {
                 return Err(fail(format!("`{}` is infinite", printable(field))));
             }
-            let p = port_of_column[c].expect("input column");
+            let p = self.port_of_column[c].expect("input column");
             let (code, clamped) = code_of(netlist, p, value, Some(field), clamp).map_err(fail)?;
             row_clamped |= clamped;
             codes[p] = code;
             reals[p] = value;
         }
-        stimulus.clamped += row_clamped as usize;
+        Ok((valid, row_clamped))
+    }
+}
+
+/// The error for a stimulus with no header.
+pub fn empty_error(file: &str) -> Error {
+    Error::new("the stimulus is empty: it needs a header naming the inputs").in_file(file)
+}
+
+/// Reads a stimulus CSV for `netlist`; `file` names it in errors. With `clamp`, values out of a
+/// port's range are clamped and counted instead of rejected.
+pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Result<Stimulus> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| is_data_line(l));
+    let Some((header_line, header)) = lines.next() else {
+        return Err(empty_error(file));
+    };
+    let columns = CsvColumns::parse(header, header_line, file, netlist)?;
+    let mut stimulus = Stimulus::default();
+    for (row_index, (line_no, line)) in lines.enumerate() {
+        let row_label = row_index + 1;
+        if row_label > MAX_ROWS {
+            return Err(Error::new(format!(
+                "row {row_label}: a stimulus holds at most {MAX_ROWS} rows (2^24); split it into \
+                 several files"
+            ))
+            .in_file(file)
+            .at(at(line_no, 1)));
+        }
+        let mut codes = vec![0u64; netlist.inputs.len()];
+        let mut reals = vec![0f64; netlist.inputs.len()];
+        let (valid, clamped) = columns.parse_row(
+            line, line_no, row_label, file, netlist, clamp, &mut codes, &mut reals,
+        )?;
+        stimulus.clamped += clamped as usize;
         stimulus.rows.push(Row {
             codes,
             reals,
@@ -269,19 +322,7 @@ pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
     for _ in 0..rows {
         let mut codes = Vec::with_capacity(netlist.inputs.len());
         let mut reals = Vec::with_capacity(netlist.inputs.len());
-        for (p, port) in netlist.inputs.iter().enumerate() {
-            let u = rng.next_f64();
-            let value = if port.format.frac <= 0 {
-                let (lo, hi) = (port.min.ceil(), port.max.floor());
-                (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
-            } else {
-                port.min + u * (port.max - port.min)
-            };
-            let (code, _) = code_of(netlist, p, value, None, true)
-                .expect("a value inside the range has a code");
-            codes.push(code);
-            reals.push(value);
-        }
+        random_row(netlist, &mut rng, &mut codes, &mut reals);
         stimulus.rows.push(Row {
             codes,
             reals,
@@ -289,6 +330,28 @@ pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
         });
     }
     stimulus
+}
+
+/// Draws the next row of [`random`]'s stream from `rng`, appending its codes and reals.
+pub fn random_row(
+    netlist: &Netlist,
+    rng: &mut SplitMix64,
+    codes: &mut Vec<u64>,
+    reals: &mut Vec<f64>,
+) {
+    for (p, port) in netlist.inputs.iter().enumerate() {
+        let u = rng.next_f64();
+        let value = if port.format.frac <= 0 {
+            let (lo, hi) = (port.min.ceil(), port.max.floor());
+            (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
+        } else {
+            port.min + u * (port.max - port.min)
+        };
+        let (code, _) =
+            code_of(netlist, p, value, None, true).expect("a value inside the range has a code");
+        codes.push(code);
+        reals.push(value);
+    }
 }
 
 /// Rows from exact codes (for sweeps over the code space): reals are the codes' values.

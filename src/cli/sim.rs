@@ -3,16 +3,17 @@
 use super::{print_json, table};
 use crate::builtin;
 use crate::error::{Error, Result};
-use crate::kernel::{Options, Program};
-use crate::metrics::{ErrorStats, Worst};
+use crate::kernel::Program;
+use crate::metrics::Worst;
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
 use crate::output::{
     csv, gtkw,
     vcd::{VcdOptions, VcdTrace},
 };
-use crate::sim::{self, NoTrace, Outcome, Trace};
+use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus::{self, Stimulus};
+use crate::streaming::{self, CsvRows, RandomRows, Totals};
 use clap::Args;
 use serde_json::json;
 use std::io::Write;
@@ -79,28 +80,115 @@ impl Backend {
             Backend::Reference => "reference",
         }
     }
-
-    fn run(
-        self,
-        net: &Netlist,
-        stimulus: &Stimulus,
-        trace: Option<&mut dyn Trace>,
-        bar: Option<&indicatif::ProgressBar>,
-    ) -> Result<Outcome> {
-        match (self, trace) {
-            (Backend::Kernel, trace) => {
-                Program::new(net).run(stimulus, trace, bar, Options::default())
-            }
-            (Backend::Reference, Some(trace)) => sim::run(net, stimulus, trace, bar),
-            (Backend::Reference, None) => sim::run(net, stimulus, &mut NoTrace, bar),
-        }
-    }
 }
 
 /// Runs `glint sim`.
 pub fn run(args: SimArgs) -> Result<()> {
     let net = netlist::load(&args.pipeline)?;
-    let (stimulus, stimulus_label) = match &args.stimulus {
+    let stimulus_label = match &args.stimulus {
+        Some(path) => path.display().to_string(),
+        None => format!("random, seed {}", args.seed),
+    };
+    let rows = args.random.unwrap_or(DEFAULT_RANDOM_ROWS);
+    // Open every output before simulating, so a bad path fails fast and nothing is half-written.
+    let vcd_path = vcd_path(&args, &net)?;
+    let mut vcd_file = vcd_path.as_deref().map(AtomicFile::create).transpose()?;
+    let mut csv_file = args.out.as_deref().map(AtomicFile::create).transpose()?;
+    let mut trace = match vcd_file.as_mut() {
+        Some(file) => {
+            let name = file.path().display().to_string();
+            let options = VcdOptions {
+                signals: args.vcd_signals.clone(),
+            };
+            Some(VcdTrace::with_options(&mut *file, &net, &name, &options)?)
+        }
+        None => None,
+    };
+    let trace = trace.as_mut().map(|t| t as &mut dyn Trace);
+    let totals = match args.backend {
+        Backend::Kernel => {
+            // Streamed: rows in chunks, results written as they come out.
+            let bar = progress_bar(match &args.stimulus {
+                Some(_) => None,
+                None => Some(rows as u64),
+            });
+            let program = Program::new(&net);
+            let csv_path = csv_file.as_ref().map(|f| f.path().to_path_buf());
+            let csv_arg = csv_file
+                .as_mut()
+                .zip(csv_path.as_deref())
+                .map(|(f, p)| (f as &mut dyn Write, p));
+            let totals = match &args.stimulus {
+                Some(path) => {
+                    let file = std::fs::File::open(path)
+                        .map_err(|e| Error::io(path, "read the stimulus", e))?;
+                    let reader = std::io::BufReader::with_capacity(1 << 16, file);
+                    let mut source =
+                        CsvRows::open(reader, &path.display().to_string(), &net, args.clamp)?;
+                    streaming::run(&program, &net, &mut source, csv_arg, trace, bar.as_ref())?
+                }
+                None => {
+                    let mut source = RandomRows::new(&net, rows, args.seed);
+                    streaming::run(&program, &net, &mut source, csv_arg, trace, bar.as_ref())?
+                }
+            };
+            if let Some(bar) = bar {
+                bar.finish_and_clear();
+            }
+            totals
+        }
+        Backend::Reference => {
+            // In memory, as the reference simulator needs the whole stimulus.
+            let stimulus = load_stimulus(&args, &net, rows)?;
+            let bar = progress_bar(Some(stimulus.rows.len() as u64));
+            let outcome = match trace {
+                Some(trace) => sim::run(&net, &stimulus, trace, bar.as_ref())?,
+                None => sim::run(&net, &stimulus, &mut NoTrace, bar.as_ref())?,
+            };
+            if let Some(bar) = bar {
+                bar.finish_and_clear();
+            }
+            if let Some(file) = csv_file.as_mut() {
+                let path = file.path().to_path_buf();
+                csv::write_results(file, &net, &stimulus, &outcome.results)
+                    .and_then(|()| file.flush())
+                    .map_err(|e| Error::io(&path, "write", e))?;
+            }
+            Totals::of_outcome(&net, &stimulus, &outcome)
+        }
+    };
+    if let Some(file) = csv_file.take() {
+        file.commit()?;
+    }
+    if let Some(file) = vcd_file.take() {
+        file.commit()?;
+        if args.vcd_signals.is_none() {
+            let vcd = vcd_path.as_deref().expect("a waveform path");
+            let mut view = Vec::new();
+            gtkw::write_view(&mut view, &net, &vcd.display().to_string())
+                .expect("writing to memory");
+            atomic::write(&view_path(vcd), &view)?;
+        }
+    }
+    let summary = Summary {
+        net: &net,
+        stimulus_label,
+        totals: &totals,
+        vcd: vcd_path.as_deref(),
+        csv: args.out.as_deref(),
+        backend: args.backend,
+    };
+    if args.json {
+        print_json(&summary.json());
+    } else {
+        print!("{}", summary.text());
+    }
+    Ok(())
+}
+
+/// The whole stimulus in memory (for the reference simulator), with the caps on its size.
+fn load_stimulus(args: &SimArgs, net: &Netlist, rows: usize) -> Result<Stimulus> {
+    match &args.stimulus {
         Some(path) => {
             let size = std::fs::metadata(path)
                 .map_err(|e| Error::io(path, "read the stimulus", e))?
@@ -115,73 +203,13 @@ pub fn run(args: SimArgs) -> Result<()> {
             }
             let text = std::fs::read_to_string(path)
                 .map_err(|e| Error::io(path, "read the stimulus", e))?;
-            let s = stimulus::parse_csv(&text, &path.display().to_string(), &net, args.clamp)?;
-            (s, path.display().to_string())
+            stimulus::parse_csv(&text, &path.display().to_string(), net, args.clamp)
         }
         None => {
-            let rows = args.random.unwrap_or(DEFAULT_RANDOM_ROWS);
             stimulus::check_random_rows("--random", rows)?;
-            (
-                stimulus::random(&net, rows, args.seed),
-                format!("random, seed {}", args.seed),
-            )
-        }
-    };
-    // Open every output before simulating, so a bad path fails fast and nothing is half-written.
-    let vcd_path = vcd_path(&args, &net)?;
-    let mut vcd_file = vcd_path.as_deref().map(AtomicFile::create).transpose()?;
-    let mut csv_file = args.out.as_deref().map(AtomicFile::create).transpose()?;
-
-    let bar = progress_bar(stimulus.rows.len() as u64);
-    let outcome = match vcd_file.as_mut() {
-        Some(file) => {
-            let name = file.path().display().to_string();
-            let options = VcdOptions {
-                signals: args.vcd_signals.clone(),
-            };
-            let mut trace = VcdTrace::with_options(&mut *file, &net, &name, &options)?;
-            args.backend
-                .run(&net, &stimulus, Some(&mut trace), bar.as_ref())?
-        }
-        None => args.backend.run(&net, &stimulus, None, bar.as_ref())?,
-    };
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
-    if let Some(mut file) = csv_file.take() {
-        let path = file.path().to_path_buf();
-        csv::write_results(&mut file, &net, &stimulus, &outcome.results)
-            .map_err(|e| Error::io(&path, "write", e))?;
-        file.flush().map_err(|e| Error::io(&path, "write", e))?;
-        file.commit()?;
-    }
-    if let Some(file) = vcd_file.take() {
-        file.commit()?;
-        if args.vcd_signals.is_none() {
-            let vcd = vcd_path.as_deref().expect("a waveform path");
-            let mut view = Vec::new();
-            gtkw::write_view(&mut view, &net, &vcd.display().to_string())
-                .expect("writing to memory");
-            atomic::write(&view_path(vcd), &view)?;
+            Ok(stimulus::random(net, rows, args.seed))
         }
     }
-    let errors = measure(&net, &stimulus, &outcome);
-    let summary = Summary {
-        net: &net,
-        stimulus: &stimulus,
-        stimulus_label,
-        outcome: &outcome,
-        errors,
-        vcd: vcd_path.as_deref(),
-        csv: args.out.as_deref(),
-        backend: args.backend,
-    };
-    if args.json {
-        print_json(&summary.json());
-    } else {
-        print!("{}", summary.text());
-    }
-    Ok(())
 }
 
 fn vcd_path(args: &SimArgs, net: &Netlist) -> Result<Option<PathBuf>> {
@@ -203,66 +231,57 @@ fn view_path(vcd: &Path) -> PathBuf {
     vcd.with_extension("gtkw")
 }
 
-fn progress_bar(rows: u64) -> Option<indicatif::ProgressBar> {
-    (rows >= 1 << 20).then(|| {
-        let bar = indicatif::ProgressBar::new(rows);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} simulating {bar:40} {pos}/{len} cycles {eta}",
-            )
-            .expect("valid template"),
-        );
-        bar
-    })
-}
-
-/// Errors of every result against the pipeline's exact function.
-pub fn measure(net: &Netlist, stimulus: &Stimulus, outcome: &Outcome) -> Option<ErrorStats> {
-    let reference = net.reference.as_ref()?;
-    let out_format = net.outputs[reference.out].format;
-    let mut stats = ErrorStats::default();
-    for result in &outcome.results {
-        let row = &stimulus.rows[result.row];
-        let args: Vec<f64> = reference.args.iter().map(|&a| row.reals[a]).collect();
-        let exact = reference.function.eval(&args);
-        stats.add(
-            result.row,
-            exact,
-            out_format.real_of(result.outputs[reference.out]),
-        );
+/// A progress bar for long runs (of `rows` rows, or a spinner when the count is unknown).
+fn progress_bar(rows: Option<u64>) -> Option<indicatif::ProgressBar> {
+    match rows {
+        Some(rows) if rows >= 1 << 20 => {
+            let bar = indicatif::ProgressBar::new(rows);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} simulating {bar:40} {pos}/{len} cycles {eta}",
+                )
+                .expect("valid template"),
+            );
+            Some(bar)
+        }
+        Some(_) => None,
+        None => {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{spinner} simulating {pos} cycles")
+                    .expect("valid template"),
+            );
+            Some(bar)
+        }
     }
-    Some(stats)
 }
 
 struct Summary<'a> {
     net: &'a Netlist,
-    stimulus: &'a Stimulus,
     stimulus_label: String,
-    outcome: &'a Outcome,
-    errors: Option<ErrorStats>,
+    totals: &'a Totals,
     vcd: Option<&'a Path>,
     csv: Option<&'a Path>,
     backend: Backend,
 }
 
 impl Summary<'_> {
-    fn inputs_of(&self, row: usize) -> String {
-        let r = &self.stimulus.rows[row];
+    fn inputs_of(&self, reals: &[f64]) -> String {
         self.net
             .inputs
             .iter()
-            .zip(&r.reals)
+            .zip(reals)
             .map(|(p, v)| format!("{}={v}", p.name))
             .collect::<Vec<_>>()
             .join(" ")
     }
 
-    fn worst_json(&self, w: &Worst) -> serde_json::Value {
+    fn worst_json(&self, w: &Worst, reals: &[f64]) -> serde_json::Value {
         json!({
             "error": w.error,
             "exact": w.exact,
             "approx": w.approx,
-            "inputs": self.net.inputs.iter().zip(&self.stimulus.rows[w.row].reals).map(|(p, v)| (p.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            "inputs": self.net.inputs.iter().zip(reals).map(|(p, v)| (p.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         })
     }
 
@@ -270,15 +289,16 @@ impl Summary<'_> {
         self.net
             .nodes
             .iter()
-            .zip(&self.outcome.fits)
+            .zip(&self.totals.fits)
             .filter(|(_, f)| **f != Default::default())
             .map(|(n, f)| (n.name.clone(), *f))
             .collect()
     }
 
     fn json(&self) -> serde_json::Value {
-        let (lat_min, lat_max) = self.outcome.latency().unzip();
-        let errors = self.errors.as_ref().zip(self.net.reference.as_ref()).map(|(e, r)| {
+        let t = self.totals;
+        let (lat_min, lat_max) = t.latency.unzip();
+        let errors = t.errors.as_ref().zip(self.net.reference.as_ref()).map(|(e, r)| {
             json!({
                 "function": r.function.label(),
                 "results": e.count,
@@ -287,8 +307,8 @@ impl Summary<'_> {
                 "max_rel_err_visible": e.max_rel_visible.error,
                 "max_abs_err": e.max_abs.error,
                 "mean_abs_err": e.mean_abs,
-                "worst_highlight": (e.highlight_count > 0).then(|| self.worst_json(&e.max_rel_highlight)),
-                "worst_abs": (e.count > 0).then(|| self.worst_json(&e.max_abs)),
+                "worst_highlight": (e.highlight_count > 0).then(|| self.worst_json(&e.max_rel_highlight, &t.worst_highlight_inputs)),
+                "worst_abs": (e.count > 0).then(|| self.worst_json(&e.max_abs, &t.worst_abs_inputs)),
             })
         });
         json!({
@@ -296,11 +316,11 @@ impl Summary<'_> {
             "file": self.net.file,
             "backend": self.backend.name(),
             "stimulus": self.stimulus_label,
-            "rows": self.stimulus.rows.len(),
-            "valid_rows": self.stimulus.valid_rows(),
-            "clamped_rows": self.stimulus.clamped,
-            "cycles": self.outcome.cycles,
-            "results": self.outcome.results.len(),
+            "rows": t.rows,
+            "valid_rows": t.valid_rows,
+            "clamped_rows": t.clamped,
+            "cycles": t.cycles,
+            "results": t.results,
             "latency_cycles": lat_max,
             "latency_min_cycles": lat_min,
             "error": errors,
@@ -311,11 +331,12 @@ impl Summary<'_> {
     }
 
     fn text(&self) -> String {
+        let t = self.totals;
         let mut rows: Vec<Vec<String>> = Vec::new();
         let mut row = |k: &str, v: String| rows.push(vec![k.to_string(), v]);
         row("pipeline", format!("{} ({})", self.net.name, self.net.file));
-        let clamped = if self.stimulus.clamped > 0 {
-            format!(", {} clamped", self.stimulus.clamped)
+        let clamped = if t.clamped > 0 {
+            format!(", {} clamped", t.clamped)
         } else {
             String::new()
         };
@@ -323,22 +344,20 @@ impl Summary<'_> {
             "stimulus",
             format!(
                 "{} rows, {} valid ({}){clamped}",
-                self.stimulus.rows.len(),
-                self.stimulus.valid_rows(),
-                self.stimulus_label
+                t.rows, t.valid_rows, self.stimulus_label
             ),
         );
-        row("cycles", self.outcome.cycles.to_string());
-        row("results", self.outcome.results.len().to_string());
+        row("cycles", t.cycles.to_string());
+        row("results", t.results.to_string());
         row(
             "latency",
-            match self.outcome.latency() {
+            match t.latency {
                 Some((a, b)) if a == b => format!("{a} cycles (measured on every result)"),
                 Some((a, b)) => format!("{a}..{b} cycles"),
                 None => "no results".into(),
             },
         );
-        if let (Some(e), Some(r)) = (&self.errors, &self.net.reference) {
+        if let (Some(e), Some(r)) = (&t.errors, &self.net.reference) {
             let label = r.function.label();
             if e.highlight_count > 0 {
                 let w = &e.max_rel_highlight;
@@ -347,7 +366,7 @@ impl Summary<'_> {
                     format!(
                         "{:.3} % at {} ({} rows)",
                         100.0 * w.error,
-                        self.inputs_of(w.row),
+                        self.inputs_of(&t.worst_highlight_inputs),
                         e.highlight_count
                     ),
                 );
@@ -359,7 +378,7 @@ impl Summary<'_> {
                     format!(
                         "{:.5} at {} (exact {:.5}, got {:.5})",
                         w.error,
-                        self.inputs_of(w.row),
+                        self.inputs_of(&t.worst_abs_inputs),
                         w.exact,
                         w.approx
                     ),

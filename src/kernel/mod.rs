@@ -161,6 +161,24 @@ impl Stream {
     }
 }
 
+/// A stream fed to a run chunk by chunk, its results taken as they come out: a run of any
+/// length then holds one chunk of rows and the results of that chunk at a time.
+pub trait Feed {
+    /// Appends the next rows to `chunk` (handed over empty); `Ok(false)` when no rows are left.
+    /// An error ends the run with it.
+    fn next_chunk(&mut self, chunk: &mut Stream) -> Result<bool>;
+    /// Takes the results delivered since the last call, in order: result `k` belongs to the
+    /// `k`-th valid row fed; `out_cycles` holds their cycles, `outputs` their codes (`outputs`
+    /// per result, in [`Netlist::outputs`] order). Called before each chunk and once at the end.
+    fn take_results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()>;
+}
+
+/// The rows of a run: a whole stream in memory, or a feed.
+pub(crate) enum Rows<'a> {
+    Whole(&'a Stream),
+    Fed(&'a mut dyn Feed),
+}
+
 /// A netlist compiled for the kernel.
 #[derive(Clone, Debug)]
 pub struct Program {
@@ -472,9 +490,33 @@ impl Program {
         options: Options,
     ) -> Result<Run> {
         match &self.scalar {
-            Some(sc) => scalar::run(self, sc, stream, trace, progress, options),
+            Some(sc) => scalar::run(self, sc, Rows::Whole(stream), trace, progress, options),
             None => engine::run_single(self, stream, trace, progress, options),
         }
+    }
+
+    /// Simulates the stream `feed` gives, chunk by chunk, handing it the results as they come
+    /// out: the same results, cycles, misfits and traced values as [`Program::run_stream`] on
+    /// the whole stream, in memory bounded by the chunks. The returned [`Run`] holds no results
+    /// (the feed has taken them). Programs too large for the single-lane engine gather the
+    /// whole stream first.
+    pub fn run_feed(
+        &self,
+        feed: &mut dyn Feed,
+        trace: Option<&mut dyn Trace>,
+        progress: Option<&indicatif::ProgressBar>,
+        options: Options,
+    ) -> Result<Run> {
+        if let Some(sc) = &self.scalar {
+            return scalar::run(self, sc, Rows::Fed(feed), trace, progress, options);
+        }
+        let mut stream = Stream::default();
+        while feed.next_chunk(&mut stream)? {}
+        let mut run = engine::run_single(self, &stream, trace, progress, options)?;
+        feed.take_results(&run.out_cycles, &run.outputs)?;
+        run.out_cycles.clear();
+        run.outputs.clear();
+        Ok(run)
     }
 
     /// Simulates one stream, compact results.

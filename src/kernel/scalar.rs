@@ -9,7 +9,7 @@
 //! every signal of every cycle.
 
 use super::op::{Barrel, FitTo, Fits, IntOf, Op, Rescale, Wide};
-use super::{Options, Program, Run, Stream, INPUT_GROUP};
+use super::{Feed, Options, Program, Rows, Run, Stream, INPUT_GROUP};
 use crate::component::CmpOp;
 use crate::error::{Error, Result};
 use crate::format::Fit;
@@ -760,16 +760,26 @@ impl State {
 pub fn run(
     p: &Program,
     sc: &Scalar,
-    stream: &Stream,
+    rows: Rows<'_>,
     mut trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
 ) -> Result<Run> {
     let width = p.inputs.len();
-    let rows = stream.rows();
     let outputs = p.outputs.len();
-    let mut out_cycles = Vec::with_capacity(rows);
-    let mut out_codes = Vec::with_capacity(rows * outputs);
+    // The rows in hand: the whole stream, or the feed's current chunk starting at row `base`.
+    let mut own = Stream::default();
+    let (mut chunk, mut feed): (&Stream, Option<&mut dyn Feed>) = match rows {
+        Rows::Whole(stream) => (stream, None),
+        Rows::Fed(feed) => (&own, Some(feed)),
+    };
+    let mut more = feed.is_some();
+    let mut base = 0usize;
+    let capacity = if feed.is_some() { 0 } else { chunk.rows() };
+    let mut out_cycles = Vec::with_capacity(capacity);
+    let mut out_codes = Vec::with_capacity(capacity * outputs);
+    // Results handed to the feed so far.
+    let mut delivered = 0u64;
     let mut s = State::new(p, sc);
     let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
     let skip = options.skip_stages;
@@ -781,35 +791,56 @@ pub fn run(
     let (in_valid, out_valid) = (p.in_valid as usize, p.out_valid as usize);
     let end = loop {
         let row = cycle as usize;
+        if more && row >= base + chunk.rows() {
+            if let Some(f) = feed.as_deref_mut() {
+                if let Err(e) = f.take_results(&out_cycles, &out_codes) {
+                    break Err(e);
+                }
+                delivered += out_cycles.len() as u64;
+                out_cycles.clear();
+                out_codes.clear();
+                base += chunk.rows();
+                own.codes.clear();
+                own.valid.clear();
+                match f.next_chunk(&mut own) {
+                    Ok(true) => {}
+                    Ok(false) => more = false,
+                    Err(e) => break Err(e),
+                }
+                chunk = &own;
+                continue;
+            }
+        }
+        let at = row.wrapping_sub(base);
         if skip_stretches
             && changed & !INPUT_GROUP == 0
             && s.v[in_valid] == 0
             && s.v[out_valid] == 0
         {
-            let k = stream
+            let k = chunk
                 .valid
-                .get(row..)
+                .get(at..)
                 .unwrap_or(&[])
                 .iter()
                 .take_while(|&&v| !v)
                 .count() as u64;
             if k > 0 {
-                skip_stretch(p, sc, &mut s, stream, cycle, k);
+                skip_stretch(p, sc, &mut s, chunk, at, cycle, k);
                 cycle += k;
                 changed |= INPUT_GROUP;
                 continue;
             }
         }
-        if row < rows {
+        if at < chunk.rows() {
             let mut diff = 0;
-            let codes = &stream.codes[row * width..(row + 1) * width];
+            let codes = &chunk.codes[at * width..(at + 1) * width];
             for (&code, &(signal, mask)) in codes.iter().zip(&p.inputs) {
                 let code = code & mask;
                 let slot = &mut s.v[signal as usize];
                 diff |= *slot ^ code;
                 *slot = code;
             }
-            let valid = stream.valid[row] as u64;
+            let valid = chunk.valid[at] as u64;
             diff |= s.v[in_valid] ^ valid;
             s.v[in_valid] = valid;
             pending += valid;
@@ -821,7 +852,7 @@ pub fn run(
         } else {
             idle_after_last += 1;
             if idle_after_last > p.drain_limit {
-                let delivered = out_cycles.len() as u64;
+                let delivered = delivered + out_cycles.len() as u64;
                 break Err(Error::new(format!(
                     "the pipeline delivered {delivered} results for {} valid inputs: out_valid did not follow in_valid within {} cycles",
                     delivered + pending,
@@ -882,7 +913,16 @@ pub fn run(
 
 /// Counts `k` bubble cycles from `cycle` without stepping: only the misfit-counting ops on the
 /// inputs' side see each row (see [`super::engine`]).
-fn skip_stretch(p: &Program, sc: &Scalar, s: &mut State, stream: &Stream, cycle: u64, k: u64) {
+/// `stream` holds the rows from `cycle`'s at index `at`.
+fn skip_stretch(
+    p: &Program,
+    sc: &Scalar,
+    s: &mut State,
+    stream: &Stream,
+    at: usize,
+    cycle: u64,
+    k: u64,
+) {
     let plan = p.bubble.as_deref().expect("bubble-safe program");
     if plan.is_empty() {
         return;
@@ -894,7 +934,7 @@ fn skip_stretch(p: &Program, sc: &Scalar, s: &mut State, stream: &Stream, cycle:
     let (held, _) = held.as_chunks_mut::<1>();
     let (total, _) = rest[..sc.counters].as_chunks_mut::<1>();
     for c in cycle..cycle + k {
-        let row = c as usize;
+        let row = at + (c - cycle) as usize;
         for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
             values[signal as usize][0] = stream.codes[row * width + port] & mask;
         }
