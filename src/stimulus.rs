@@ -191,13 +191,12 @@ impl CsvColumns {
         let fields = line.split(',').map(str::trim);
         let count = fields.clone().count();
         if count != columns.len() {
-            return Err(Error::new(format!(
-                "{count} fields, the header has {}",
-                columns.len()
-            ))
-            .in_file(file)
-            .at(at(line_no, 1))
-            .about(format!("row {row_label}")));
+            return Err(
+                Error::new(format!("{count} fields, the header has {}", columns.len()))
+                    .in_file(file)
+                    .at(at(line_no, 1))
+                    .about(format!("row {row_label}")),
+            );
         }
         let mut valid = true;
         let mut row_clamped = false;

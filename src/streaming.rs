@@ -386,7 +386,11 @@ impl Feed for SimFeed<'_> {
                 .add(net, row, row as u64, out_cycle, reals, outs);
             if let Some(csv) = &mut self.csv {
                 let buf = &mut csv.buf;
-                let ports = net.inputs.iter().zip(codes).chain(net.outputs.iter().zip(outs));
+                let ports = net
+                    .inputs
+                    .iter()
+                    .zip(codes)
+                    .chain(net.outputs.iter().zip(outs));
                 for (p, &code) in ports {
                     p.format.write_decimal(code, buf);
                     buf.push(b',');

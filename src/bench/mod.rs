@@ -78,6 +78,11 @@ pub struct Report {
     pub lanes: usize,
     /// Kernel, one lane: cycles per second.
     pub cycles_per_s: Rate,
+    /// `glint sim --random N --no-vcd` end to end (rows drawn, simulated, measured against the
+    /// exact function, streamed): rows per second.
+    pub end_to_end_rows_per_s: Rate,
+    /// The same writing the results table (`--out`, bytes counted, not stored): rows per second.
+    pub end_to_end_csv_rows_per_s: Rate,
     /// Kernel, many lanes, one thread: results per second.
     pub lane_results_per_s_one_thread: Rate,
     /// Kernel, many lanes, every thread: results per second.
@@ -173,6 +178,22 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         program.run_stream(&stream, options).expect("runs");
     });
 
+    // End to end, as `glint sim --random N --no-vcd` (and `--out`) runs: the rows drawn in
+    // chunks as they are needed, not the stimulus above.
+    let end_to_end = |csv: bool| {
+        time(plan.reps, plan.rows as f64, || {
+            let mut source = crate::streaming::RandomRows::new(net, plan.rows, plan.seed);
+            let mut sink = Counter::default();
+            let csv = csv.then_some((
+                &mut sink as &mut dyn Write,
+                std::path::Path::new("bench.csv"),
+            ));
+            crate::streaming::run(&program, net, &mut source, csv, None, None).expect("runs");
+        })
+    };
+    let end_to_end_rows_per_s = end_to_end(false);
+    let end_to_end_csv_rows_per_s = end_to_end(true);
+
     // Many lanes: the same rows split into streams, LANES per core in lockstep.
     let per_stream = 4096;
     let streams = streams_of(&stream.codes, width, per_stream);
@@ -259,6 +280,8 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         threads,
         lanes: crate::kernel::LANES,
         cycles_per_s,
+        end_to_end_rows_per_s,
+        end_to_end_csv_rows_per_s,
         lane_results_per_s_one_thread,
         lane_results_per_s,
         vcd_cycles_per_s,

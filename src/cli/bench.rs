@@ -136,6 +136,8 @@ fn to_json(r: &Report) -> serde_json::Value {
         "threads": r.threads,
         "lanes": r.lanes,
         "cycles_per_s": r.cycles_per_s.median,
+        "end_to_end_rows_per_s": r.end_to_end_rows_per_s.median,
+        "end_to_end_csv_rows_per_s": r.end_to_end_csv_rows_per_s.median,
         "lane_results_per_s": r.lane_results_per_s.median,
         "lane_results_per_s_one_thread": r.lane_results_per_s_one_thread.median,
         "vcd_cycles_per_s": r.vcd_cycles_per_s.median,
@@ -162,6 +164,7 @@ fn to_json(r: &Report) -> serde_json::Value {
         "baselines": r.baselines.iter().map(|b| json!({"name": b.name, "cycles_per_s": rate_json(&b.cycles_per_s)})).collect::<Vec<_>>(),
         "ratios": {
             "single_lane_vs_reference": r.cycles_per_s.median / reference(r).median,
+            "end_to_end_vs_single_lane": r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
             "lanes_vs_single_lane": r.lane_results_per_s.median / r.cycles_per_s.median,
             "vcd_vs_no_vcd": r.vcd_cycles_per_s.median / r.cycles_per_s.median,
             "lanes_vs_ceiling": ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
@@ -177,6 +180,8 @@ fn to_json(r: &Report) -> serde_json::Value {
         },
         "measurements": {
             "cycles_per_s": rate_json(&r.cycles_per_s),
+            "end_to_end_rows_per_s": rate_json(&r.end_to_end_rows_per_s),
+            "end_to_end_csv_rows_per_s": rate_json(&r.end_to_end_csv_rows_per_s),
             "lane_results_per_s": rate_json(&r.lane_results_per_s),
             "lane_results_per_s_one_thread": rate_json(&r.lane_results_per_s_one_thread),
             "vcd_cycles_per_s": rate_json(&r.vcd_cycles_per_s),
@@ -220,6 +225,19 @@ fn text(r: &Report) -> String {
         "kernel, one lane".into(),
         format!("{}cycles/s", si(r.cycles_per_s.median)),
         format!("{:.1}× the reference", r.cycles_per_s.median / reference),
+    );
+    row(
+        "glint sim --random N --no-vcd, end to end".into(),
+        format!("{}rows/s", si(r.end_to_end_rows_per_s.median)),
+        format!(
+            "{:.2} of the kernel on one lane",
+            r.end_to_end_rows_per_s.median / r.cycles_per_s.median
+        ),
+    );
+    row(
+        "the same with --out (results CSV)".into(),
+        format!("{}rows/s", si(r.end_to_end_csv_rows_per_s.median)),
+        String::new(),
     );
     let vs_ceiling = |lanes: f64, c: f64| format!("{:.2} of the ceiling", lanes / c);
     row(

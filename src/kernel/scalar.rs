@@ -898,6 +898,11 @@ pub fn run(
         cycle += 1;
     };
     let (cycles, fits) = end?;
+    if let Some(f) = feed {
+        f.take_results(&out_cycles, &out_codes)?;
+        out_cycles.clear();
+        out_codes.clear();
+    }
     if let Some(t) = trace {
         t.finish(cycles)?;
     }

@@ -1,0 +1,189 @@
+//! Streaming runs give the bytes of the in-memory path: the same results table, summary
+//! figures and waveform, on stimuli longer than a chunk (random, CSV, with bubbles), and the
+//! command line's kernel (streamed) and reference (in memory) runs write the same files.
+
+mod common;
+
+use common::{glint, ok, temp_dir};
+use glint::kernel::{Options, Program};
+use glint::netlist::{self, Netlist};
+use glint::output::{csv, vcd::VcdTrace};
+use glint::stimulus::{self, Stimulus};
+use glint::streaming::{self, CsvRows, RandomRows, RowSource, StimulusRows, Totals, CHUNK_ROWS};
+use std::path::Path;
+
+/// The in-memory path: the whole stimulus into the kernel, then the table and the figures.
+fn in_memory(net: &Netlist, stimulus: &Stimulus, traced: bool) -> (Vec<u8>, Vec<u8>, Totals) {
+    let program = Program::new(net);
+    let mut wave = Vec::new();
+    let outcome = if traced {
+        let mut trace = VcdTrace::new(&mut wave, net, "w.vcd").unwrap();
+        program
+            .run(stimulus, Some(&mut trace), None, Options::default())
+            .unwrap()
+    } else {
+        program
+            .run(stimulus, None, None, Options::default())
+            .unwrap()
+    };
+    let mut table = Vec::new();
+    csv::write_results(&mut table, net, stimulus, &outcome.results).unwrap();
+    (table, wave, Totals::of_outcome(net, stimulus, &outcome))
+}
+
+fn streamed(net: &Netlist, source: &mut dyn RowSource, traced: bool) -> (Vec<u8>, Vec<u8>, Totals) {
+    let program = Program::new(net);
+    let mut wave = Vec::new();
+    let mut table = Vec::new();
+    let csv = Some((&mut table as &mut dyn std::io::Write, Path::new("t.csv")));
+    let totals = if traced {
+        let mut trace = VcdTrace::new(&mut wave, net, "w.vcd").unwrap();
+        streaming::run(&program, net, source, csv, Some(&mut trace), None).unwrap()
+    } else {
+        streaming::run(&program, net, source, csv, None, None).unwrap()
+    };
+    (table, wave, totals)
+}
+
+fn assert_same(want: (Vec<u8>, Vec<u8>, Totals), got: (Vec<u8>, Vec<u8>, Totals)) {
+    assert!(want.0 == got.0, "results tables differ");
+    assert!(want.1 == got.1, "waveforms differ");
+    assert_eq!(want.2, got.2);
+    assert!(want.2.results > 0);
+}
+
+/// Random rows, valid in bursts with gaps of bubbles (some across chunk boundaries).
+fn bursty(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
+    let mut s = stimulus::random(net, rows, seed);
+    for (i, row) in s.rows.iter_mut().enumerate() {
+        row.valid = (i / 7) % 13 != 3 && i % 5000 > 300;
+    }
+    s
+}
+
+#[test]
+fn random_streams_match_the_in_memory_run() {
+    for name in ["fig2_cosn", "fig5_exp2", "fig2_onepct"] {
+        let net = netlist::load(name).unwrap();
+        let rows = 2 * CHUNK_ROWS + 1234;
+        let want = in_memory(&net, &stimulus::random(&net, rows, 9), false);
+        let got = streamed(&net, &mut RandomRows::new(&net, rows, 9), false);
+        assert_same(want, got);
+    }
+}
+
+#[test]
+fn bubbly_streams_match_with_and_without_a_waveform() {
+    let net = netlist::load("fig2_cosn").unwrap();
+    let s = bursty(&net, 3 * CHUNK_ROWS + 77, 4);
+    for traced in [false, true] {
+        assert_same(
+            in_memory(&net, &s, traced),
+            streamed(&net, &mut StimulusRows::new(&s), traced),
+        );
+    }
+}
+
+#[test]
+fn csv_read_line_by_line_matches_parse_csv() {
+    let net = netlist::load("fig2_cosn").unwrap();
+    let s = bursty(&net, CHUNK_ROWS + 999, 5);
+    let mut text = String::from("# a comment\n\nn, cos ,valid\r\n");
+    for (i, r) in s.rows.iter().enumerate() {
+        text.push_str(&format!(
+            "{},{},{}\n",
+            r.reals[1], r.reals[0], r.valid as u8
+        ));
+        if i % 1000 == 0 {
+            text.push_str("  # between rows\n\n");
+        }
+    }
+    let parsed = stimulus::parse_csv(&text, "s.csv", &net, false).unwrap();
+    let reader = std::io::Cursor::new(text.as_bytes());
+    let mut rows = CsvRows::open(reader, "s.csv", &net, false).unwrap();
+    assert_same(
+        in_memory(&net, &parsed, true),
+        streamed(&net, &mut rows, true),
+    );
+    // Errors name the same line, column and row.
+    let bad = format!("{text}0.5,2000\n");
+    let want = stimulus::parse_csv(&bad, "s.csv", &net, false).unwrap_err();
+    let mut rows =
+        CsvRows::open(std::io::Cursor::new(bad.as_bytes()), "s.csv", &net, false).unwrap();
+    let program = Program::new(&net);
+    let got = streaming::run(&program, &net, &mut rows, None, None, None).unwrap_err();
+    assert_eq!(want.to_string(), got.to_string());
+    // Clamped rows are counted alike.
+    let wide = "cos,n\n1.5,3\n0.5,2000\n0.7,4\n";
+    let parsed = stimulus::parse_csv(wide, "w.csv", &net, true).unwrap();
+    let mut rows =
+        CsvRows::open(std::io::Cursor::new(wide.as_bytes()), "w.csv", &net, true).unwrap();
+    let got = streamed(&net, &mut rows, false);
+    assert_eq!(got.2.clamped, 2);
+    assert_same(in_memory(&net, &parsed, false), got);
+}
+
+#[test]
+fn the_command_line_streams_the_in_memory_bytes() {
+    let dir = temp_dir("streaming-cli");
+    let mut text = String::from("cos,n,valid\n");
+    for i in 0..3000 {
+        let cos = 0.9 + 0.1 * (i as f64 / 3000.0);
+        text.push_str(&format!("{cos},{},{}\n", 1 + i % 200, (i % 11 != 0) as u8));
+    }
+    std::fs::write(dir.join("s.csv"), text).unwrap();
+    for stimulus in [
+        vec!["--stimulus", "s.csv"],
+        vec!["--random", "5000", "--seed", "3"],
+    ] {
+        let mut outputs = Vec::new();
+        for (backend, tag) in [("kernel", "k"), ("reference", "r")] {
+            let csv = format!("{tag}.csv");
+            let vcd = format!("{tag}.vcd");
+            let mut args = vec![
+                "sim",
+                "--backend",
+                backend,
+                "--out",
+                &csv,
+                "--vcd",
+                &vcd,
+                "--json",
+            ];
+            args.extend(&stimulus);
+            let json = ok(&glint(&dir, &args)).replace(&format!("\"{backend}\""), "\"backend\"");
+            let json = json
+                .replace(&format!("{tag}.csv"), "t.csv")
+                .replace(&format!("{tag}.vcd"), "t.vcd");
+            let csv = std::fs::read(dir.join(&csv)).unwrap();
+            let vcd = std::fs::read(dir.join(&vcd)).unwrap();
+            outputs.push((json, csv, vcd));
+        }
+        assert_eq!(outputs[0].0, outputs[1].0, "{stimulus:?}: summaries");
+        assert!(outputs[0].1 == outputs[1].1, "{stimulus:?}: results tables");
+        assert!(outputs[0].2 == outputs[1].2, "{stimulus:?}: waveforms");
+    }
+}
+
+#[test]
+fn a_stream_is_not_capped_at_2_pow_24_rows() {
+    let dir = temp_dir("streaming-cap");
+    let text = ok(&glint(
+        &dir,
+        &["sim", "--random", "16777217", "--no-vcd", "--json"],
+    ));
+    assert!(text.contains("\"rows\": 16777217"), "{text}");
+    // The reference simulator holds the stimulus in memory: capped.
+    let out = glint(
+        &dir,
+        &[
+            "sim",
+            "--random",
+            "16777217",
+            "--no-vcd",
+            "--backend",
+            "reference",
+        ],
+    );
+    assert!(!out.status.success());
+}
