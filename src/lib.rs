@@ -22,6 +22,7 @@ pub mod report;
 pub mod sim;
 pub mod specialize;
 pub mod stimulus;
+pub mod streaming;
 pub mod stress;
 pub mod sweep;
 
