@@ -1,8 +1,6 @@
-//! Hostile input never crashes glint: a corpus of nasty files (tests/nasty/, expected results in
-//! tests/nasty/EXPECTED), random bytes, and random mutations of valid pipelines and stimuli. Every
-//! input is accepted or rejected with an error naming its file; none may panic or hang.
-//!
-//! `GLINT_BLESS=1 cargo test --test fuzz` rewrites EXPECTED from what glint now says.
+//! Hostile input never crashes glint: random bytes and random mutations of valid pipelines and
+//! stimuli (the corpus of nasty files is checked in tests/fixtures.rs). Every input is accepted
+//! or rejected with an error naming its file; none may panic or hang.
 
 use glint::netlist::{self, load_source, Netlist, PipelineSource};
 use glint::stimulus::parse_csv;
@@ -13,54 +11,7 @@ use std::time::{Duration, Instant};
 const HANG: Duration = Duration::from_secs(20);
 
 fn small() -> Netlist {
-    netlist::load("tests/good_small.ron").unwrap()
-}
-
-fn outcome(file: &str) -> String {
-    let path = format!("tests/nasty/{file}");
-    let result = if file.ends_with(".csv") {
-        let bytes = std::fs::read(&path).unwrap();
-        parse_csv(&String::from_utf8_lossy(&bytes), &path, &small(), false).map(|_| ())
-    } else {
-        netlist::load(&path).map(|_| ())
-    };
-    match result {
-        Ok(()) => "ok".into(),
-        Err(e) => {
-            let message = e.to_string();
-            assert!(!message.contains('\n'), "one line: {message}");
-            message
-        }
-    }
-}
-
-#[test]
-fn the_nasty_corpus_gives_its_expected_results() {
-    let expected_path = "tests/nasty/EXPECTED";
-    let mut files: Vec<String> = std::fs::read_dir("tests/nasty")
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .filter(|f| f.ends_with(".ron") || f.ends_with(".csv"))
-        .collect();
-    files.sort();
-    let actual: String = files
-        .iter()
-        .map(|f| format!("{f}\t{}\n", outcome(f)))
-        .collect();
-    if std::env::var("GLINT_BLESS").is_ok_and(|v| v == "1") {
-        std::fs::write(expected_path, &actual).unwrap();
-        return;
-    }
-    let expected = std::fs::read_to_string(expected_path).unwrap();
-    for (want, got) in expected.lines().zip(actual.lines()) {
-        assert_eq!(got, want);
-    }
-    assert_eq!(
-        expected.lines().count(),
-        actual.lines().count(),
-        "files added or removed: bless"
-    );
-    assert!(files.len() >= 30);
+    netlist::load("tests/fixtures/good/small.ron").unwrap()
 }
 
 /// Loads text as a pipeline; an error must name the file.
@@ -77,7 +28,7 @@ fn seeds() -> Vec<String> {
         .iter()
         .map(|b| b.text.to_string())
         .collect();
-    texts.push(std::fs::read_to_string("tests/good_small.ron").unwrap());
+    texts.push(std::fs::read_to_string("tests/fixtures/good/small.ron").unwrap());
     texts
 }
 

@@ -175,7 +175,7 @@ fn bench_reports_every_rate_as_json() {
         json["cycles_per_s"].as_f64().unwrap() / json["reference_cycles_per_s"].as_f64().unwrap();
     assert!((ratio - want).abs() <= 1e-9 * want);
     // a pipeline with no hand-written function still has the functional ceiling
-    let small = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/good_small.ron");
+    let small = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/good/small.ron");
     let table = ok(&glint(
         &dir,
         &["bench", small, "--rows", "2000", "--reps", "1"],

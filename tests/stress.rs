@@ -1,5 +1,5 @@
 //! `glint stress`: each kind of violation found, with its inputs and cycles, on pipelines broken
-//! on purpose (tests/stress/*.ron, each file says how); observation counts each row once; the
+//! on purpose (tests/fixtures/stress/*.ron, each file says how); observation counts each row once; the
 //! width search finds a missing bit and the bits a shipped block wastes; every shipped pipeline
 //! runs clean (the cos^n pipelines on a sample of n here; `glint stress` runs them whole).
 
@@ -33,7 +33,7 @@ fn row(x: f64) -> u64 {
 
 #[test]
 fn an_output_above_its_declared_range() {
-    let r = stressed("tests/stress/range.ron", &no_widths());
+    let r = stressed("tests/fixtures/stress/range.ron", &no_widths());
     assert!(r.exhaustive);
     assert_eq!(r.inputs_checked, 65);
     assert_eq!(r.latency, 1);
@@ -55,7 +55,7 @@ fn an_output_above_its_declared_range() {
 
 #[test]
 fn a_fixed_point_two_codes_off() {
-    let r = stressed("tests/stress/fixed_point.ron", &no_widths());
+    let r = stressed("tests/fixtures/stress/fixed_point.ron", &no_widths());
     assert_eq!(r.fixed_point_violations, 1);
     let v = &r.fixed_point_listed[0];
     assert_eq!(v.rule, "x = 0 gives 1");
@@ -74,7 +74,7 @@ fn a_fixed_point_two_codes_off() {
 
 #[test]
 fn a_step_up_as_x_falls() {
-    let r = stressed("tests/stress/monotonic.ron", &no_widths());
+    let r = stressed("tests/fixtures/stress/monotonic.ron", &no_widths());
     assert_eq!(r.monotonic_violations, 1);
     let v = &r.monotonic_listed[0];
     assert_eq!(v.along, "x");
@@ -93,7 +93,7 @@ fn a_step_up_as_x_falls() {
 
 #[test]
 fn a_wrapping_adder() {
-    let r = stressed("tests/stress/wrap.ron", &no_widths());
+    let r = stressed("tests/fixtures/stress/wrap.ron", &no_widths());
     assert_eq!(r.latency, 2);
     // t = x + 5 wraps for the 17 codes x >= −1; the first is x = −1, which enters at cycle 48.
     assert_eq!(r.overflow_events, 17);
@@ -123,7 +123,7 @@ fn a_wrapping_adder() {
 
 #[test]
 fn a_table_one_bit_too_narrow() {
-    let r = stressed("tests/stress/narrow_rom.ron", &Options::default());
+    let r = stressed("tests/fixtures/stress/narrow_rom.ron", &Options::default());
     // Every other check holds; the declared accuracy does not.
     assert_eq!(
         (

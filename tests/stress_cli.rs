@@ -50,7 +50,7 @@ fn a_clean_pipeline_exits_zero_with_the_counts() {
 
 #[test]
 fn violations_exit_non_zero_and_are_named() {
-    let out = glint(&["stress", "tests/stress/wrap.ron", "--json"], None);
+    let out = glint(&["stress", "tests/fixtures/stress/wrap.ron", "--json"], None);
     assert_eq!(out.status.code(), Some(1));
     let v = json_of(&out);
     assert_eq!(v["passed"], false);
@@ -61,10 +61,10 @@ fn violations_exit_non_zero_and_are_named() {
     assert_eq!(v["monotonic_listed"][0]["to"]["out_cycle"], 50);
     let stderr = String::from_utf8(out.stderr).unwrap();
     assert!(
-        stderr.contains("tests/stress/wrap.ron: stress checks failed: 1 fixed-point violations, 1 monotonic violations, 17 overflow events"),
+        stderr.contains("tests/fixtures/stress/wrap.ron: stress checks failed: 1 fixed-point violations, 1 monotonic violations, 17 overflow events"),
         "{stderr}"
     );
-    let text = glint(&["stress", "tests/stress/wrap.ron"], None);
+    let text = glint(&["stress", "tests/fixtures/stress/wrap.ron"], None);
     assert_eq!(text.status.code(), Some(1));
     let text = String::from_utf8(text.stdout).unwrap();
     assert!(text.contains("wrapped at x=-1 (cycles 48→50)"), "{text}");
@@ -110,7 +110,7 @@ fn same_bytes_whatever_the_thread_count() {
 
 #[test]
 fn no_reference_is_a_clear_error() {
-    let out = glint(&["stress", "tests/good_small.ron"], None);
+    let out = glint(&["stress", "tests/fixtures/good/small.ron"], None);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8(out.stderr).unwrap();
     assert!(stderr.contains("names no exact function"), "{stderr}");

@@ -193,7 +193,7 @@ fn read_vcd_crate(path: &Path, cycles: usize) -> HashMap<String, (u32, Vec<u64>)
 #[test]
 fn waveforms_hold_every_simulated_value() {
     let dir = temp_dir("vcd-values");
-    for spec in ["fig5_exp2", "fig2_cosn", "tests/good_parent.ron"] {
+    for spec in ["fig5_exp2", "fig2_cosn", "tests/fixtures/good/parent.ron"] {
         let net = netlist::load(spec).unwrap();
         let stim = stimulus_for(&net, 300);
         let path = dir.join(format!("{}.vcd", net.name));
