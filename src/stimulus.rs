@@ -2,7 +2,9 @@
 //!
 //! A stimulus CSV has a header naming every input port (any order) and optionally a `valid`
 //! column (1 or 0; a 0 row is a bubble: its values are applied with `in_valid` low). Every other
-//! line is one row of real numbers. `#` starts a comment line.
+//! line is one row of real numbers. `#` starts a comment line. A port whose format has no
+//! fraction bits (`u10.0`) takes only its codes exactly (`2`, not `2.5`): other values are
+//! refused unless rounding is asked for ([`CsvOptions::round_inputs`], `glint sim --round-inputs`).
 
 use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
@@ -53,6 +55,29 @@ impl Stimulus {
     }
 }
 
+/// How [`parse_csv_with`] treats values that do not fit their port.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CsvOptions {
+    /// Clamp values outside a port's range (and count them) instead of failing.
+    pub clamp: bool,
+    /// Round a value of a port without fraction bits to its nearest code (`2.5` to 3) instead
+    /// of failing; the row's real value is then the code's, so errors are measured against
+    /// what ran.
+    pub round_inputs: bool,
+}
+
+/// Whether `text` (a number as written) is exactly the value of `code` of `format`.
+fn is_exact_code(format: crate::format::Format, code: u64, text: &str, value: f64) -> bool {
+    type Exact = fixed::types::I64F64;
+    match (
+        text.trim().parse::<Exact>(),
+        format.decimal_of(code).parse::<Exact>(),
+    ) {
+        (Ok(given), Ok(of_code)) => given == of_code,
+        _ => format.real_of(code) == value,
+    }
+}
+
 /// Converts one real value of input port `port` to its code, clamping (and saying so) when
 /// asked or when the port saturates; `Err` holds the reason.
 fn code_of(
@@ -98,6 +123,21 @@ fn code_of(
 /// Reads a stimulus CSV for `netlist`; `file` names it in errors. With `clamp`, values out of a
 /// port's range are clamped and counted instead of rejected.
 pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Result<Stimulus> {
+    let options = CsvOptions {
+        clamp,
+        round_inputs: false,
+    };
+    parse_csv_with(text, file, netlist, options)
+}
+
+/// Reads a stimulus CSV for `netlist` as [`parse_csv`] does, with `options`.
+pub fn parse_csv_with(
+    text: &str,
+    file: &str,
+    netlist: &Netlist,
+    options: CsvOptions,
+) -> Result<Stimulus> {
+    let clamp = options.clamp;
     let mut lines = text
         .lines()
         .enumerate()
@@ -209,9 +249,28 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
             }
             let p = port_of_column[c].expect("input column");
             let (code, clamped) = code_of(netlist, p, value, Some(field), clamp).map_err(fail)?;
+            let format = netlist.inputs[p].format;
+            let mut real = value;
+            if format.frac <= 0 && !clamped && !is_exact_code(format, code, field, value) {
+                if !options.round_inputs {
+                    let codes = if format.frac == 0 {
+                        "whole numbers".to_string()
+                    } else {
+                        format!("multiples of {}", format.lsb())
+                    };
+                    return Err(fail(format!(
+                        "`{}` is not a code of `{}`'s format {format}, which takes {codes} only \
+                         (--round-inputs rounds it to the nearest, {})",
+                        printable(field),
+                        columns[c],
+                        format.decimal_of(code)
+                    )));
+                }
+                real = format.real_of(code);
+            }
             row_clamped |= clamped;
             codes[p] = code;
-            reals[p] = value;
+            reals[p] = real;
         }
         stimulus.clamped += row_clamped as usize;
         stimulus.rows.push(Row {

@@ -2,7 +2,7 @@
 //! counts what it clamps; bubbles keep their place.
 
 use glint::netlist;
-use glint::stimulus::parse_csv;
+use glint::stimulus::{parse_csv, parse_csv_with, CsvOptions};
 
 fn fig2() -> netlist::Netlist {
     netlist::load("fig2_cosn").unwrap()
@@ -105,4 +105,66 @@ fn wide_inputs_are_read_exactly_from_their_decimals() {
     .unwrap();
     assert_eq!(s.rows[0].codes, vec![(1u64 << 63) | 3]);
     assert_eq!(s.rows[1].codes, vec![16777], "0.001·2^24 = 16777.2");
+}
+
+#[test]
+fn a_fraction_for_an_integer_port_is_refused_unless_rounding_is_asked_for() {
+    let want = "s.csv:2:5: row 1 column `n`: `2.5` is not a code of `n`'s format u10.0, which \
+                takes whole numbers only (--round-inputs rounds it to the nearest, 3)";
+    assert_eq!(error("cos,n\n0.5,2.5\n"), want);
+    // Not a code even though an f64 reads it as 7.
+    assert!(error("cos,n\n0.5,7.0000000000000000001\n").contains("is not a code of `n`'s format"));
+    assert!(error("n,cos\n0.999,0.5\n").starts_with("s.csv:2:1: row 1 column `n`: `0.999`"));
+    // Codes written any way are codes; a fraction for a fractional port is rounded as before.
+    let net = fig2();
+    let s = parse_csv("cos,n\n0.3,2.0\n0.3,1e1\n0.3,+7\n", "s.csv", &net, false).unwrap();
+    let n: Vec<f64> = s.rows.iter().map(|r| r.reals[1]).collect();
+    assert_eq!(n, [2.0, 10.0, 7.0]);
+    // Asked for, rounding gives the nearest code, and the row's value is the code's, so the
+    // error is measured against what ran (0.5^3, not 0.5^2.5).
+    let options = CsvOptions {
+        clamp: false,
+        round_inputs: true,
+    };
+    let s = parse_csv_with("cos,n\n0.5,2.5\n0.5,2.4\n", "s.csv", &net, options).unwrap();
+    let n_port = &net.inputs[1];
+    let ran: Vec<f64> = s.rows.iter().map(|r| n_port.format.real_of(r.codes[1])).collect();
+    assert_eq!(ran, [3.0, 2.0]);
+    assert_eq!(s.rows[0].reals[1], 3.0);
+    assert_eq!(s.rows[1].reals[1], 2.0);
+}
+
+#[test]
+fn sim_refuses_a_fractional_n_and_says_how_to_round() {
+    let dir = std::env::temp_dir().join(format!("glint-round-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("s.csv"), "cos,n\n0.5,2.5\n").unwrap();
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+            .args(["sim", "fig2_cosn", "--stimulus", "s.csv", "--no-vcd", "--json"])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    assert_eq!(
+        String::from_utf8(out.stderr).unwrap(),
+        "error: s.csv:2:5: row 1 column `n`: `2.5` is not a code of `n`'s format u10.0, which \
+         takes whole numbers only (--round-inputs rounds it to the nearest, 3)\n"
+    );
+    let out = run(&["--round-inputs"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let worst = &v["error"]["worst_abs"];
+    assert_eq!(worst["inputs"]["n"], 3.0);
+    assert_eq!(worst["exact"], 0.125);
+    let help = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+        .args(["sim", "--help"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8(help.stdout).unwrap().contains("--round-inputs"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }

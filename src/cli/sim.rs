@@ -41,6 +41,11 @@ pub struct SimArgs {
     /// Clamp stimulus values outside a port's range (and count them) instead of failing.
     #[arg(long)]
     pub clamp: bool,
+    /// Round a stimulus value of an integer port (a format without fraction bits, such as n's
+    /// u10.0) to its nearest code instead of failing: `2.5` runs as 3, and errors are measured
+    /// against 3.
+    #[arg(long)]
+    pub round_inputs: bool,
     /// Write the results table here (CSV).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
@@ -115,7 +120,11 @@ pub fn run(args: SimArgs) -> Result<()> {
             }
             let text = std::fs::read_to_string(path)
                 .map_err(|e| Error::io(path, "read the stimulus", e))?;
-            let s = stimulus::parse_csv(&text, &path.display().to_string(), &net, args.clamp)?;
+            let options = stimulus::CsvOptions {
+                clamp: args.clamp,
+                round_inputs: args.round_inputs,
+            };
+            let s = stimulus::parse_csv_with(&text, &path.display().to_string(), &net, options)?;
             (s, path.display().to_string())
         }
         None => {
