@@ -48,6 +48,14 @@ pub const BUILTINS: &[Builtin] = &[
         name: "exp2_pwl8",
         text: include_str!("../pipelines/exp2_pwl8.ron"),
     },
+    Builtin {
+        name: "fig5_paper",
+        text: include_str!("../pipelines/fig5_paper.ron"),
+    },
+    Builtin {
+        name: "fig2_paper",
+        text: include_str!("../pipelines/fig2_paper.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

@@ -191,3 +191,21 @@ fn exhaustive_cos_pow_sweeps() {
         assert_eq!(r.monotonic_violations, violations, "{name}");
     }
 }
+
+/// The paper's Fig. 5 table as printed (pipelines/fig5_paper.ron): the first line's error is
+/// fig5_exp2's, the fifth line misses the paper's 3.816 % at x = −4 (4.01 %), and the lines'
+/// upward steps at −0.5, −2 and −3 are three monotonicity violations.
+#[test]
+fn fig5_paper_every_code() {
+    let r = sweep("fig5_paper", None);
+    assert_eq!(r.evaluations, 32769);
+    assert_figures(
+        &r,
+        0.007_062_530_172,
+        0.040_120_283_944,
+        0.016_356_864_601,
+        3,
+    );
+    let at: Vec<f64> = r.violations.iter().map(|v| v.from[0]).collect();
+    assert_eq!(at, [-3.0, -2.0, -0.5]);
+}

@@ -375,3 +375,45 @@ fn bad_output_ranges_and_targets_are_clear_errors() {
     ));
     assert!(e.contains("max_rel"), "{e}");
 }
+
+/// The paper's tables as printed fail `glint stress` by design: the steps of the printed lines,
+/// and 0.993 (no zero detect) where 2^0 and cos^0 are 1.
+#[test]
+fn the_printed_tables_fail_where_the_paper_does() {
+    let r = stressed("fig5_paper", &no_widths());
+    assert!(r.exhaustive && !r.passed());
+    assert_eq!(r.monotonic_violations, 3);
+    let along: Vec<(f64, f64)> = r
+        .monotonic_listed
+        .iter()
+        .map(|v| (v.from.inputs[0], v.to.inputs[0]))
+        .collect();
+    assert_eq!(
+        along,
+        [
+            (-3.0, -2.999755859375),
+            (-2.0, -1.999755859375),
+            (-0.5, -0.499755859375)
+        ]
+    );
+    assert_eq!(r.fixed_point_violations, 1);
+    assert_eq!(r.fixed_point_listed[0].value, 0.993011474609375);
+    let holds: Vec<(&str, bool)> = r
+        .accuracy
+        .iter()
+        .map(|a| (a.figure.as_str(), a.holds))
+        .collect();
+    assert_eq!(
+        holds,
+        [("max_rel_highlight", true), ("max_rel_visible", false)]
+    );
+    // End to end: the same steps ring in cos^n; fig2_cosn passes on the same sample.
+    let options = Options {
+        outer: Some(vec![1.0, 2.0, 500.0]),
+        ..no_widths()
+    };
+    let r = stressed("fig2_paper", &options);
+    assert!(!r.passed());
+    assert_eq!(r.monotonic_violations, 4);
+    assert!(stressed("fig2_cosn", &options).passed());
+}

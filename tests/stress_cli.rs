@@ -116,3 +116,20 @@ fn no_reference_is_a_clear_error() {
     assert!(stderr.contains("names no exact function"), "{stderr}");
     assert!(out.stdout.is_empty());
 }
+
+#[test]
+fn the_printed_fig5_table_exits_non_zero_with_its_violations() {
+    let out = glint(&["stress", "fig5_paper", "--no-widths"], None);
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("monotonic violations                         3"),
+        "{text}"
+    );
+    assert!(text.contains("x=-0.5 (cycles 30720→30723)  0.702515"), "{text}");
+    assert_eq!(
+        String::from_utf8(out.stderr).unwrap(),
+        "error: <built-in>/fig5_paper.ron: stress checks failed: 1 fixed-point violations, 3 \
+         monotonic violations, max_rel_visible 4.0120 % > 3.8160 %\n"
+    );
+}
