@@ -89,3 +89,38 @@ mod tests {
         assert!((s.mean_abs - (0.03 + 0.01 + 0.04) / 3.0).abs() < 1e-12);
     }
 }
+
+/// Values named by input port, in port order: a JSON object (`{"cos": 0.5, "n": 3.0}`) in
+/// reports, `cos=0.5 n=3` in text.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedValues(pub Vec<(String, f64)>);
+
+impl NamedValues {
+    /// Pairs `names` with `values`, in order.
+    pub fn new(names: &[String], values: &[f64]) -> NamedValues {
+        NamedValues(names.iter().cloned().zip(values.iter().copied()).collect())
+    }
+}
+
+impl Serialize for NamedValues {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+impl std::fmt::Display for NamedValues {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, (name, value)) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str(" ")?;
+            }
+            write!(f, "{name}={value}")?;
+        }
+        Ok(())
+    }
+}

@@ -8,7 +8,7 @@ use crate::export::verilog::{self, Options, RomStyle};
 use crate::netlist;
 use crate::output::atomic::{self, AtomicFile};
 use clap::{Args, Subcommand};
-use serde_json::json;
+use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -78,7 +78,7 @@ fn export_roms(args: RomArgs) -> Result<()> {
             Error::new("the folder does not exist").in_file(args.output.display().to_string())
         );
     }
-    let mut written = Vec::new();
+    let mut roms = Vec::new();
     for node in &net.nodes {
         let Kind::Rom(r) = &node.kind else { continue };
         let stem = node.name.replace('.', "__");
@@ -91,40 +91,69 @@ fn export_roms(args: RomArgs) -> Result<()> {
             rom::hex(r, &format!("ROM `{}` of {}", node.name, net.name)).as_bytes(),
         )?;
         atomic::write(&bin, rom::image(r).as_raw_slice())?;
-        written.push((
-            node.name.clone(),
-            r.words.len(),
-            r.format,
-            r.bits(),
-            hex,
-            bin,
-        ));
+        roms.push(RomFiles {
+            name: node.name.clone(),
+            entries: r.words.len(),
+            format: r.format.to_string(),
+            bits: r.bits(),
+            hex: hex.display().to_string(),
+            bin: bin.display().to_string(),
+        });
     }
+    let report = RomReport {
+        pipeline: net.name.clone(),
+        roms,
+    };
     if args.json {
-        let roms: Vec<_> = written
-            .iter()
-            .map(|(name, entries, format, bits, hex, bin)| {
-                json!({"name": name, "entries": entries, "format": format.to_string(), "bits": bits,
-                       "hex": hex.display().to_string(), "bin": bin.display().to_string()})
-            })
-            .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json!({"pipeline": net.name, "roms": roms}))
-                .expect("JSON")
-        );
-    } else if written.is_empty() {
-        println!("{} has no ROM", net.name);
+        super::print_json(&report);
     } else {
-        for (name, entries, format, bits, hex, bin) in &written {
-            println!(
-                "{name}: {entries} × {format} = {bits} bits -> {}, {}",
-                hex.display(),
-                bin.display()
-            );
-        }
+        print!("{}", report.text());
     }
     Ok(())
+}
+
+/// `glint export rom`'s report: the files written for each ROM.
+#[derive(Debug, Serialize)]
+pub struct RomReport {
+    /// The pipeline's name.
+    pub pipeline: String,
+    /// Each ROM, in netlist order.
+    pub roms: Vec<RomFiles>,
+}
+
+/// One ROM of [`RomReport`] and its two files.
+#[derive(Debug, Serialize)]
+pub struct RomFiles {
+    /// The ROM component's dotted name.
+    pub name: String,
+    /// Words stored.
+    pub entries: usize,
+    /// Format of a word.
+    pub format: String,
+    /// Bits stored.
+    pub bits: u64,
+    /// The `$readmemh` text file.
+    pub hex: String,
+    /// The packed binary image.
+    pub bin: String,
+}
+
+impl RomReport {
+    /// The report as text: a line per ROM.
+    pub fn text(&self) -> String {
+        if self.roms.is_empty() {
+            return format!("{} has no ROM\n", self.pipeline);
+        }
+        self.roms
+            .iter()
+            .map(|r| {
+                format!(
+                    "{}: {} × {} = {} bits -> {}, {}\n",
+                    r.name, r.entries, r.format, r.bits, r.hex, r.bin
+                )
+            })
+            .collect()
+    }
 }
 
 fn export_verilog(args: VerilogArgs) -> Result<()> {

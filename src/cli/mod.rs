@@ -62,11 +62,13 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// Prints a JSON value as the single object on stdout.
-fn print_json(value: &serde_json::Value) {
+/// Prints a report as the single JSON object on stdout. It goes through a `serde_json::Value`,
+/// whose objects keep their keys sorted, so the bytes do not depend on field order.
+fn print_json(report: &impl serde::Serialize) {
+    let value = serde_json::to_value(report).expect("reports serialise");
     println!(
         "{}",
-        serde_json::to_string_pretty(value).expect("JSON values serialise")
+        serde_json::to_string_pretty(&value).expect("JSON values serialise")
     );
 }
 

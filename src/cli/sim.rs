@@ -4,7 +4,7 @@ use super::{print_json, table};
 use crate::builtin;
 use crate::error::{Error, Result};
 use crate::kernel::{Options, Program};
-use crate::metrics::{ErrorStats, Worst};
+use crate::metrics::{ErrorStats, NamedValues, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
 use crate::output::{
@@ -14,7 +14,7 @@ use crate::output::{
 use crate::sim::{self, NoTrace, Outcome, Trace};
 use crate::stimulus::{self, Stimulus};
 use clap::Args;
-use serde_json::json;
+use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -185,10 +185,11 @@ pub fn run(args: SimArgs) -> Result<()> {
         csv: args.out.as_deref(),
         backend: args.backend,
     };
+    let report = summary.report();
     if args.json {
-        print_json(&summary.json());
+        print_json(&report);
     } else {
-        print!("{}", summary.text());
+        print!("{}", report.text());
     }
     Ok(())
 }
@@ -243,6 +244,91 @@ pub fn measure(net: &Netlist, stimulus: &Stimulus, outcome: &Outcome) -> Option<
     Some(stats)
 }
 
+/// `glint sim`'s report: what ran, how long it took and how far the results are from the
+/// pipeline's exact function.
+#[derive(Debug, Serialize)]
+pub struct SimReport {
+    /// The pipeline's name.
+    pub pipeline: String,
+    /// Where it was read from.
+    pub file: String,
+    /// The simulator: `kernel` or `reference`.
+    pub backend: &'static str,
+    /// The stimulus: its file, or `random, seed S`.
+    pub stimulus: String,
+    /// Stimulus rows.
+    pub rows: usize,
+    /// Rows with `valid` high.
+    pub valid_rows: usize,
+    /// Rows clamped into their port's range (`--clamp`).
+    pub clamped_rows: usize,
+    /// Clock cycles simulated.
+    pub cycles: u64,
+    /// Results seen at the output (`out_valid` high).
+    pub results: usize,
+    /// Longest measured latency in cycles, if there was a result.
+    pub latency_cycles: Option<u64>,
+    /// Shortest measured latency in cycles.
+    pub latency_min_cycles: Option<u64>,
+    /// Errors against the exact function, if the pipeline names one.
+    pub error: Option<SimErrors>,
+    /// Components that saturated, wrapped or read past their end.
+    pub fits: Vec<FitRow>,
+    /// The waveform written, if any.
+    pub vcd: Option<String>,
+    /// The results table written, if any.
+    pub csv: Option<String>,
+}
+
+/// The errors of [`SimReport`].
+#[derive(Debug, Serialize)]
+pub struct SimErrors {
+    /// The exact function, e.g. `cos^n`.
+    pub function: String,
+    /// Results measured.
+    pub results: usize,
+    /// Results whose exact value is ≥ 0.75.
+    pub highlight_results: usize,
+    /// Largest relative error where the exact value is ≥ 0.75.
+    pub max_rel_err_highlight: f64,
+    /// Largest relative error where the exact value is ≥ 1/16.
+    pub max_rel_err_visible: f64,
+    /// Largest absolute error.
+    pub max_abs_err: f64,
+    /// Mean absolute error.
+    pub mean_abs_err: f64,
+    /// Where the largest relative error ≥ 0.75 is (if any result is there).
+    pub worst_highlight: Option<WorstResult>,
+    /// Where the largest absolute error is (if any result).
+    pub worst_abs: Option<WorstResult>,
+}
+
+/// One result: its error, the exact and simulated values and the inputs given.
+#[derive(Debug, Serialize)]
+pub struct WorstResult {
+    /// The error (relative or absolute, as the field holding it says).
+    pub error: f64,
+    /// The exact function's value.
+    pub exact: f64,
+    /// The simulated output.
+    pub approx: f64,
+    /// The stimulus values, by input port.
+    pub inputs: NamedValues,
+}
+
+/// How often one component saturated, wrapped or read past its end.
+#[derive(Debug, Serialize)]
+pub struct FitRow {
+    /// The component.
+    pub component: String,
+    /// Results clamped to the format's range.
+    pub saturated: u64,
+    /// Results whose high bits were dropped.
+    pub wrapped: u64,
+    /// Selects or addresses past the last entry.
+    pub unmapped: u64,
+}
+
 struct Summary<'a> {
     net: &'a Netlist,
     stimulus: &'a Stimulus,
@@ -255,76 +341,73 @@ struct Summary<'a> {
 }
 
 impl Summary<'_> {
-    fn inputs_of(&self, row: usize) -> String {
-        let r = &self.stimulus.rows[row];
-        self.net
-            .inputs
-            .iter()
-            .zip(&r.reals)
-            .map(|(p, v)| format!("{}={v}", p.name))
-            .collect::<Vec<_>>()
-            .join(" ")
+    fn worst(&self, w: &Worst) -> WorstResult {
+        let names: Vec<String> = self.net.inputs.iter().map(|p| p.name.clone()).collect();
+        WorstResult {
+            error: w.error,
+            exact: w.exact,
+            approx: w.approx,
+            inputs: NamedValues::new(&names, &self.stimulus.rows[w.row].reals),
+        }
     }
 
-    fn worst_json(&self, w: &Worst) -> serde_json::Value {
-        json!({
-            "error": w.error,
-            "exact": w.exact,
-            "approx": w.approx,
-            "inputs": self.net.inputs.iter().zip(&self.stimulus.rows[w.row].reals).map(|(p, v)| (p.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        })
-    }
-
-    fn fits(&self) -> Vec<(String, crate::sim::FitCounts)> {
-        self.net
-            .nodes
-            .iter()
-            .zip(&self.outcome.fits)
-            .filter(|(_, f)| **f != Default::default())
-            .map(|(n, f)| (n.name.clone(), *f))
-            .collect()
-    }
-
-    fn json(&self) -> serde_json::Value {
+    fn report(&self) -> SimReport {
         let (lat_min, lat_max) = self.outcome.latency().unzip();
-        let errors = self.errors.as_ref().zip(self.net.reference.as_ref()).map(|(e, r)| {
-            json!({
-                "function": r.function.label(),
-                "results": e.count,
-                "highlight_results": e.highlight_count,
-                "max_rel_err_highlight": e.max_rel_highlight.error,
-                "max_rel_err_visible": e.max_rel_visible.error,
-                "max_abs_err": e.max_abs.error,
-                "mean_abs_err": e.mean_abs,
-                "worst_highlight": (e.highlight_count > 0).then(|| self.worst_json(&e.max_rel_highlight)),
-                "worst_abs": (e.count > 0).then(|| self.worst_json(&e.max_abs)),
-            })
-        });
-        json!({
-            "pipeline": self.net.name,
-            "file": self.net.file,
-            "backend": self.backend.name(),
-            "stimulus": self.stimulus_label,
-            "rows": self.stimulus.rows.len(),
-            "valid_rows": self.stimulus.valid_rows(),
-            "clamped_rows": self.stimulus.clamped,
-            "cycles": self.outcome.cycles,
-            "results": self.outcome.results.len(),
-            "latency_cycles": lat_max,
-            "latency_min_cycles": lat_min,
-            "error": errors,
-            "fits": self.fits().iter().map(|(n, f)| json!({"component": n, "saturated": f.saturated, "wrapped": f.wrapped, "unmapped": f.unmapped})).collect::<Vec<_>>(),
-            "vcd": self.vcd.map(|p| p.display().to_string()),
-            "csv": self.csv.map(|p| p.display().to_string()),
-        })
+        let error = self
+            .errors
+            .as_ref()
+            .zip(self.net.reference.as_ref())
+            .map(|(e, r)| SimErrors {
+                function: r.function.label().to_string(),
+                results: e.count,
+                highlight_results: e.highlight_count,
+                max_rel_err_highlight: e.max_rel_highlight.error,
+                max_rel_err_visible: e.max_rel_visible.error,
+                max_abs_err: e.max_abs.error,
+                mean_abs_err: e.mean_abs,
+                worst_highlight: (e.highlight_count > 0).then(|| self.worst(&e.max_rel_highlight)),
+                worst_abs: (e.count > 0).then(|| self.worst(&e.max_abs)),
+            });
+        SimReport {
+            pipeline: self.net.name.clone(),
+            file: self.net.file.clone(),
+            backend: self.backend.name(),
+            stimulus: self.stimulus_label.clone(),
+            rows: self.stimulus.rows.len(),
+            valid_rows: self.stimulus.valid_rows(),
+            clamped_rows: self.stimulus.clamped,
+            cycles: self.outcome.cycles,
+            results: self.outcome.results.len(),
+            latency_cycles: lat_max,
+            latency_min_cycles: lat_min,
+            error,
+            fits: self
+                .net
+                .nodes
+                .iter()
+                .zip(&self.outcome.fits)
+                .filter(|(_, f)| **f != Default::default())
+                .map(|(n, f)| FitRow {
+                    component: n.name.clone(),
+                    saturated: f.saturated,
+                    wrapped: f.wrapped,
+                    unmapped: f.unmapped,
+                })
+                .collect(),
+            vcd: self.vcd.map(|p| p.display().to_string()),
+            csv: self.csv.map(|p| p.display().to_string()),
+        }
     }
+}
 
-    fn text(&self) -> String {
+impl SimReport {
+    /// The report as text: a two-column table.
+    pub fn text(&self) -> String {
         let mut rows: Vec<Vec<String>> = Vec::new();
         let mut row = |k: &str, v: String| rows.push(vec![k.to_string(), v]);
-        row("pipeline", format!("{} ({})", self.net.name, self.net.file));
-        let clamped = if self.stimulus.clamped > 0 {
-            format!(", {} clamped", self.stimulus.clamped)
+        row("pipeline", format!("{} ({})", self.pipeline, self.file));
+        let clamped = if self.clamped_rows > 0 {
+            format!(", {} clamped", self.clamped_rows)
         } else {
             String::new()
         };
@@ -332,67 +415,60 @@ impl Summary<'_> {
             "stimulus",
             format!(
                 "{} rows, {} valid ({}){clamped}",
-                self.stimulus.rows.len(),
-                self.stimulus.valid_rows(),
-                self.stimulus_label
+                self.rows, self.valid_rows, self.stimulus
             ),
         );
-        row("cycles", self.outcome.cycles.to_string());
-        row("results", self.outcome.results.len().to_string());
+        row("cycles", self.cycles.to_string());
+        row("results", self.results.to_string());
         row(
             "latency",
-            match self.outcome.latency() {
-                Some((a, b)) if a == b => format!("{a} cycles (measured on every result)"),
-                Some((a, b)) => format!("{a}..{b} cycles"),
-                None => "no results".into(),
+            match (self.latency_min_cycles, self.latency_cycles) {
+                (Some(a), Some(b)) if a == b => format!("{a} cycles (measured on every result)"),
+                (Some(a), Some(b)) => format!("{a}..{b} cycles"),
+                _ => "no results".into(),
             },
         );
-        if let (Some(e), Some(r)) = (&self.errors, &self.net.reference) {
-            let label = r.function.label();
-            if e.highlight_count > 0 {
-                let w = &e.max_rel_highlight;
+        if let Some(e) = &self.error {
+            let label = &e.function;
+            if let Some(w) = &e.worst_highlight {
                 row(
                     &format!("max rel err, {label} >= 0.75"),
                     format!(
                         "{:.3} % at {} ({} rows)",
                         100.0 * w.error,
-                        self.inputs_of(w.row),
-                        e.highlight_count
+                        w.inputs,
+                        e.highlight_results
                     ),
                 );
             }
-            if e.count > 0 {
-                let w = &e.max_abs;
+            if let Some(w) = &e.worst_abs {
                 row(
                     &format!("max abs err vs {label}"),
                     format!(
                         "{:.5} at {} (exact {:.5}, got {:.5})",
-                        w.error,
-                        self.inputs_of(w.row),
-                        w.exact,
-                        w.approx
+                        w.error, w.inputs, w.exact, w.approx
                     ),
                 );
                 row(
                     &format!("mean abs err vs {label}"),
-                    format!("{:.6}", e.mean_abs),
+                    format!("{:.6}", e.mean_abs_err),
                 );
             }
         }
-        for (name, f) in self.fits() {
+        for f in &self.fits {
             row(
-                &name,
+                &f.component,
                 format!(
                     "{} saturated, {} wrapped, {} unmapped",
                     f.saturated, f.wrapped, f.unmapped
                 ),
             );
         }
-        if let Some(p) = self.vcd {
-            row("waveform", p.display().to_string());
+        if let Some(p) = &self.vcd {
+            row("waveform", p.clone());
         }
-        if let Some(p) = self.csv {
-            row("results table", p.display().to_string());
+        if let Some(p) = &self.csv {
+            row("results table", p.clone());
         }
         table(&["glint sim", ""], &rows)
     }
