@@ -4,12 +4,13 @@
 use super::sim::Backend;
 use super::{print_json, table};
 use crate::accuracy::claims::{claims, Claim};
-use crate::accuracy::{self, plot, KernelBackend, Options, Report, SimBackend, Violation, Worst};
+use crate::accuracy::{self, plot, KernelBackend, Options, Report, SimBackend, Worst};
 use crate::builtin;
 use crate::error::Result;
 use crate::netlist;
 use clap::Args;
-use serde_json::json;
+use crate::metrics::NamedValues;
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// Violations listed in the text table (`--json` lists up to 10 000).
@@ -56,7 +57,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
             bar.finish_and_clear();
         }
         if args.json {
-            print_json(&json!({ "claims": rows }));
+            print_json(&ClaimsJson { claims: &rows });
         } else {
             print!("{}", claims_text(&rows));
         }
@@ -119,73 +120,139 @@ fn inputs_text(names: &[String], values: &[f64]) -> String {
         .join(" ")
 }
 
-fn worst_json(names: &[String], w: &Worst) -> serde_json::Value {
-    json!({
-        "error": w.error,
-        "exact": w.exact,
-        "approx": w.approx,
-        "inputs": names.iter().zip(&w.inputs).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-    })
+/// `glint accuracy`'s JSON report, built from [`Report`] (which the text renders).
+#[derive(Debug, Serialize)]
+struct AccuracyJson {
+    pipeline: String,
+    file: String,
+    function: String,
+    plan: String,
+    exhaustive: bool,
+    evaluations: u64,
+    rom_bits: u64,
+    max_rel_err_highlight: f64,
+    max_rel_err_visible: f64,
+    max_abs_err: f64,
+    mean_abs_err: f64,
+    monotonic_violations: u64,
+    over_reals: StatsJson,
+    at_codes: StatsJson,
+    worst_slices: Vec<SliceJson>,
+    violations: Vec<ViolationJson>,
+    violations_listed: usize,
+    plots: Vec<String>,
 }
 
-fn violation_json(names: &[String], v: &Violation) -> serde_json::Value {
-    let map = |vals: &[f64]| {
-        names
-            .iter()
-            .zip(vals)
-            .map(|(n, v)| (n.clone(), json!(v)))
-            .collect::<serde_json::Map<_, _>>()
-    };
-    json!({
-        "along": v.along,
-        "from": map(&v.from),
-        "to": map(&v.to),
-        "from_output": v.from_output,
-        "to_output": v.to_output,
-    })
+/// Errors over one set of points.
+#[derive(Debug, Serialize)]
+struct StatsJson {
+    points: u64,
+    highlight_points: u64,
+    max_rel_err_highlight: f64,
+    max_rel_err_visible: f64,
+    max_abs_err: f64,
+    mean_abs_err: f64,
+    mean_rel_err_highlight: f64,
+    worst_highlight: WorstJson,
+    worst_visible: WorstJson,
+    worst_abs: WorstJson,
 }
 
-fn report_json(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> serde_json::Value {
+/// One worst point: its error, exact and measured values, and inputs by name.
+#[derive(Debug, Serialize)]
+struct WorstJson {
+    error: f64,
+    exact: f64,
+    approx: f64,
+    inputs: NamedValues,
+}
+
+/// The worst relative error for one value of the outer input.
+#[derive(Debug, Serialize)]
+struct SliceJson {
+    outer: f64,
+    max_rel_err_highlight: f64,
+    inputs: NamedValues,
+}
+
+/// One monotonicity violation: the output falls from `from` to `to` along an input.
+#[derive(Debug, Serialize)]
+struct ViolationJson {
+    along: String,
+    from: NamedValues,
+    to: NamedValues,
+    from_output: f64,
+    to_output: f64,
+}
+
+fn worst_json(names: &[String], w: &Worst) -> WorstJson {
+    WorstJson {
+        error: w.error,
+        exact: w.exact,
+        approx: w.approx,
+        inputs: NamedValues::new(names, &w.inputs),
+    }
+}
+
+fn report_json(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> AccuracyJson {
     let names = &r.input_names;
-    let stats = |s: &accuracy::Stats| {
-        json!({
-            "points": s.count,
-            "highlight_points": s.highlight_count,
-            "max_rel_err_highlight": s.max_rel_highlight.error,
-            "max_rel_err_visible": s.max_rel_visible.error,
-            "max_abs_err": s.max_abs.error,
-            "mean_abs_err": s.mean_abs(),
-            "mean_rel_err_highlight": s.mean_rel_highlight(),
-            "worst_highlight": worst_json(names, &s.max_rel_highlight),
-            "worst_visible": worst_json(names, &s.max_rel_visible),
-            "worst_abs": worst_json(names, &s.max_abs),
-        })
+    let stats = |s: &accuracy::Stats| StatsJson {
+        points: s.count as u64,
+        highlight_points: s.highlight_count as u64,
+        max_rel_err_highlight: s.max_rel_highlight.error,
+        max_rel_err_visible: s.max_rel_visible.error,
+        max_abs_err: s.max_abs.error,
+        mean_abs_err: s.mean_abs(),
+        mean_rel_err_highlight: s.mean_rel_highlight(),
+        worst_highlight: worst_json(names, &s.max_rel_highlight),
+        worst_visible: worst_json(names, &s.max_rel_visible),
+        worst_abs: worst_json(names, &s.max_abs),
     };
     let reals = &r.over_reals;
-    json!({
-        "pipeline": r.pipeline,
-        "file": r.file,
-        "function": r.function,
-        "plan": r.plan,
-        "exhaustive": r.exhaustive,
-        "evaluations": r.evaluations,
-        "rom_bits": net.rom_bits(),
-        "max_rel_err_highlight": reals.max_rel_highlight.error,
-        "max_rel_err_visible": reals.max_rel_visible.error,
-        "max_abs_err": reals.max_abs.error,
-        "mean_abs_err": r.at_codes.mean_abs(),
-        "monotonic_violations": r.monotonic_violations,
-        "over_reals": stats(reals),
-        "at_codes": stats(&r.at_codes),
-        "worst_slices": r.worst_slices().iter().map(|s| json!({
-            "outer": s.outer,
-            "max_rel_err_highlight": s.max_rel_highlight,
-            "inputs": names.iter().zip(&s.at).map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        })).collect::<Vec<_>>(),
-        "violations": r.violations.iter().map(|v| violation_json(names, v)).collect::<Vec<_>>(),
-        "violations_listed": r.violations.len(),
-        "plots": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-    })
+    AccuracyJson {
+        pipeline: r.pipeline.clone(),
+        file: r.file.clone(),
+        function: r.function.clone(),
+        plan: r.plan.clone(),
+        exhaustive: r.exhaustive,
+        evaluations: r.evaluations as u64,
+        rom_bits: net.rom_bits(),
+        max_rel_err_highlight: reals.max_rel_highlight.error,
+        max_rel_err_visible: reals.max_rel_visible.error,
+        max_abs_err: reals.max_abs.error,
+        mean_abs_err: r.at_codes.mean_abs(),
+        monotonic_violations: r.monotonic_violations as u64,
+        over_reals: stats(reals),
+        at_codes: stats(&r.at_codes),
+        worst_slices: r
+            .worst_slices()
+            .iter()
+            .map(|s| SliceJson {
+                outer: s.outer,
+                max_rel_err_highlight: s.max_rel_highlight,
+                inputs: NamedValues::new(names, &s.at),
+            })
+            .collect(),
+        violations: r
+            .violations
+            .iter()
+            .map(|v| ViolationJson {
+                along: v.along.clone(),
+                from: NamedValues::new(names, &v.from),
+                to: NamedValues::new(names, &v.to),
+                from_output: v.from_output,
+                to_output: v.to_output,
+            })
+            .collect(),
+        violations_listed: r.violations.len(),
+        plots: written.iter().map(|p| p.display().to_string()).collect(),
+    }
+}
+
+/// `glint accuracy --claims`'s JSON report.
+#[derive(Debug, Serialize)]
+struct ClaimsJson<'a> {
+    claims: &'a [Claim],
 }
 
 fn report_text(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> String {
