@@ -8,7 +8,8 @@ use crate::builtin;
 use crate::error::{Error, Result};
 use crate::stress::{self, widths, Point, Report};
 use clap::Args;
-use serde_json::json;
+use crate::metrics::NamedValues;
+use serde::Serialize;
 
 /// Violations of each kind listed in the text table (`--json` lists up to 1000).
 const SHOWN: usize = 10;
@@ -132,76 +133,193 @@ fn failures(r: &Report) -> String {
     parts.join(", ")
 }
 
-fn inputs_map(names: &[String], values: &[f64]) -> serde_json::Value {
-    names
-        .iter()
-        .zip(values)
-        .map(|(n, v)| (n.clone(), json!(v)))
-        .collect::<serde_json::Map<_, _>>()
-        .into()
+/// `glint stress`'s JSON report, built from [`Report`] (which the text renders): inputs are
+/// objects by port name.
+#[derive(Debug, Serialize)]
+struct StressJson<'a> {
+    pipeline: &'a str,
+    file: &'a str,
+    plan: &'a str,
+    exhaustive: bool,
+    inputs_checked: u64,
+    latency: u64,
+    passed: bool,
+    range_violations: u64,
+    fixed_point_violations: u64,
+    monotonic_violations: u64,
+    overflow_events: u64,
+    saturations: u64,
+    fixed_points: Vec<FixedPointCount<'a>>,
+    range_listed: Vec<RangeJson<'a>>,
+    fixed_point_listed: Vec<FixedPointJson<'a>>,
+    monotonic_listed: Vec<MonotonicJson<'a>>,
+    signals: Vec<SignalJson<'a>>,
+    accuracy: Vec<AccuracyJson<'a>>,
+    widths: &'a Option<widths::Search>,
+    widths_skipped: &'a Option<String>,
 }
 
-fn point_json(names: &[String], p: &Point) -> serde_json::Value {
-    json!({
-        "inputs": inputs_map(names, &p.inputs),
-        "in_cycle": p.in_cycle,
-        "out_cycle": p.out_cycle,
-    })
+/// Rows on which a fixed-point rule was checked.
+#[derive(Debug, Serialize)]
+struct FixedPointCount<'a> {
+    rule: &'a str,
+    rows: u64,
 }
 
-fn report_json(r: &Report) -> serde_json::Value {
+/// A row: its inputs and the cycles it went in and came out.
+#[derive(Debug, Serialize)]
+struct PointJson {
+    inputs: NamedValues,
+    in_cycle: u64,
+    out_cycle: u64,
+}
+
+#[derive(Debug, Serialize)]
+struct RangeJson<'a> {
+    port: &'a str,
+    at: PointJson,
+    value: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct FixedPointJson<'a> {
+    rule: &'a str,
+    at: PointJson,
+    exact: f64,
+    value: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct MonotonicJson<'a> {
+    along: &'a str,
+    from: PointJson,
+    to: PointJson,
+    from_output: f64,
+    to_output: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct SignalJson<'a> {
+    name: &'a str,
+    kind: &'a str,
+    format: &'a str,
+    min: Option<f64>,
+    max: Option<f64>,
+    format_min: f64,
+    format_max: f64,
+    headroom_bits: Option<u32>,
+    saturated: u64,
+    wrapped: u64,
+    unmapped: u64,
+    first_event: Option<EventJson<'a>>,
+}
+
+/// The first overflow event of a signal: how, and on which row.
+#[derive(Debug, Serialize)]
+struct EventJson<'a> {
+    how: &'a str,
+    at: PointJson,
+}
+
+#[derive(Debug, Serialize)]
+struct AccuracyJson<'a> {
+    figure: &'a str,
+    target: f64,
+    measured: f64,
+    at: NamedValues,
+    holds: bool,
+}
+
+fn report_json(r: &Report) -> StressJson<'_> {
     let names = &r.input_names;
-    json!({
-        "pipeline": r.pipeline,
-        "file": r.file,
-        "plan": r.plan,
-        "exhaustive": r.exhaustive,
-        "inputs_checked": r.inputs_checked,
-        "latency": r.latency,
-        "passed": r.passed(),
-        "range_violations": r.range_violations,
-        "fixed_point_violations": r.fixed_point_violations,
-        "monotonic_violations": r.monotonic_violations,
-        "overflow_events": r.overflow_events,
-        "saturations": r.saturations,
-        "fixed_points": r.fixed_points.iter().map(|(rule, rows)| json!({"rule": rule, "rows": rows})).collect::<Vec<_>>(),
-        "range_listed": r.range_listed.iter().map(|v| json!({
-            "port": v.port, "at": point_json(names, &v.at), "value": v.value,
-        })).collect::<Vec<_>>(),
-        "fixed_point_listed": r.fixed_point_listed.iter().map(|v| json!({
-            "rule": v.rule, "at": point_json(names, &v.at), "exact": v.exact, "value": v.value,
-        })).collect::<Vec<_>>(),
-        "monotonic_listed": r.monotonic_listed.iter().map(|v| json!({
-            "along": v.along,
-            "from": point_json(names, &v.from),
-            "to": point_json(names, &v.to),
-            "from_output": v.from_output,
-            "to_output": v.to_output,
-        })).collect::<Vec<_>>(),
-        "signals": r.signals.iter().map(|s| json!({
-            "name": s.name,
-            "kind": s.kind,
-            "format": s.format,
-            "min": s.min,
-            "max": s.max,
-            "format_min": s.format_min,
-            "format_max": s.format_max,
-            "headroom_bits": s.headroom_bits,
-            "saturated": s.saturated,
-            "wrapped": s.wrapped,
-            "unmapped": s.unmapped,
-            "first_event": s.first_event.as_ref().map(|(p, how)| json!({"how": how, "at": point_json(names, p)})),
-        })).collect::<Vec<_>>(),
-        "accuracy": r.accuracy.iter().map(|a| json!({
-            "figure": a.figure,
-            "target": a.target,
-            "measured": a.measured,
-            "at": inputs_map(names, &a.inputs),
-            "holds": a.holds,
-        })).collect::<Vec<_>>(),
-        "widths": r.widths,
-        "widths_skipped": r.widths_skipped,
-    })
+    let point = |p: &Point| PointJson {
+        inputs: NamedValues::new(names, &p.inputs),
+        in_cycle: p.in_cycle,
+        out_cycle: p.out_cycle,
+    };
+    StressJson {
+        pipeline: &r.pipeline,
+        file: &r.file,
+        plan: &r.plan,
+        exhaustive: r.exhaustive,
+        inputs_checked: r.inputs_checked,
+        latency: r.latency,
+        passed: r.passed(),
+        range_violations: r.range_violations,
+        fixed_point_violations: r.fixed_point_violations,
+        monotonic_violations: r.monotonic_violations,
+        overflow_events: r.overflow_events,
+        saturations: r.saturations,
+        fixed_points: r
+            .fixed_points
+            .iter()
+            .map(|(rule, rows)| FixedPointCount { rule, rows: *rows })
+            .collect(),
+        range_listed: r
+            .range_listed
+            .iter()
+            .map(|v| RangeJson {
+                port: &v.port,
+                at: point(&v.at),
+                value: v.value,
+            })
+            .collect(),
+        fixed_point_listed: r
+            .fixed_point_listed
+            .iter()
+            .map(|v| FixedPointJson {
+                rule: &v.rule,
+                at: point(&v.at),
+                exact: v.exact,
+                value: v.value,
+            })
+            .collect(),
+        monotonic_listed: r
+            .monotonic_listed
+            .iter()
+            .map(|v| MonotonicJson {
+                along: &v.along,
+                from: point(&v.from),
+                to: point(&v.to),
+                from_output: v.from_output,
+                to_output: v.to_output,
+            })
+            .collect(),
+        signals: r
+            .signals
+            .iter()
+            .map(|s| SignalJson {
+                name: &s.name,
+                kind: &s.kind,
+                format: &s.format,
+                min: s.min,
+                max: s.max,
+                format_min: s.format_min,
+                format_max: s.format_max,
+                headroom_bits: s.headroom_bits,
+                saturated: s.saturated,
+                wrapped: s.wrapped,
+                unmapped: s.unmapped,
+                first_event: s.first_event.as_ref().map(|(p, how)| EventJson {
+                    how,
+                    at: point(p),
+                }),
+            })
+            .collect(),
+        accuracy: r
+            .accuracy
+            .iter()
+            .map(|a| AccuracyJson {
+                figure: &a.figure,
+                target: a.target,
+                measured: a.measured,
+                at: NamedValues::new(names, &a.inputs),
+                holds: a.holds,
+            })
+            .collect(),
+        widths: &r.widths,
+        widths_skipped: &r.widths_skipped,
+    }
 }
 
 fn inputs_text(names: &[String], values: &[f64]) -> String {
