@@ -46,7 +46,10 @@ fn check_folder(folder: &str, at_least: usize) -> Vec<(String, String)> {
         .iter()
         .map(|f| (f.clone(), outcome(&format!("{dir}/{f}"))))
         .collect();
-    let actual: String = outcomes.iter().map(|(f, o)| format!("{f}\t{o}\n")).collect();
+    let actual: String = outcomes
+        .iter()
+        .map(|(f, o)| format!("{f}\t{o}\n"))
+        .collect();
     let expected_path = format!("{dir}/EXPECTED");
     if std::env::var("GLINT_BLESS").is_ok_and(|v| v == "1") {
         std::fs::write(&expected_path, &actual).unwrap();

@@ -128,7 +128,11 @@ fn a_fraction_for_an_integer_port_is_refused_unless_rounding_is_asked_for() {
     };
     let s = parse_csv_with("cos,n\n0.5,2.5\n0.5,2.4\n", "s.csv", &net, options).unwrap();
     let n_port = &net.inputs[1];
-    let ran: Vec<f64> = s.rows.iter().map(|r| n_port.format.real_of(r.codes[1])).collect();
+    let ran: Vec<f64> = s
+        .rows
+        .iter()
+        .map(|r| n_port.format.real_of(r.codes[1]))
+        .collect();
     assert_eq!(ran, [3.0, 2.0]);
     assert_eq!(s.rows[0].reals[1], 3.0);
     assert_eq!(s.rows[1].reals[1], 2.0);
@@ -141,7 +145,14 @@ fn sim_refuses_a_fractional_n_and_says_how_to_round() {
     std::fs::write(dir.join("s.csv"), "cos,n\n0.5,2.5\n").unwrap();
     let run = |extra: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
-            .args(["sim", "fig2_cosn", "--stimulus", "s.csv", "--no-vcd", "--json"])
+            .args([
+                "sim",
+                "fig2_cosn",
+                "--stimulus",
+                "s.csv",
+                "--no-vcd",
+                "--json",
+            ])
             .args(extra)
             .current_dir(&dir)
             .output()
@@ -165,6 +176,8 @@ fn sim_refuses_a_fractional_n_and_says_how_to_round() {
         .args(["sim", "--help"])
         .output()
         .unwrap();
-    assert!(String::from_utf8(help.stdout).unwrap().contains("--round-inputs"));
+    assert!(String::from_utf8(help.stdout)
+        .unwrap()
+        .contains("--round-inputs"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -50,7 +50,10 @@ fn a_clean_pipeline_exits_zero_with_the_counts() {
 
 #[test]
 fn violations_exit_non_zero_and_are_named() {
-    let out = glint(&["stress", "tests/fixtures/stress/wrap.ron", "--json"], None);
+    let out = glint(
+        &["stress", "tests/fixtures/stress/wrap.ron", "--json"],
+        None,
+    );
     assert_eq!(out.status.code(), Some(1));
     let v = json_of(&out);
     assert_eq!(v["passed"], false);
@@ -126,7 +129,10 @@ fn the_printed_fig5_table_exits_non_zero_with_its_violations() {
         text.contains("monotonic violations                         3"),
         "{text}"
     );
-    assert!(text.contains("x=-0.5 (cycles 30720→30723)  0.702515"), "{text}");
+    assert!(
+        text.contains("x=-0.5 (cycles 30720→30723)  0.702515"),
+        "{text}"
+    );
     assert_eq!(
         String::from_utf8(out.stderr).unwrap(),
         "error: <built-in>/fig5_paper.ron: stress checks failed: 1 fixed-point violations, 3 \

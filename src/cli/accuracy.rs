@@ -7,9 +7,9 @@ use crate::accuracy::claims::{claims, Claim};
 use crate::accuracy::{self, plot, KernelBackend, Options, Report, SimBackend, Worst};
 use crate::builtin;
 use crate::error::Result;
+use crate::metrics::NamedValues;
 use crate::netlist;
 use clap::Args;
-use crate::metrics::NamedValues;
 use serde::Serialize;
 use std::path::PathBuf;
 

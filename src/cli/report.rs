@@ -9,7 +9,8 @@ use crate::report::table2d::{self, DirectTable, TableSize};
 use crate::report::yosys::{self, YosysFigures};
 use crate::report::{self, Report, DEFAULT_GATE_DELAY_PS};
 use clap::Args;
-use serde_json::{json, Value};
+use serde::Serialize;
+use std::collections::BTreeMap;
 
 /// Arguments of `glint report`.
 #[derive(Debug, Args)]
@@ -74,11 +75,12 @@ pub fn run(args: ReportArgs) -> Result<()> {
     }
     let compare = !args.compare.is_empty();
     if args.json {
-        let objects: Vec<Value> = variants.iter().map(variant_json).collect();
         if compare {
-            print_json(&json!({ "variants": objects }));
+            print_json(&CompareJson {
+                variants: variants.iter().map(variant_json).collect(),
+            });
         } else {
-            print_json(&objects[0]);
+            print_json(&variant_json(&variants[0]));
         }
     } else if compare {
         print!("{}", compare_text(&variants));
@@ -99,86 +101,172 @@ fn round1(x: f64) -> f64 {
     (x * 10.0).round() / 10.0
 }
 
-fn table_json(t: &TableSize) -> Value {
-    json!({
-        "cosines": t.cosines,
-        "exponents": t.exponents,
-        "entries": t.entries() as f64,
-        "entry_bits": t.entry_bits,
-        "bits": t.bits as f64,
-        "bytes": (t.bits / 8) as f64,
-        "decode_gates_nand2": round1(t.decode_gates),
-    })
+/// `glint report`'s JSON report of one pipeline, built from [`Report`] and what Yosys and the
+/// 2-D table add (the text renders the same [`Variant`]).
+#[derive(Debug, Serialize)]
+struct ReportJson<'a> {
+    pipeline: &'a str,
+    file: &'a str,
+    gate_delay_ps: f64,
+    gates_nand2: f64,
+    logic_gates_nand2: f64,
+    rom_decode_gates_nand2: f64,
+    register_gates_nand2: f64,
+    flip_flops: u64,
+    registers: usize,
+    rom_bits: u64,
+    latency_cycles: Option<u32>,
+    data_latency_cycles: BTreeMap<&'a str, Option<u32>>,
+    critical_path_gates: u32,
+    critical_stage: Option<&'a str>,
+    clock_period_ps: f64,
+    clock_mhz: f64,
+    stages: Vec<StageJson<'a>>,
+    components: Vec<ComponentJson<'a>>,
+    yosys: Option<YosysJson<'a>>,
+    direct_table: Option<DirectTableJson<'a>>,
 }
 
-fn variant_json(v: &Variant) -> Value {
+/// `glint report --compare`'s JSON report.
+#[derive(Debug, Serialize)]
+struct CompareJson<'a> {
+    variants: Vec<ReportJson<'a>>,
+}
+
+#[derive(Debug, Serialize)]
+struct StageJson<'a> {
+    stage: &'a str,
+    depth_gates: u32,
+    registers: &'a [String],
+    path: &'a [String],
+}
+
+#[derive(Debug, Serialize)]
+struct ComponentJson<'a> {
+    name: &'a str,
+    kind: &'a str,
+    formats: &'a str,
+    gates_nand2: f64,
+    rom_bits: u64,
+    delay_gates: u32,
+    arrival_gates: u32,
+    formula: &'a str,
+}
+
+#[derive(Debug, Serialize)]
+struct YosysJson<'a> {
+    version: &'a str,
+    gates_nand2: f64,
+    transistors: u64,
+    flip_flops: u64,
+    cells: &'a BTreeMap<String, u64>,
+    rom_gates_nand2: BTreeMap<&'a str, f64>,
+    longest_path_cells: Option<u32>,
+    model_over_yosys: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct DirectTableJson<'a> {
+    cosine: &'a str,
+    exponent: &'a str,
+    same_formats: TableSizeJson,
+    same_accuracy: TableSizeJson,
+    target_relative_error: f64,
+    cos_min: f64,
+    cos_step: f64,
+}
+
+/// Sizes as numbers (entries and bits may pass 2^64).
+#[derive(Debug, Serialize)]
+struct TableSizeJson {
+    cosines: u64,
+    exponents: u64,
+    entries: f64,
+    entry_bits: u32,
+    bits: f64,
+    bytes: f64,
+    decode_gates_nand2: f64,
+}
+
+fn table_json(t: &TableSize) -> TableSizeJson {
+    TableSizeJson {
+        cosines: t.cosines,
+        exponents: t.exponents,
+        entries: t.entries() as f64,
+        entry_bits: t.entry_bits,
+        bits: t.bits as f64,
+        bytes: (t.bits / 8) as f64,
+        decode_gates_nand2: round1(t.decode_gates),
+    }
+}
+
+fn variant_json(v: &Variant) -> ReportJson<'_> {
     let r = &v.report;
-    let components: Vec<Value> = r
-        .components
-        .iter()
-        .map(|c| {
-            json!({
-                "name": c.name,
-                "kind": c.kind,
-                "formats": c.formats,
-                "gates_nand2": c.cost.gates,
-                "rom_bits": c.cost.rom_bits,
-                "delay_gates": c.cost.delay,
-                "arrival_gates": c.arrival,
-                "formula": c.cost.formula,
+    ReportJson {
+        pipeline: &r.pipeline,
+        file: &r.file,
+        gate_delay_ps: r.gate_delay_ps,
+        gates_nand2: r.gates,
+        logic_gates_nand2: r.logic_gates(),
+        rom_decode_gates_nand2: r.rom_decode_gates,
+        register_gates_nand2: r.register_gates,
+        flip_flops: r.flip_flops,
+        registers: r.registers,
+        rom_bits: r.rom_bits,
+        latency_cycles: r.latency,
+        data_latency_cycles: r
+            .data_latency
+            .iter()
+            .map(|(n, l)| (n.as_str(), *l))
+            .collect(),
+        critical_path_gates: r.critical_path_gates(),
+        critical_stage: r.critical.map(|i| r.stages[i].label.as_str()),
+        clock_period_ps: r.clock_period_ps(),
+        clock_mhz: round1(r.clock_mhz()),
+        stages: r
+            .stages
+            .iter()
+            .map(|s| StageJson {
+                stage: &s.label,
+                depth_gates: s.depth,
+                registers: &s.registers,
+                path: &s.path,
             })
-        })
-        .collect();
-    let stages: Vec<Value> = r
-        .stages
-        .iter()
-        .map(|s| json!({"stage": s.label, "depth_gates": s.depth, "registers": s.registers, "path": s.path}))
-        .collect();
-    let yosys = v.yosys.as_ref().map(|y| {
-        json!({
-            "version": y.version,
-            "gates_nand2": y.gates_nand2(),
-            "transistors": y.transistors,
-            "flip_flops": y.flip_flops,
-            "cells": y.cells,
-            "rom_gates_nand2": y.roms.iter().map(|(n, g)| (n.clone(), json!(g))).collect::<serde_json::Map<_, _>>(),
-            "longest_path_cells": y.longest_path,
-            "model_over_yosys": r.logic_gates() / y.gates_nand2(),
-        })
-    });
-    let table = v.table.as_ref().map(|t| {
-        json!({
-            "cosine": t.cosine,
-            "exponent": t.exponent,
-            "same_formats": table_json(&t.same_formats),
-            "same_accuracy": table_json(&t.same_accuracy),
-            "target_relative_error": table2d::TARGET_RELATIVE_ERROR,
-            "cos_min": t.cos_min,
-            "cos_step": t.cos_step,
-        })
-    });
-    json!({
-        "pipeline": r.pipeline,
-        "file": r.file,
-        "gate_delay_ps": r.gate_delay_ps,
-        "gates_nand2": r.gates,
-        "logic_gates_nand2": r.logic_gates(),
-        "rom_decode_gates_nand2": r.rom_decode_gates,
-        "register_gates_nand2": r.register_gates,
-        "flip_flops": r.flip_flops,
-        "registers": r.registers,
-        "rom_bits": r.rom_bits,
-        "latency_cycles": r.latency,
-        "data_latency_cycles": r.data_latency.iter().map(|(n, l)| (n.clone(), json!(l))).collect::<serde_json::Map<_, _>>(),
-        "critical_path_gates": r.critical_path_gates(),
-        "critical_stage": r.critical.map(|i| r.stages[i].label.clone()),
-        "clock_period_ps": r.clock_period_ps(),
-        "clock_mhz": round1(r.clock_mhz()),
-        "stages": stages,
-        "components": components,
-        "yosys": yosys,
-        "direct_table": table,
-    })
+            .collect(),
+        components: r
+            .components
+            .iter()
+            .map(|c| ComponentJson {
+                name: &c.name,
+                kind: c.kind,
+                formats: &c.formats,
+                gates_nand2: c.cost.gates,
+                rom_bits: c.cost.rom_bits,
+                delay_gates: c.cost.delay,
+                arrival_gates: c.arrival,
+                formula: &c.cost.formula,
+            })
+            .collect(),
+        yosys: v.yosys.as_ref().map(|y| YosysJson {
+            version: &y.version,
+            gates_nand2: y.gates_nand2(),
+            transistors: y.transistors,
+            flip_flops: y.flip_flops,
+            cells: &y.cells,
+            rom_gates_nand2: y.roms.iter().map(|(n, g)| (n.as_str(), *g)).collect(),
+            longest_path_cells: y.longest_path,
+            model_over_yosys: r.logic_gates() / y.gates_nand2(),
+        }),
+        direct_table: v.table.as_ref().map(|t| DirectTableJson {
+            cosine: &t.cosine,
+            exponent: &t.exponent,
+            same_formats: table_json(&t.same_formats),
+            same_accuracy: table_json(&t.same_accuracy),
+            target_relative_error: table2d::TARGET_RELATIVE_ERROR,
+            cos_min: t.cos_min,
+            cos_step: t.cos_step,
+        }),
+    }
 }
 
 fn gates(x: f64) -> String {

@@ -6,9 +6,9 @@ use super::{print_json, table};
 use crate::accuracy::SimBackend;
 use crate::builtin;
 use crate::error::{Error, Result};
+use crate::metrics::NamedValues;
 use crate::stress::{self, widths, Point, Report};
 use clap::Args;
-use crate::metrics::NamedValues;
 use serde::Serialize;
 
 /// Violations of each kind listed in the text table (`--json` lists up to 1000).
@@ -300,10 +300,10 @@ fn report_json(r: &Report) -> StressJson<'_> {
                 saturated: s.saturated,
                 wrapped: s.wrapped,
                 unmapped: s.unmapped,
-                first_event: s.first_event.as_ref().map(|(p, how)| EventJson {
-                    how,
-                    at: point(p),
-                }),
+                first_event: s
+                    .first_event
+                    .as_ref()
+                    .map(|(p, how)| EventJson { how, at: point(p) }),
             })
             .collect(),
         accuracy: r

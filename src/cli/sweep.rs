@@ -7,7 +7,7 @@ use crate::error::{Error, Pos, Result};
 use crate::output::atomic;
 use crate::sweep::{self, plot, Design, Grid, Plan, Point, Subject, Sweep};
 use clap::Args;
-use serde_json::json;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `glint sweep`.
@@ -152,13 +152,82 @@ pub fn run(args: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-fn worst_json(w: &Worst) -> serde_json::Value {
-    json!({
-        "error": w.error,
-        "exact": w.exact,
-        "approx": w.approx,
-        "inputs": {"cos": w.inputs.first(), "n": w.inputs.get(1)},
-    })
+/// `glint sweep`'s JSON report, built from [`Sweep`] (which the text renders).
+#[derive(Debug, Serialize)]
+struct SweepJson<'a> {
+    space: &'a str,
+    designs: usize,
+    methods: usize,
+    grid: &'a str,
+    timing: &'a str,
+    points: Vec<PointJson<'a>>,
+    fronts: FrontsJson,
+    files: Vec<String>,
+}
+
+/// One design or reference method.
+#[derive(Debug, Serialize)]
+struct PointJson<'a> {
+    index: usize,
+    name: &'a str,
+    kind: &'static str,
+    label: &'a str,
+    design: Option<&'a Design>,
+    method: Option<String>,
+    max_rel_err_highlight: f64,
+    max_rel_err_visible: f64,
+    max_abs_err: f64,
+    mean_abs_err: f64,
+    worst_highlight: WorstJson,
+    worst_visible: WorstJson,
+    worst_abs: WorstJson,
+    evaluations: u64,
+    n_measured: usize,
+    monotonic_violations: Option<u64>,
+    gates_nand2: Option<f64>,
+    rom_bits: Option<u64>,
+    flip_flops: Option<u64>,
+    latency_cycles: Option<u32>,
+    clock_mhz: Option<f64>,
+    ns_per_result: Option<f64>,
+    ns_per_result_reps: Option<&'a [f64]>,
+    functional_ns_per_result: Option<f64>,
+    front_error_vs_gates: bool,
+    front_error_vs_time: bool,
+}
+
+/// A worst point: its error, exact and measured values, and (cos, n).
+#[derive(Debug, Serialize)]
+struct WorstJson {
+    error: f64,
+    exact: f64,
+    approx: f64,
+    inputs: CosN,
+}
+
+#[derive(Debug, Serialize)]
+struct CosN {
+    cos: Option<f64>,
+    n: Option<f64>,
+}
+
+/// Indices of the points on each Pareto front, cheapest first.
+#[derive(Debug, Serialize)]
+struct FrontsJson {
+    error_vs_gates: Vec<usize>,
+    error_vs_time: Vec<usize>,
+}
+
+fn worst_json(w: &Worst) -> WorstJson {
+    WorstJson {
+        error: w.error,
+        exact: w.exact,
+        approx: w.approx,
+        inputs: CosN {
+            cos: w.inputs.first().copied(),
+            n: w.inputs.get(1).copied(),
+        },
+    }
 }
 
 /// Points on a front, cheapest first.
@@ -176,8 +245,8 @@ fn time(p: &Point) -> f64 {
     p.time.as_ref().map_or(f64::NAN, |t| t.median)
 }
 
-fn to_json(space: &str, s: &Sweep, written: &[PathBuf]) -> serde_json::Value {
-    let points: Vec<serde_json::Value> = s
+fn to_json<'a>(space: &'a str, s: &'a Sweep, written: &[PathBuf]) -> SweepJson<'a> {
+    let points = s
         .points
         .iter()
         .map(|p| {
@@ -186,50 +255,50 @@ fn to_json(space: &str, s: &Sweep, written: &[PathBuf]) -> serde_json::Value {
                 Subject::Method(m) => ("method", None, Some(format!("{m:?}"))),
             };
             let e = &p.errors;
-            json!({
-                "index": p.index,
-                "name": p.name,
-                "kind": kind,
-                "label": p.label,
-                "design": design,
-                "method": method,
-                "max_rel_err_highlight": e.max_rel_highlight.error,
-                "max_rel_err_visible": e.max_rel_visible.error,
-                "max_abs_err": e.max_abs.error,
-                "mean_abs_err": e.mean_abs,
-                "worst_highlight": worst_json(&e.max_rel_highlight),
-                "worst_visible": worst_json(&e.max_rel_visible),
-                "worst_abs": worst_json(&e.max_abs),
-                "evaluations": e.evaluations,
-                "n_measured": e.n_measured,
-                "monotonic_violations": e.monotonic_violations,
-                "gates_nand2": p.cost.as_ref().map(|c| c.gates),
-                "rom_bits": p.cost.as_ref().map(|c| c.rom_bits),
-                "flip_flops": p.cost.as_ref().map(|c| c.flip_flops),
-                "latency_cycles": p.cost.as_ref().and_then(|c| c.latency),
-                "clock_mhz": p.cost.as_ref().map(|c| c.clock_mhz),
-                "ns_per_result": p.time.as_ref().map(|t| t.median),
-                "ns_per_result_reps": p.time.as_ref().map(|t| &t.reps),
-                "functional_ns_per_result": p.functional_time.as_ref().map(|t| t.median),
-                "front_error_vs_gates": p.front_gates,
-                "front_error_vs_time": p.front_time,
-            })
+            PointJson {
+                index: p.index,
+                name: &p.name,
+                kind,
+                label: &p.label,
+                design,
+                method,
+                max_rel_err_highlight: e.max_rel_highlight.error,
+                max_rel_err_visible: e.max_rel_visible.error,
+                max_abs_err: e.max_abs.error,
+                mean_abs_err: e.mean_abs,
+                worst_highlight: worst_json(&e.max_rel_highlight),
+                worst_visible: worst_json(&e.max_rel_visible),
+                worst_abs: worst_json(&e.max_abs),
+                evaluations: e.evaluations,
+                n_measured: e.n_measured,
+                monotonic_violations: e.monotonic_violations,
+                gates_nand2: p.cost.as_ref().map(|c| c.gates),
+                rom_bits: p.cost.as_ref().map(|c| c.rom_bits),
+                flip_flops: p.cost.as_ref().map(|c| c.flip_flops),
+                latency_cycles: p.cost.as_ref().and_then(|c| c.latency),
+                clock_mhz: p.cost.as_ref().map(|c| c.clock_mhz),
+                ns_per_result: p.time.as_ref().map(|t| t.median),
+                ns_per_result_reps: p.time.as_ref().map(|t| t.reps.as_slice()),
+                functional_ns_per_result: p.functional_time.as_ref().map(|t| t.median),
+                front_error_vs_gates: p.front_gates,
+                front_error_vs_time: p.front_time,
+            }
         })
         .collect();
     let indices = |v: Vec<&Point>| v.iter().map(|p| p.index).collect::<Vec<_>>();
-    json!({
-        "space": space,
-        "designs": s.points.iter().filter(|p| p.cost.is_some()).count(),
-        "methods": s.points.iter().filter(|p| p.cost.is_none()).count(),
-        "grid": s.grid,
-        "timing": s.timing,
-        "points": points,
-        "fronts": {
-            "error_vs_gates": indices(front(s, |p| p.front_gates, gates)),
-            "error_vs_time": indices(front(s, |p| p.front_time, time)),
+    SweepJson {
+        space,
+        designs: s.points.iter().filter(|p| p.cost.is_some()).count(),
+        methods: s.points.iter().filter(|p| p.cost.is_none()).count(),
+        grid: &s.grid,
+        timing: &s.timing,
+        points,
+        fronts: FrontsJson {
+            error_vs_gates: indices(front(s, |p| p.front_gates, gates)),
+            error_vs_time: indices(front(s, |p| p.front_time, time)),
         },
-        "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-    })
+        files: written.iter().map(|p| p.display().to_string()).collect(),
+    }
 }
 
 /// An error as a percentage, in scientific notation when tiny.
