@@ -197,8 +197,8 @@ fn worst_json(names: &[String], w: &Worst) -> WorstJson {
 fn report_json(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> AccuracyJson {
     let names = &r.input_names;
     let stats = |s: &accuracy::Stats| StatsJson {
-        points: s.count as u64,
-        highlight_points: s.highlight_count as u64,
+        points: s.count,
+        highlight_points: s.highlight_count,
         max_rel_err_highlight: s.max_rel_highlight.error,
         max_rel_err_visible: s.max_rel_visible.error,
         max_abs_err: s.max_abs.error,
@@ -215,13 +215,13 @@ fn report_json(net: &netlist::Netlist, r: &Report, written: &[PathBuf]) -> Accur
         function: r.function.clone(),
         plan: r.plan.clone(),
         exhaustive: r.exhaustive,
-        evaluations: r.evaluations as u64,
+        evaluations: r.evaluations,
         rom_bits: net.rom_bits(),
         max_rel_err_highlight: reals.max_rel_highlight.error,
         max_rel_err_visible: reals.max_rel_visible.error,
         max_abs_err: reals.max_abs.error,
         mean_abs_err: r.at_codes.mean_abs(),
-        monotonic_violations: r.monotonic_violations as u64,
+        monotonic_violations: r.monotonic_violations,
         over_reals: stats(reals),
         at_codes: stats(&r.at_codes),
         worst_slices: r
