@@ -101,7 +101,7 @@ pub struct CsvRows<'n, R: BufRead> {
     net: &'n Netlist,
     lines: Lines<R>,
     columns: CsvColumns,
-    clamp: bool,
+    options: stimulus::CsvOptions,
     clamped: usize,
     rows: usize,
 }
@@ -145,7 +145,12 @@ impl<R: BufRead> Lines<R> {
 
 impl<'n, R: BufRead> CsvRows<'n, R> {
     /// Reads the header from `reader`; `file` names it in errors.
-    pub fn open(reader: R, file: &str, net: &'n Netlist, clamp: bool) -> Result<CsvRows<'n, R>> {
+    pub fn open(
+        reader: R,
+        file: &str,
+        net: &'n Netlist,
+        options: stimulus::CsvOptions,
+    ) -> Result<CsvRows<'n, R>> {
         let mut lines = Lines {
             reader,
             file: file.to_string(),
@@ -160,7 +165,7 @@ impl<'n, R: BufRead> CsvRows<'n, R> {
             net,
             lines,
             columns,
-            clamp,
+            options,
             clamped: 0,
             rows: 0,
         })
@@ -184,7 +189,7 @@ impl<R: BufRead> RowSource for CsvRows<'_, R> {
                 self.rows,
                 &self.lines.file,
                 self.net,
-                self.clamp,
+                self.options,
                 &mut chunk.codes[at..],
                 &mut reals[at..],
             )?;

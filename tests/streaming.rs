@@ -100,7 +100,7 @@ fn csv_read_line_by_line_matches_parse_csv() {
     }
     let parsed = stimulus::parse_csv(&text, "s.csv", &net, false).unwrap();
     let reader = std::io::Cursor::new(text.as_bytes());
-    let mut rows = CsvRows::open(reader, "s.csv", &net, false).unwrap();
+    let mut rows = CsvRows::open(reader, "s.csv", &net, Default::default()).unwrap();
     assert_same(
         in_memory(&net, &parsed, true),
         streamed(&net, &mut rows, true),
@@ -109,7 +109,7 @@ fn csv_read_line_by_line_matches_parse_csv() {
     let bad = format!("{text}0.5,2000\n");
     let want = stimulus::parse_csv(&bad, "s.csv", &net, false).unwrap_err();
     let mut rows =
-        CsvRows::open(std::io::Cursor::new(bad.as_bytes()), "s.csv", &net, false).unwrap();
+        CsvRows::open(std::io::Cursor::new(bad.as_bytes()), "s.csv", &net, Default::default()).unwrap();
     let program = Program::new(&net);
     let got = streaming::run(&program, &net, &mut rows, None, None, None).unwrap_err();
     assert_eq!(want.to_string(), got.to_string());
@@ -117,7 +117,7 @@ fn csv_read_line_by_line_matches_parse_csv() {
     let wide = "cos,n\n1.5,3\n0.5,2000\n0.7,4\n";
     let parsed = stimulus::parse_csv(wide, "w.csv", &net, true).unwrap();
     let mut rows =
-        CsvRows::open(std::io::Cursor::new(wide.as_bytes()), "w.csv", &net, true).unwrap();
+        CsvRows::open(std::io::Cursor::new(wide.as_bytes()), "w.csv", &net, glint::stimulus::CsvOptions { clamp: true, round_inputs: false }).unwrap();
     let got = streamed(&net, &mut rows, false);
     assert_eq!(got.2.clamped, 2);
     assert_same(in_memory(&net, &parsed, false), got);
