@@ -7,7 +7,7 @@
 mod kernel_support;
 
 use glint::accuracy::{self, Backend, KernelBackend, SimBackend};
-use glint::kernel::{Isa, Options, Program};
+use glint::kernel::{Backend, Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
 use glint::stimulus::Stimulus;
@@ -17,6 +17,7 @@ const ALL_OFF: Options = Options {
     skip_stages: false,
     skip_stretches: false,
     isa: Isa::Baseline,
+    backend: Backend::Native,
 };
 
 fn assert_same_outcome(what: &str, want: &Outcome, got: &Outcome) {
@@ -31,12 +32,25 @@ fn check(net: &Netlist, stimulus: &Stimulus, what: &str) {
     let mut reference_trace = Recorder::default();
     let want = sim::run(net, stimulus, &mut reference_trace, None);
     let program = Program::new(net);
-    // Every instruction set this CPU has, and no skipping at all.
-    let mut all = vec![ALL_OFF];
-    all.extend(Isa::available().into_iter().map(|isa| Options {
-        isa,
+    // Native code, and the lane engine on one lane with every instruction set this CPU has,
+    // each also with no skipping at all.
+    let lanes = Options {
+        backend: Backend::Lanes,
         ..Options::default()
-    }));
+    };
+    let mut all = vec![
+        Options::default(),
+        ALL_OFF,
+        Options {
+            backend: Backend::Lanes,
+            ..ALL_OFF
+        },
+    ];
+    all.extend(
+        Isa::available()
+            .into_iter()
+            .map(|isa| Options { isa, ..lanes }),
+    );
     for options in all {
         let mut trace = Recorder::default();
         let got = program.run(stimulus, Some(&mut trace), None, options);

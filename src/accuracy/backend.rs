@@ -118,6 +118,26 @@ impl Backend for KernelBackend {
     }
 }
 
+/// The kernel's lane engine on one lane (`--backend lanes`): [`KernelBackend`] without
+/// native code.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LanesBackend;
+
+impl Backend for LanesBackend {
+    fn eval(&self, netlist: &Netlist, codes: &[u64]) -> Result<Vec<u64>> {
+        let rows = codes.len() / netlist.inputs.len().max(1);
+        let stream = Stream {
+            codes: codes.to_vec(),
+            valid: vec![true; rows],
+        };
+        let options = Options {
+            backend: crate::kernel::Backend::Lanes,
+            ..Options::default()
+        };
+        Ok(Program::new(netlist).run_stream(&stream, options)?.outputs)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,6 +154,7 @@ mod tests {
         let want: Vec<u64> = outcome.results.iter().map(|r| r.outputs[0]).collect();
         assert_eq!(got, want);
         assert_eq!(KernelBackend.eval(&net, &codes).unwrap(), want);
+        assert_eq!(LanesBackend.eval(&net, &codes).unwrap(), want);
         assert!(SimBackend.eval(&net, &[]).unwrap().is_empty());
         assert!(KernelBackend.eval(&net, &[]).unwrap().is_empty());
     }

@@ -12,7 +12,7 @@ pub mod backend;
 pub mod claims;
 pub mod plot;
 
-pub use backend::{Backend, KernelBackend, SimBackend};
+pub use backend::{Backend, KernelBackend, LanesBackend, SimBackend};
 
 use crate::error::{Error, Result};
 use crate::metrics::{HIGHLIGHT, VISIBLE};

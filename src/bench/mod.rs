@@ -12,7 +12,7 @@ pub mod verilator;
 
 use crate::error::Result;
 use crate::kernel::functional::Functional;
-use crate::kernel::{Options, Program, Stream};
+use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::output::vcd::{VcdOptions, VcdTrace};
 use crate::sim::{self, NoTrace};
@@ -30,6 +30,8 @@ pub struct Plan {
     pub reps: usize,
     /// Seed of the random stimulus.
     pub seed: u64,
+    /// What runs the one-lane measurements.
+    pub backend: Backend,
 }
 
 /// One measured rate: the median of its repetitions, and the repetitions themselves.
@@ -76,6 +78,12 @@ pub struct Report {
     pub threads: usize,
     /// Lanes simulated in lockstep per core.
     pub lanes: usize,
+    /// What ran the one-lane measurements (the lane engine where native code was not asked
+    /// for or cannot be had).
+    pub backend: Backend,
+    /// Time Cranelift took to compile the pipeline to native code, milliseconds (when the
+    /// native backend ran).
+    pub jit_compile_ms: Option<f64>,
     /// Kernel, one lane: cycles per second.
     pub cycles_per_s: Rate,
     /// Kernel, many lanes, one thread: results per second.
@@ -159,7 +167,16 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
     };
     let small_stream = Stream::from_stimulus(&small);
     let threads = rayon::current_num_threads();
-    let options = Options::default();
+    let options = Options {
+        backend: plan.backend,
+        ..Options::default()
+    };
+    // Compiled before anything is timed; a fresh program, so the time is the whole compile.
+    let backend = program.single_backend(options);
+    let jit_compile_ms = match backend {
+        Backend::Native => Program::new(net).native_compile_ms(),
+        Backend::Lanes => None,
+    };
 
     // The reference simulator, on a tenth of the rows.
     let ref_cycles = sim::run(net, &small, &mut NoTrace, None)?.cycles as f64;
@@ -258,6 +275,8 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         reps: plan.reps,
         threads,
         lanes: crate::kernel::LANES,
+        backend,
+        jit_compile_ms,
         cycles_per_s,
         lane_results_per_s_one_thread,
         lane_results_per_s,

@@ -4,7 +4,9 @@
 use super::sim::Backend;
 use super::{print_json, table};
 use crate::accuracy::claims::{claims, Claim};
-use crate::accuracy::{self, plot, KernelBackend, Options, Report, SimBackend, Violation, Worst};
+use crate::accuracy::{
+    self, plot, KernelBackend, LanesBackend, Options, Report, SimBackend, Violation, Worst,
+};
 use crate::builtin;
 use crate::error::Result;
 use crate::netlist;
@@ -30,8 +32,8 @@ pub struct AccuracyArgs {
     /// Write plots (PNG and SVG) into this folder.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Simulator: the compiled kernel, or the reference simulator it is tested against (the
-    /// same codes, so the same report).
+    /// Simulator: the compiled kernel (native code), the kernel's lane engine on one lane, or
+    /// the reference simulator both are tested against (the same codes, so the same report).
     #[arg(long, value_enum, default_value_t = Backend::Kernel)]
     pub backend: Backend,
     /// Print one JSON object instead of a table.
@@ -43,6 +45,7 @@ pub struct AccuracyArgs {
 fn rows_backend(backend: Backend) -> &'static dyn accuracy::Backend {
     match backend {
         Backend::Kernel => &KernelBackend,
+        Backend::Lanes => &LanesBackend,
         Backend::Reference => &SimBackend,
     }
 }

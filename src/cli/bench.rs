@@ -6,6 +6,7 @@ use crate::bench::{self, verilator, Baseline, Plan, Rate, Report};
 use crate::builtin;
 use crate::error::{Error, Result};
 use crate::export::verilog::RomStyle;
+use crate::kernel::Backend;
 use crate::netlist;
 use clap::Args;
 use serde_json::json;
@@ -34,9 +35,31 @@ pub struct BenchArgs {
     /// read as a table) or `case` (`glint export verilog`'s default, a case statement).
     #[arg(long, value_enum, default_value_t = Roms::Array, requires = "verilator")]
     pub verilator_roms: Roms,
+    /// What runs the one-lane measurements: `native` (code compiled by Cranelift; the lane
+    /// engine where the host has no Cranelift backend) or `lanes` (the lane engine on one lane).
+    #[arg(long, value_enum, default_value_t = SingleBackend::Native)]
+    pub backend: SingleBackend,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// What runs a single stream in `glint bench`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SingleBackend {
+    /// Native code compiled by Cranelift.
+    Native,
+    /// The lane engine on one lane.
+    Lanes,
+}
+
+impl SingleBackend {
+    fn kernel(self) -> Backend {
+        match self {
+            SingleBackend::Native => Backend::Native,
+            SingleBackend::Lanes => Backend::Lanes,
+        }
+    }
 }
 
 /// ROM style of the Verilog Verilator is given.
@@ -70,6 +93,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         rows: args.rows,
         reps: args.reps,
         seed: args.seed,
+        backend: args.backend.kernel(),
     };
     // Built before anything is timed, so that the builds do not share the cores with it.
     let models = if args.verilator {
@@ -135,6 +159,8 @@ fn to_json(r: &Report) -> serde_json::Value {
         "reps": r.reps,
         "threads": r.threads,
         "lanes": r.lanes,
+        "backend": r.backend,
+        "jit_compile_ms": r.jit_compile_ms,
         "cycles_per_s": r.cycles_per_s.median,
         "lane_results_per_s": r.lane_results_per_s.median,
         "lane_results_per_s_one_thread": r.lane_results_per_s_one_thread.median,
@@ -187,6 +213,13 @@ fn to_json(r: &Report) -> serde_json::Value {
     })
 }
 
+fn backend_name(b: Backend) -> &'static str {
+    match b {
+        Backend::Native => "native code",
+        Backend::Lanes => "lane engine",
+    }
+}
+
 fn rom_style_name(style: RomStyle) -> &'static str {
     match style {
         RomStyle::Array => "arrays",
@@ -217,9 +250,15 @@ fn text(r: &Report) -> String {
         String::new(),
     );
     row(
-        "kernel, one lane".into(),
+        format!("kernel, one lane ({})", backend_name(r.backend)),
         format!("{}cycles/s", si(r.cycles_per_s.median)),
-        format!("{:.1}× the reference", r.cycles_per_s.median / reference),
+        format!(
+            "{:.1}× the reference{}",
+            r.cycles_per_s.median / reference,
+            r.jit_compile_ms
+                .map(|ms| format!(", compiled in {ms:.1} ms"))
+                .unwrap_or_default()
+        ),
     );
     let vs_ceiling = |lanes: f64, c: f64| format!("{:.2} of the ceiling", lanes / c);
     row(

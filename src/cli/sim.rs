@@ -3,7 +3,7 @@
 use super::{print_json, table};
 use crate::builtin;
 use crate::error::{Error, Result};
-use crate::kernel::{Options, Program};
+use crate::kernel::{self, Options, Program};
 use crate::metrics::{ErrorStats, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
@@ -55,7 +55,8 @@ pub struct SimArgs {
     /// all its ports. No GTKWave save file is written for a filtered waveform.
     #[arg(long, value_name = "PATTERN", conflicts_with = "no_vcd")]
     pub vcd_signals: Option<String>,
-    /// Simulator: the compiled kernel, or the reference simulator it is tested against.
+    /// Simulator: the compiled kernel (native code), the kernel's lane engine on one lane, or
+    /// the reference simulator both are tested against.
     #[arg(long, value_enum, default_value_t = Backend::Kernel)]
     pub backend: Backend,
     /// Print one JSON object instead of a table.
@@ -66,8 +67,11 @@ pub struct SimArgs {
 /// Which simulator `glint sim` uses; both give the same results, cycles and waveforms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
-    /// The compiled kernel (`glint::kernel`).
+    /// The compiled kernel (`glint::kernel`), as native code where Cranelift can compile for
+    /// this host.
     Kernel,
+    /// The kernel's lane engine on one lane.
+    Lanes,
     /// The reference simulator (`glint::sim`).
     Reference,
 }
@@ -76,6 +80,7 @@ impl Backend {
     fn name(self) -> &'static str {
         match self {
             Backend::Kernel => "kernel",
+            Backend::Lanes => "lanes",
             Backend::Reference => "reference",
         }
     }
@@ -90,6 +95,13 @@ impl Backend {
         match (self, trace) {
             (Backend::Kernel, trace) => {
                 Program::new(net).run(stimulus, trace, bar, Options::default())
+            }
+            (Backend::Lanes, trace) => {
+                let options = Options {
+                    backend: kernel::Backend::Lanes,
+                    ..Options::default()
+                };
+                Program::new(net).run(stimulus, trace, bar, options)
             }
             (Backend::Reference, Some(trace)) => sim::run(net, stimulus, trace, bar),
             (Backend::Reference, None) => sim::run(net, stimulus, &mut NoTrace, bar),

@@ -177,8 +177,8 @@ fn next_q<E: Elem, const L: usize>(
     }
 }
 
-/// One stream on one lane of `u64` words (for programs too large for the single-lane
-/// engine), optionally traced.
+/// One stream on one lane of `u64` words (where native code cannot be had, or is not asked
+/// for), optionally traced.
 pub fn run_single(
     p: &Program,
     stream: &Stream,

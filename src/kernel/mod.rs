@@ -22,9 +22,9 @@
 
 mod engine;
 pub mod functional;
+mod native;
 pub mod op;
 pub mod range;
-mod scalar;
 pub mod word;
 
 pub use engine::Run;
@@ -68,8 +68,8 @@ struct RegOp {
     group: u64,
 }
 
-/// How the kernel may skip work (both on by default) and which vector instructions its loops
-/// use. No option changes a result.
+/// How the kernel may skip work (both on by default), which vector instructions its loops
+/// use and what runs a single stream. No option changes a result.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
     /// Evaluate a segment only when one of its sources changed.
@@ -78,6 +78,8 @@ pub struct Options {
     pub skip_stretches: bool,
     /// Instruction set of the compiled loops.
     pub isa: Isa,
+    /// What runs a single stream.
+    pub backend: Backend,
 }
 
 impl Default for Options {
@@ -86,8 +88,21 @@ impl Default for Options {
             skip_stages: true,
             skip_stretches: true,
             isa: Isa::Auto,
+            backend: Backend::Native,
         }
     }
+}
+
+/// What runs a single stream (many streams always run on the lane engine).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// Native code compiled by Cranelift, or the lane engine on one lane where Cranelift has
+    /// no backend for this host.
+    #[default]
+    Native,
+    /// The lane engine on one lane.
+    Lanes,
 }
 
 /// The instruction set the kernel's loops are compiled for: the same source each time, so the
@@ -178,8 +193,9 @@ pub struct Program {
     /// The same ops on `u32` lane words, when every signal fits 32 bits and no op needs a wide
     /// path there that it does not need on `u64`.
     narrow: Option<Vec<Op>>,
-    /// The single-lane form of the ops (absent when the values exceed its slot space).
-    scalar: Option<scalar::Scalar>,
+    /// The ops compiled to native code, on first use (`None` where Cranelift has no backend
+    /// for this host).
+    native: std::sync::OnceLock<Option<std::sync::Arc<native::Native>>>,
     args: Vec<u32>,
     segments: Vec<Segment>,
     regs: Vec<RegOp>,
@@ -328,7 +344,7 @@ impl Program {
             consts,
             resets,
             narrow: None,
-            scalar: None,
+            native: std::sync::OnceLock::new(),
             ops,
             args,
             segments,
@@ -357,7 +373,6 @@ impl Program {
         if narrow_signals && same_paths && narrow_args == program.args {
             program.narrow = Some(narrow);
         }
-        program.scalar = scalar::Scalar::new(&program);
         program
     }
 
@@ -462,8 +477,30 @@ impl Program {
         Ok(run.into_outcome(&stream, self.outputs.len()))
     }
 
-    /// One stream on one lane: the single-lane engine, or the lane engine on one lane where
-    /// the values do not fit the former's slots.
+    /// The program's native code, compiled on the first call; `None` where Cranelift has no
+    /// backend for this host.
+    fn native(&self) -> Option<&native::Native> {
+        self.native
+            .get_or_init(|| native::Native::new(self).map(std::sync::Arc::new))
+            .as_deref()
+    }
+
+    /// Compiles the native code if not yet done; the time that took, in milliseconds (`None`
+    /// where Cranelift has no backend for this host).
+    pub fn native_compile_ms(&self) -> Option<f64> {
+        self.native().map(native::Native::compile_ms)
+    }
+
+    /// What runs a single stream with `options`: the backend asked for, or the lane engine
+    /// where native code cannot be had.
+    pub fn single_backend(&self, options: Options) -> Backend {
+        match options.backend {
+            Backend::Native if self.native().is_some() => Backend::Native,
+            _ => Backend::Lanes,
+        }
+    }
+
+    /// One stream on one lane: native code, or the lane engine on one lane.
     fn run_single(
         &self,
         stream: &Stream,
@@ -471,9 +508,9 @@ impl Program {
         progress: Option<&indicatif::ProgressBar>,
         options: Options,
     ) -> Result<Run> {
-        match &self.scalar {
-            Some(sc) => scalar::run(self, sc, stream, trace, progress, options),
-            None => engine::run_single(self, stream, trace, progress, options),
+        match (options.backend, self.native()) {
+            (Backend::Native, Some(n)) => native::run(self, n, stream, trace, progress, options),
+            _ => engine::run_single(self, stream, trace, progress, options),
         }
     }
 

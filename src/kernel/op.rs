@@ -49,6 +49,11 @@ impl IntOf {
         }
     }
 
+    /// The sign-extending shift (0 for unsigned codes).
+    pub fn shift(self) -> u32 {
+        self.shift
+    }
+
     /// The integer of a code.
     #[inline(always)]
     pub fn get<E: Elem>(self, code: E) -> E::I {

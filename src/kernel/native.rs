@@ -1,0 +1,878 @@
+//! Native code for one stream: the program's ops ([`super::op::Op`], the one lowering of the
+//! netlist that the lane engine also runs) compiled at run time by Cranelift into two machine
+//! functions, `settle` (every stale segment, straight-line code per segment) and `clock` (the
+//! clock edge), over one array of `u64` words.
+//!
+//! The words are laid out as the signals, a spare word, each misfit counter's held flag, each
+//! counter's total, each segment's last evaluation time, the count of ops evaluated and a
+//! scratch word (see [`Layout`]). The cycle loop around the two functions (inputs, `out_valid`,
+//! tracing, the bubble fast-forward) follows [`super::engine`] step for step: the same
+//! skipping, the same misfit credits, the same errors at the same cycles; the tests hold both
+//! to the reference simulator on every signal of every cycle.
+//!
+//! Where Cranelift has no backend for the host, [`Native::new`] gives `None` and a stream runs
+//! on the lane engine with one lane.
+
+use super::op::{range, Barrel, FitTo, Fits, IntOf, Op, Rescale, Wide};
+use super::{Options, Program, Run, Stream, INPUT_GROUP};
+use crate::component::CmpOp;
+use crate::error::{Error, Result};
+use crate::format::Fit;
+use crate::sim::Trace;
+use cranelift_codegen::ir::condcodes::IntCC;
+use cranelift_codegen::ir::{types, AbiParam, InstBuilder, MemFlagsData, UserFuncName, Value};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{default_libcall_names, Linkage, Module};
+use std::collections::HashMap;
+use std::time::Instant;
+
+const I64: cranelift_codegen::ir::Type = types::I64;
+
+/// Where each kind of word lives in the value array.
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    signals: usize,
+    /// First held flag; the totals follow the held flags.
+    held: usize,
+    counters: usize,
+    /// First segment's last evaluation time.
+    seg_last: usize,
+    /// Ops evaluated so far.
+    ops_evaluated: usize,
+    /// A word the wide ops' helper writes its misfit flag to.
+    scratch: usize,
+    /// Words in all.
+    len: usize,
+}
+
+impl Layout {
+    fn new(p: &Program) -> Layout {
+        let held = p.signals + 1;
+        let counters = p.counters.len();
+        let seg_last = held + 2 * counters;
+        let ops_evaluated = seg_last + p.segments.len();
+        Layout {
+            signals: p.signals,
+            held,
+            counters,
+            seg_last,
+            ops_evaluated,
+            scratch: ops_evaluated + 1,
+            len: ops_evaluated + 2,
+        }
+    }
+}
+
+/// `settle(values, changed, time, all)`: evaluates every segment whose sources meet `changed`,
+/// or every segment when `all` is nonzero.
+type SettleFn = unsafe extern "C" fn(*mut u64, u64, u64, u64);
+/// `clock(values) -> changed`: the clock edge, returning the source groups that changed.
+type ClockFn = unsafe extern "C" fn(*mut u64) -> u64;
+
+/// The wide ops' helper: the component's own function on one or two codes, its misfit flag
+/// written to `misfit`.
+extern "C" fn wide_eval(kind: *const Wide, a: u64, b: u64, n: u64, misfit: *mut u64) -> u64 {
+    // SAFETY: the native code passes a `Wide` owned by its `Native` and the scratch word.
+    let (kind, misfit) = unsafe { (&*kind, &mut *misfit) };
+    let codes = [a, b];
+    let (code, fit) = kind.eval(&codes[..n as usize]);
+    *misfit = (fit != Fit::Exact) as u64;
+    code
+}
+
+/// The JIT module, whose memory the functions live in; freed on drop.
+struct Code(Option<JITModule>);
+
+impl Drop for Code {
+    fn drop(&mut self) {
+        if let Some(module) = self.0.take() {
+            // SAFETY: the function pointers die with the `Native` that owns this.
+            unsafe { module.free_memory() };
+        }
+    }
+}
+
+/// A program compiled to native code.
+pub struct Native {
+    settle: SettleFn,
+    clock: ClockFn,
+    layout: Layout,
+    /// Compile time, milliseconds.
+    compile_ms: f64,
+    // Owned by the code: tables it reads and wide ops it passes to the helper.
+    _tables: Vec<Box<[u64]>>,
+    _wides: Vec<Box<Wide>>,
+    _code: Code,
+}
+
+// SAFETY: the code and the data it reads are immutable once compiled; every call gets its own
+// value array.
+unsafe impl Send for Native {}
+// SAFETY: as above.
+unsafe impl Sync for Native {}
+
+impl std::fmt::Debug for Native {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Native")
+            .field("layout", &self.layout)
+            .field("compile_ms", &self.compile_ms)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Emits one function's body: values of signals computed earlier in the current segment are
+/// kept in registers; every output is also stored.
+struct Emitter<'a, 'b> {
+    b: &'a mut FunctionBuilder<'b>,
+    v: Value,
+    known: HashMap<u32, Value>,
+    call_conv: cranelift_codegen::isa::CallConv,
+}
+
+impl Emitter<'_, '_> {
+    fn flags() -> MemFlagsData {
+        MemFlagsData::trusted()
+    }
+
+    fn word(&mut self, index: usize) -> Value {
+        self.b
+            .ins()
+            .load(I64, Self::flags(), self.v, (8 * index) as i32)
+    }
+
+    fn set_word(&mut self, index: usize, x: Value) {
+        self.b
+            .ins()
+            .store(Self::flags(), x, self.v, (8 * index) as i32);
+    }
+
+    fn get(&mut self, s: u32) -> Value {
+        if let Some(&x) = self.known.get(&s) {
+            return x;
+        }
+        let x = self.word(s as usize);
+        self.known.insert(s, x);
+        x
+    }
+
+    fn set(&mut self, s: u32, x: Value) {
+        self.set_word(s as usize, x);
+        self.known.insert(s, x);
+    }
+
+    fn konst(&mut self, k: i64) -> Value {
+        self.b.ins().iconst(I64, k)
+    }
+
+    fn bit(&mut self, cc: IntCC, x: Value, z: Value) -> Value {
+        let c = self.b.ins().icmp(cc, x, z);
+        self.b.ins().uextend(I64, c)
+    }
+
+    /// The integer of signal `s`'s code.
+    fn int(&mut self, s: u32, i: IntOf) -> Value {
+        let code = self.get(s);
+        let shift = i.shift() as i64;
+        if shift == 0 {
+            code
+        } else {
+            let x = self.b.ins().ishl_imm_s(code, shift);
+            self.b.ins().sshr_imm_s(x, shift)
+        }
+    }
+
+    fn shl(&mut self, x: Value, s: u32) -> Value {
+        if s == 0 {
+            x
+        } else {
+            self.b.ins().ishl_imm_s(x, s as i64)
+        }
+    }
+
+    fn rescale(&mut self, x: Value, r: Rescale) -> Value {
+        let x = self.shl(x, r.left);
+        let x = if r.bias != 0 {
+            self.b.ins().iadd_imm_s(x, r.bias)
+        } else {
+            x
+        };
+        if r.right == 0 {
+            x
+        } else {
+            self.b.ins().sshr_imm_s(x, r.right as i64)
+        }
+    }
+
+    /// Credits counter `c`'s held flag for `dt` steps and holds `misfit` (0 or 1).
+    fn record(&mut self, l: &Layout, c: Option<u32>, misfit: Value, dt: Value) {
+        if let Some(c) = c {
+            let (held, total) = (l.held + c as usize, l.held + l.counters + c as usize);
+            let h = self.word(held);
+            let t = self.word(total);
+            let credit = self.b.ins().imul(h, dt);
+            let t = self.b.ins().iadd(t, credit);
+            self.set_word(total, t);
+            self.set_word(held, misfit);
+        }
+    }
+
+    /// Fits `t` into `y` as [`FitTo::code64`] does, counting a misfit in `c`.
+    fn fit(&mut self, l: &Layout, y: u32, t: Value, f: FitTo, c: Option<u32>, dt: Value) {
+        if c.is_some() {
+            let lo = self.b.ins().icmp_imm_s(IntCC::SignedLessThan, t, f.min);
+            let hi = self.b.ins().icmp_imm_s(IntCC::SignedGreaterThan, t, f.max);
+            let m = self.b.ins().bor(lo, hi);
+            let m = self.b.ins().uextend(I64, m);
+            self.record(l, c, m, dt);
+        }
+        let t = if f.clamp {
+            let (min, max) = (self.konst(f.min), self.konst(f.max));
+            let t = self.b.ins().smax(t, min);
+            self.b.ins().smin(t, max)
+        } else {
+            t
+        };
+        let code = self.b.ins().band_imm_s(t, f.mask as i64);
+        self.set(y, code);
+    }
+
+    /// `(x << left + bias) >> right` with the amount `k` of a barrel shifter.
+    fn barrel(&mut self, x: Value, k: Value, br: Barrel) -> Value {
+        let max = self.konst(192);
+        let amount = self.b.ins().umin(k, max);
+        let base = self.konst(br.base as i64);
+        let s = if br.left {
+            self.b.ins().isub(base, amount)
+        } else {
+            self.b.ins().iadd(base, amount)
+        };
+        let zero = self.konst(0);
+        let neg = self.b.ins().ineg(s);
+        let left = self.b.ins().smax(neg, zero);
+        let right = self.b.ins().smax(s, zero);
+        let max_right = self.konst(br.max_right as i64);
+        let right = self.b.ins().umin(right, max_right);
+        let x = self.b.ins().ishl(x, left);
+        let x = if br.half_up {
+            let one = self.konst(1);
+            let r1 = self.b.ins().iadd_imm_s(right, -1);
+            let bias = self.b.ins().ishl(one, r1);
+            let some = self.b.ins().icmp_imm_s(IntCC::NotEqual, right, 0);
+            let bias = self.b.ins().select(some, bias, zero);
+            self.b.ins().iadd(x, bias)
+        } else {
+            x
+        };
+        self.b.ins().sshr(x, right)
+    }
+}
+
+/// The condition code of a comparison.
+fn cond(op: CmpOp) -> IntCC {
+    match op {
+        CmpOp::Lt => IntCC::SignedLessThan,
+        CmpOp::Le => IntCC::SignedLessThanOrEqual,
+        CmpOp::Gt => IntCC::SignedGreaterThan,
+        CmpOp::Ge => IntCC::SignedGreaterThanOrEqual,
+        CmpOp::Eq => IntCC::Equal,
+        CmpOp::Ne => IntCC::NotEqual,
+    }
+}
+
+/// What lowering an op keeps alive: the tables and wide ops the code points at.
+#[derive(Default)]
+struct Owned {
+    tables: Vec<Box<[u64]>>,
+    wides: Vec<Box<Wide>>,
+}
+
+/// Emits one op.
+fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: &mut Owned) {
+    match op {
+        Op::Slice { a, y, shift, mask } => {
+            let x = e.get(*a);
+            let x = if *shift == 0 {
+                x
+            } else {
+                e.b.ins().ushr_imm_s(x, *shift as i64)
+            };
+            let x = e.b.ins().band_imm_s(x, *mask as i64);
+            e.set(*y, x);
+        }
+        Op::Concat { y, parts } => {
+            let mut out = e.konst(0);
+            for pair in range(&p.args, *parts).chunks_exact(2) {
+                let x = e.get(pair[0]);
+                let x = e.shl(x, pair[1]);
+                out = e.b.ins().bor(out, x);
+            }
+            e.set(*y, out);
+        }
+        Op::Cmp {
+            a,
+            b,
+            y,
+            ia,
+            ib,
+            sa,
+            sb,
+            op,
+        } => {
+            let x = e.int(*a, *ia);
+            let x = e.shl(x, *sa);
+            let z = e.int(*b, *ib);
+            let z = e.shl(z, *sb);
+            let out = e.bit(cond(*op), x, z);
+            e.set(*y, out);
+        }
+        Op::CmpConst {
+            a,
+            k,
+            y,
+            ia,
+            sa,
+            op,
+        } => {
+            let x = e.int(*a, *ia);
+            let x = e.shl(x, *sa);
+            let c = e.b.ins().icmp_imm_s(cond(*op), x, *k);
+            let out = e.b.ins().uextend(I64, c);
+            e.set(*y, out);
+        }
+        Op::AddSub {
+            a,
+            b,
+            y,
+            ia,
+            ib,
+            sa,
+            sb,
+            sub,
+            rescale,
+            fit_to,
+            fit,
+        } => {
+            let x = e.int(*a, *ia);
+            let x = e.shl(x, *sa);
+            let z = e.int(*b, *ib);
+            let z = e.shl(z, *sb);
+            let t = if *sub {
+                e.b.ins().isub(x, z)
+            } else {
+                e.b.ins().iadd(x, z)
+            };
+            let t = e.rescale(t, *rescale);
+            e.fit(l, *y, t, *fit_to, *fit, dt);
+        }
+        Op::Mul {
+            a,
+            b,
+            y,
+            ia,
+            ib,
+            rescale,
+            fit_to,
+            fit,
+        } => {
+            let x = e.int(*a, *ia);
+            let z = e.int(*b, *ib);
+            let t = e.b.ins().imul(x, z);
+            let t = e.rescale(t, *rescale);
+            e.fit(l, *y, t, *fit_to, *fit, dt);
+        }
+        Op::Convert {
+            a,
+            y,
+            ia,
+            rescale,
+            fit_to,
+            fit,
+        } => {
+            let x = e.int(*a, *ia);
+            let t = e.rescale(x, *rescale);
+            e.fit(l, *y, t, *fit_to, *fit, dt);
+        }
+        Op::Shift {
+            a,
+            k,
+            y,
+            ia,
+            barrel,
+            fit_to,
+            fit,
+        } => {
+            let x = e.int(*a, *ia);
+            let amount = e.get(*k);
+            let t = e.barrel(x, amount, *barrel);
+            e.fit(l, *y, t, *fit_to, *fit, dt);
+        }
+        Op::Table { a, y, words, fit } => {
+            let addr = e.get(*a);
+            let out = if words.is_empty() {
+                e.konst(0)
+            } else {
+                let table: Box<[u64]> = words.clone();
+                let base = e.konst(table.as_ptr() as i64);
+                owned.tables.push(table);
+                let inside = e
+                    .b
+                    .ins()
+                    .icmp_imm_s(IntCC::UnsignedLessThan, addr, words.len() as i64);
+                let zero = e.konst(0);
+                let index = e.b.ins().select(inside, addr, zero);
+                let offset = e.b.ins().ishl_imm_s(index, 3);
+                let at = e.b.ins().iadd(base, offset);
+                let w = e.b.ins().load(I64, MemFlagsData::trusted().with_readonly(), at, 0);
+                e.b.ins().select(inside, w, zero)
+            };
+            if fit.is_some() {
+                let n = e.konst(words.len() as i64);
+                let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, addr, n);
+                e.record(l, *fit, past, dt);
+            }
+            e.set(*y, out);
+        }
+        Op::Mux2 { sel, a, b, y } => {
+            let s = e.get(*sel);
+            let (x, z) = (e.get(*a), e.get(*b));
+            let out = e.b.ins().select(s, z, x);
+            e.set(*y, out);
+        }
+        Op::MuxN {
+            sel,
+            y,
+            inputs,
+            fit,
+        } => {
+            let s = e.get(*sel);
+            let inputs = range(&p.args, *inputs);
+            let mut out = e.konst(0);
+            for (i, &signal) in inputs.iter().enumerate() {
+                let x = e.get(signal);
+                let hit = e.b.ins().icmp_imm_s(IntCC::Equal, s, i as i64);
+                out = e.b.ins().select(hit, x, out);
+            }
+            if fit.is_some() {
+                let n = e.konst(inputs.len() as i64);
+                let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, s, n);
+                e.record(l, *fit, past, dt);
+            }
+            e.set(*y, out);
+        }
+        Op::Priority { y, inputs } => {
+            let inputs = range(&p.args, *inputs);
+            let mut out = e.konst(inputs.len() as i64);
+            for (i, &signal) in inputs.iter().enumerate().rev() {
+                let bit = e.get(signal);
+                let i = e.konst(i as i64);
+                out = e.b.ins().select(bit, i, out);
+            }
+            e.set(*y, out);
+        }
+        Op::Wide {
+            kind,
+            inputs,
+            y,
+            fit,
+        } => {
+            let inputs = range(&p.args, *inputs);
+            let kind: Box<Wide> = kind.clone();
+            let kind_ptr = e.konst(&*kind as *const Wide as i64);
+            owned.wides.push(kind);
+            let zero = e.konst(0);
+            let a = inputs.first().map_or(zero, |&s| e.get(s));
+            let b = inputs.get(1).map_or(zero, |&s| e.get(s));
+            let n = e.konst(inputs.len() as i64);
+            let scratch = e.b.ins().iadd_imm_s(e.v, (8 * l.scratch) as i64);
+            let mut sig = cranelift_codegen::ir::Signature::new(e.call_conv);
+            sig.params.extend([AbiParam::new(I64); 5]);
+            sig.returns.push(AbiParam::new(I64));
+            let sig = e.b.import_signature(sig);
+            let callee = e.konst(wide_eval as *const () as i64);
+            let call = e
+                .b
+                .ins()
+                .call_indirect(sig, callee, &[kind_ptr, a, b, n, scratch]);
+            let code = e.b.inst_results(call)[0];
+            if fit.is_some() {
+                let m = e.word(l.scratch);
+                e.record(l, *fit, m, dt);
+            }
+            e.set(*y, code);
+        }
+    }
+}
+
+/// Flags for the code generator: optimised for speed, no frame pointers to keep.
+fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
+    let mut flags = settings::builder();
+    flags.set("opt_level", "speed").ok()?;
+    flags.set("use_colocated_libcalls", "false").ok()?;
+    flags.set("is_pic", "false").ok()?;
+    let builder = cranelift_native::builder().ok()?;
+    builder.finish(settings::Flags::new(flags)).ok()
+}
+
+impl Native {
+    /// Compiles a program, or `None` where Cranelift has no backend for this host.
+    pub fn new(p: &Program) -> Option<Native> {
+        let start = Instant::now();
+        let layout = Layout::new(p);
+        let mut module = JITModule::new(JITBuilder::with_isa(isa()?, default_libcall_names()));
+        let call_conv = module.isa().default_call_conv();
+        let mut ctx = module.make_context();
+        let mut fctx = FunctionBuilderContext::new();
+        let mut owned = Owned::default();
+
+        // settle(values, changed, time, all)
+        let mut sig = module.make_signature();
+        sig.params.extend([AbiParam::new(I64); 4]);
+        let settle_id = module
+            .declare_function("settle", Linkage::Local, &sig)
+            .ok()?;
+        ctx.func.signature = sig;
+        ctx.func.name = UserFuncName::user(0, settle_id.as_u32());
+        {
+            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let entry = b.create_block();
+            b.append_block_params_for_function_params(entry);
+            b.switch_to_block(entry);
+            let (v, changed, time, all) = {
+                let ps = b.block_params(entry);
+                (ps[0], ps[1], ps[2], ps[3])
+            };
+            let mut count = b.ins().iconst(I64, 0);
+            for (s, seg) in p.segments.iter().enumerate() {
+                let body = b.create_block();
+                let next = b.create_block();
+                let after = b.append_block_param(next, I64);
+                let stale = b.ins().band_imm_s(changed, seg.sources as i64);
+                let stale = b.ins().bor(stale, all);
+                b.ins().brif(stale, body, &[], next, &[count.into()]);
+                b.switch_to_block(body);
+                let mut e = Emitter {
+                    b: &mut b,
+                    v,
+                    known: HashMap::new(),
+                    call_conv,
+                };
+                let ops = &p.ops[seg.ops.clone()];
+                let dt = if ops.iter().any(|op| op.fit().is_some()) {
+                    let last = e.word(layout.seg_last + s);
+                    e.b.ins().isub(time, last)
+                } else {
+                    time
+                };
+                for op in ops {
+                    emit_op(&mut e, p, &layout, op, dt, &mut owned);
+                }
+                e.set_word(layout.seg_last + s, time);
+                let n = b.ins().iadd_imm_s(count, seg.ops.len() as i64);
+                b.ins().jump(next, &[n.into()]);
+                b.switch_to_block(next);
+                count = after;
+            }
+            let mut e = Emitter {
+                b: &mut b,
+                v,
+                known: HashMap::new(),
+                call_conv,
+            };
+            let total = e.word(layout.ops_evaluated);
+            let total = e.b.ins().iadd(total, count);
+            e.set_word(layout.ops_evaluated, total);
+            b.ins().return_(&[]);
+            b.seal_all_blocks();
+            b.finalize(module.target_config());
+        }
+        module.define_function(settle_id, &mut ctx).ok()?;
+        module.clear_context(&mut ctx);
+
+        // clock(values) -> changed: every next state first, then every store, so the order of
+        // the registers does not matter (nor whether they read one another in a loop).
+        let mut sig = module.make_signature();
+        sig.params.push(AbiParam::new(I64));
+        sig.returns.push(AbiParam::new(I64));
+        let clock_id = module.declare_function("clock", Linkage::Local, &sig).ok()?;
+        ctx.func.signature = sig;
+        ctx.func.name = UserFuncName::user(0, clock_id.as_u32());
+        {
+            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
+            let entry = b.create_block();
+            b.append_block_params_for_function_params(entry);
+            b.switch_to_block(entry);
+            let v = b.block_params(entry)[0];
+            let mut e = Emitter {
+                b: &mut b,
+                v,
+                known: HashMap::new(),
+                call_conv,
+            };
+            let mut changed = e.konst(0);
+            let mut next = Vec::with_capacity(p.regs.len());
+            for r in &p.regs {
+                let q = e.get(r.q);
+                let d = e.get(r.d);
+                let n = match r.en {
+                    Some(en) => {
+                        let en = e.get(en);
+                        e.b.ins().select(en, d, q)
+                    }
+                    None => d,
+                };
+                let moved = e.b.ins().icmp(IntCC::NotEqual, n, q);
+                let group = e.konst(r.group as i64);
+                let zero = e.konst(0);
+                let bits = e.b.ins().select(moved, group, zero);
+                changed = e.b.ins().bor(changed, bits);
+                next.push(n);
+            }
+            for (r, n) in p.regs.iter().zip(next) {
+                e.set_word(r.q as usize, n);
+            }
+            b.ins().return_(&[changed]);
+            b.seal_all_blocks();
+            b.finalize(module.target_config());
+        }
+        module.define_function(clock_id, &mut ctx).ok()?;
+        module.clear_context(&mut ctx);
+        module.finalize_definitions().ok()?;
+        // SAFETY: the functions were compiled with these signatures.
+        let (settle, clock) = unsafe {
+            (
+                std::mem::transmute::<*const u8, SettleFn>(
+                    module.get_finalized_function(settle_id),
+                ),
+                std::mem::transmute::<*const u8, ClockFn>(module.get_finalized_function(clock_id)),
+            )
+        };
+        Some(Native {
+            settle,
+            clock,
+            layout,
+            compile_ms: start.elapsed().as_secs_f64() * 1e3,
+            _tables: owned.tables,
+            _wides: owned.wides,
+            _code: Code(Some(module)),
+        })
+    }
+
+    /// Time the compilation took, milliseconds.
+    pub fn compile_ms(&self) -> f64 {
+        self.compile_ms
+    }
+}
+
+/// The value array of one stream.
+struct State<'n> {
+    v: Vec<u64>,
+    n: &'n Native,
+}
+
+impl State<'_> {
+    fn new<'n>(p: &Program, n: &'n Native) -> State<'n> {
+        let mut s = State {
+            v: vec![0; n.layout.len],
+            n,
+        };
+        for &(signal, code) in p.consts.iter().chain(&p.resets) {
+            s.v[signal as usize] = code;
+        }
+        s.settle(u64::MAX, 0, true);
+        s
+    }
+
+    /// Evaluates the segments whose sources meet `changed` (all of them with `all`), at time
+    /// `time`.
+    #[inline(always)]
+    fn settle(&mut self, changed: u64, time: u64, all: bool) {
+        // SAFETY: the array has the layout the code was compiled for.
+        unsafe { (self.n.settle)(self.v.as_mut_ptr(), changed, time, all as u64) }
+    }
+
+    /// The clock edge; returns the source groups whose registers changed.
+    #[inline(always)]
+    fn clock(&mut self) -> u64 {
+        // SAFETY: as above.
+        unsafe { (self.n.clock)(self.v.as_mut_ptr()) }
+    }
+
+    fn seg_last(&self, seg: usize) -> u64 {
+        self.v[self.n.layout.seg_last + seg]
+    }
+
+    fn ops_evaluated(&self) -> u64 {
+        self.v[self.n.layout.ops_evaluated]
+    }
+
+    /// Misfit counts at time `time`, as if the run ended there.
+    fn fits_at(&self, p: &Program, time: u64) -> Vec<crate::sim::FitCounts> {
+        let l = self.n.layout;
+        p.fit_counts((0..l.counters).map(|c| {
+            let dt = time - self.seg_last(p.counter_segment[c]);
+            self.v[l.held + l.counters + c] + self.v[l.held + c] * dt
+        }))
+    }
+}
+
+/// Runs one stream natively, optionally traced; the same run as the lane engine's.
+pub fn run(
+    p: &Program,
+    n: &Native,
+    stream: &Stream,
+    mut trace: Option<&mut dyn Trace>,
+    progress: Option<&indicatif::ProgressBar>,
+    options: Options,
+) -> Result<Run> {
+    let width = p.inputs.len();
+    let rows = stream.rows();
+    let outputs = p.outputs.len();
+    let mut out_cycles = Vec::with_capacity(rows);
+    let mut out_codes = Vec::with_capacity(rows * outputs);
+    let mut s = State::new(p, n);
+    let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
+    let mut pending = 0u64;
+    let mut idle_after_last = 0u64;
+    let mut changed = u64::MAX;
+    let mut cycle = 0u64;
+    let mut stepped = 0u64;
+    let (in_valid, out_valid) = (p.in_valid as usize, p.out_valid as usize);
+    let end = loop {
+        let row = cycle as usize;
+        if skip_stretches
+            && changed & !INPUT_GROUP == 0
+            && s.v[in_valid] == 0
+            && s.v[out_valid] == 0
+        {
+            let k = stream
+                .valid
+                .get(row..)
+                .unwrap_or(&[])
+                .iter()
+                .take_while(|&&v| !v)
+                .count() as u64;
+            if k > 0 {
+                skip_stretch(p, &mut s, stream, cycle, k);
+                cycle += k;
+                changed |= INPUT_GROUP;
+                continue;
+            }
+        }
+        if row < rows {
+            let mut diff = 0;
+            let codes = &stream.codes[row * width..(row + 1) * width];
+            for (&code, &(signal, mask)) in codes.iter().zip(&p.inputs) {
+                let code = code & mask;
+                let slot = &mut s.v[signal as usize];
+                diff |= *slot ^ code;
+                *slot = code;
+            }
+            let valid = stream.valid[row] as u64;
+            diff |= s.v[in_valid] ^ valid;
+            s.v[in_valid] = valid;
+            pending += valid;
+            if diff != 0 {
+                changed |= INPUT_GROUP;
+            }
+        } else if pending == 0 {
+            break Ok((cycle, s.fits_at(p, cycle + 1)));
+        } else {
+            idle_after_last += 1;
+            if idle_after_last > p.drain_limit {
+                let delivered = out_cycles.len() as u64;
+                break Err(Error::new(format!(
+                    "the pipeline delivered {delivered} results for {} valid inputs: out_valid did not follow in_valid within {} cycles",
+                    delivered + pending,
+                    p.drain_limit
+                ))
+                .in_file(p.file.clone()));
+            }
+            if s.v[in_valid] != 0 {
+                s.v[in_valid] = 0;
+                changed |= INPUT_GROUP;
+            }
+        }
+        stepped += 1;
+        s.settle(changed, cycle + 1, !options.skip_stages);
+        if let Some(t) = trace.as_deref_mut() {
+            t.cycle(cycle, &s.v[..p.signals])?;
+        }
+        if s.v[out_valid] != 0 {
+            if pending == 0 {
+                break Err(Error::new(format!(
+                    "out_valid is 1 at cycle {cycle} with no valid input waiting"
+                ))
+                .in_file(p.file.clone()));
+            }
+            pending -= 1;
+            out_cycles.push(cycle);
+            for &o in &p.outputs {
+                out_codes.push(s.v[o as usize]);
+            }
+        }
+        changed = s.clock();
+        if cycle.is_multiple_of(1 << 16) {
+            crate::interrupt::check()?;
+            if let Some(bar) = progress {
+                bar.set_position(cycle);
+            }
+        }
+        cycle += 1;
+    };
+    let (cycles, fits) = end?;
+    if let Some(t) = trace {
+        t.finish(cycles)?;
+    }
+    Ok(Run {
+        cycles,
+        stepped,
+        ops_evaluated: s.ops_evaluated(),
+        out_cycles,
+        outputs: out_codes,
+        fits,
+    })
+}
+
+/// Counts `k` bubble cycles from `cycle` without stepping: only the misfit-counting ops on the
+/// inputs' side see each row (see [`super::engine`]), evaluated by the lane engine's ops on
+/// one lane over the same words.
+fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, cycle: u64, k: u64) {
+    let plan = p.bubble.as_deref().expect("bubble-safe program");
+    if plan.is_empty() {
+        return;
+    }
+    let l = s.n.layout;
+    let width = p.inputs.len();
+    let (front, rest) = s.v.split_at_mut(l.held);
+    let (held, rest) = rest.split_at_mut(l.counters);
+    let (total, rest) = rest.split_at_mut(l.counters);
+    let (seg_last, rest) = rest.split_at_mut(p.segments.len());
+    let (values, _) = front[..l.signals].as_chunks_mut::<1>();
+    let (held, _) = held.as_chunks_mut::<1>();
+    let (total, _) = total.as_chunks_mut::<1>();
+    for c in cycle..cycle + k {
+        let row = c as usize;
+        for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
+            values[signal as usize][0] = stream.codes[row * width + port] & mask;
+        }
+        let time = c + 1;
+        for &(seg, o) in plan {
+            let mut fits = Fits {
+                held: &mut *held,
+                total: &mut *total,
+                dt: time - seg_last[seg],
+            };
+            p.ops[o].eval::<u64, 1>(values, &p.args, &mut fits);
+        }
+        rest[0] += plan.len() as u64;
+        // Every misfit-counting op on the inputs' side is in the plan, so every such segment
+        // has now been counted up to `time`.
+        for (seg, info) in p.segments.iter().enumerate() {
+            if info.sources & INPUT_GROUP != 0 {
+                seg_last[seg] = time;
+            }
+        }
+    }
+}
