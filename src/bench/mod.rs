@@ -81,8 +81,8 @@ pub struct Report {
     /// What ran the one-lane measurements (the lane engine where native code was not asked
     /// for or cannot be had).
     pub backend: Backend,
-    /// Time Cranelift took to compile the pipeline to native code, milliseconds (when the
-    /// native backend ran).
+    /// Time Cranelift took to compile the pipeline to native code, milliseconds, the median of
+    /// `reps` compiles (when the native backend ran).
     pub jit_compile_ms: Option<f64>,
     /// Kernel, one lane: cycles per second.
     pub cycles_per_s: Rate,
@@ -171,10 +171,13 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         backend: plan.backend,
         ..Options::default()
     };
-    // Compiled before anything is timed; a fresh program, so the time is the whole compile.
+    // Compiled before anything is timed; the median of `reps` compiles of fresh programs.
     let backend = program.single_backend(options);
     let jit_compile_ms = match backend {
-        Backend::Native => Program::new(net).native_compile_ms(),
+        Backend::Native => (0..plan.reps)
+            .map(|_| Program::new(net).native_compile_ms())
+            .collect::<Option<Vec<f64>>>()
+            .map(|ms| Rate::of(ms).median),
         Backend::Lanes => None,
     };
 

@@ -610,7 +610,8 @@ impl Native {
                 known: HashMap::new(),
                 call_conv,
             };
-            let mut changed = e.konst(0);
+            // Per source group, the OR of every register's `next ^ q`.
+            let mut moved: Vec<(u64, Value)> = Vec::new();
             let mut next = Vec::with_capacity(p.regs.len());
             for r in &p.regs {
                 let q = e.get(r.q);
@@ -622,12 +623,20 @@ impl Native {
                     }
                     None => d,
                 };
-                let moved = e.b.ins().icmp(IntCC::NotEqual, n, q);
-                let group = e.konst(r.group as i64);
-                let zero = e.konst(0);
-                let bits = e.b.ins().select(moved, group, zero);
-                changed = e.b.ins().bor(changed, bits);
+                let diff = e.b.ins().bxor(n, q);
+                match moved.iter_mut().find(|(g, _)| *g == r.group) {
+                    Some((_, m)) => *m = e.b.ins().bor(*m, diff),
+                    None => moved.push((r.group, diff)),
+                }
                 next.push(n);
+            }
+            let mut changed = e.konst(0);
+            for (group, m) in moved {
+                let any = e.b.ins().icmp_imm_s(IntCC::NotEqual, m, 0);
+                let group = e.konst(group as i64);
+                let zero = e.konst(0);
+                let bits = e.b.ins().select(any, group, zero);
+                changed = e.b.ins().bor(changed, bits);
             }
             for (r, n) in p.regs.iter().zip(next) {
                 e.set_word(r.q as usize, n);
