@@ -61,7 +61,10 @@ fn check(seed: u64, rows: usize, stimulus_seed: u64) {
         (Err(w), Err(g)) => assert_eq!(w, g, "synthetic {seed}: errors"),
         _ => panic!("synthetic {seed}: reference {want:?}, native {got:?}"),
     }
-    assert_eq!(want_trace.cycles, got_trace.cycles, "synthetic {seed}: trace");
+    assert_eq!(
+        want_trace.cycles, got_trace.cycles,
+        "synthetic {seed}: trace"
+    );
     assert_eq!(want_trace.finished, got_trace.finished);
     let stream = Stream::from_stimulus(&stimulus);
     let native = program.run_stream(&stream, Options::default());

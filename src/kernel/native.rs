@@ -416,15 +416,16 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                 let table: Box<[u64]> = words.clone();
                 let base = e.konst(table.as_ptr() as i64);
                 owned.tables.push(table);
-                let inside = e
-                    .b
-                    .ins()
-                    .icmp_imm_s(IntCC::UnsignedLessThan, addr, words.len() as i64);
+                let inside =
+                    e.b.ins()
+                        .icmp_imm_s(IntCC::UnsignedLessThan, addr, words.len() as i64);
                 let zero = e.konst(0);
                 let index = e.b.ins().select(inside, addr, zero);
                 let offset = e.b.ins().ishl_imm_s(index, 3);
                 let at = e.b.ins().iadd(base, offset);
-                let w = e.b.ins().load(I64, MemFlagsData::trusted().with_readonly(), at, 0);
+                let w =
+                    e.b.ins()
+                        .load(I64, MemFlagsData::trusted().with_readonly(), at, 0);
                 e.b.ins().select(inside, w, zero)
             };
             if fit.is_some() {
@@ -491,10 +492,9 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             sig.returns.push(AbiParam::new(I64));
             let sig = e.b.import_signature(sig);
             let callee = e.konst(wide_eval as *const () as i64);
-            let call = e
-                .b
-                .ins()
-                .call_indirect(sig, callee, &[kind_ptr, a, b, n, scratch]);
+            let call =
+                e.b.ins()
+                    .call_indirect(sig, callee, &[kind_ptr, a, b, n, scratch]);
             let code = e.b.inst_results(call)[0];
             if fit.is_some() {
                 let m = e.word(l.scratch);
@@ -595,7 +595,9 @@ impl Native {
         let mut sig = module.make_signature();
         sig.params.push(AbiParam::new(I64));
         sig.returns.push(AbiParam::new(I64));
-        let clock_id = module.declare_function("clock", Linkage::Local, &sig).ok()?;
+        let clock_id = module
+            .declare_function("clock", Linkage::Local, &sig)
+            .ok()?;
         ctx.func.signature = sig;
         ctx.func.name = UserFuncName::user(0, clock_id.as_u32());
         {
