@@ -7,7 +7,7 @@
 mod kernel_support;
 
 use glint::accuracy::{self, Backend, KernelBackend, SimBackend};
-use glint::kernel::{Backend, Isa, Options, Program};
+use glint::kernel::{self, Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
 use glint::stimulus::Stimulus;
@@ -17,7 +17,7 @@ const ALL_OFF: Options = Options {
     skip_stages: false,
     skip_stretches: false,
     isa: Isa::Baseline,
-    backend: Backend::Native,
+    backend: kernel::Backend::Native,
 };
 
 fn assert_same_outcome(what: &str, want: &Outcome, got: &Outcome) {
@@ -35,14 +35,14 @@ fn check(net: &Netlist, stimulus: &Stimulus, what: &str) {
     // Native code, and the lane engine on one lane with every instruction set this CPU has,
     // each also with no skipping at all.
     let lanes = Options {
-        backend: Backend::Lanes,
+        backend: kernel::Backend::Lanes,
         ..Options::default()
     };
     let mut all = vec![
         Options::default(),
         ALL_OFF,
         Options {
-            backend: Backend::Lanes,
+            backend: kernel::Backend::Lanes,
             ..ALL_OFF
         },
     ];

@@ -103,6 +103,8 @@ pub struct Native {
     compile_ms: f64,
     // Owned by the code: tables it reads and wide ops it passes to the helper.
     _tables: Vec<Box<[u64]>>,
+    // Boxed: the code holds their addresses, which a growing `Vec` would move.
+    #[allow(clippy::vec_box)]
     _wides: Vec<Box<Wide>>,
     _code: Code,
 }
@@ -285,6 +287,8 @@ fn cond(op: CmpOp) -> IntCC {
 #[derive(Default)]
 struct Owned {
     tables: Vec<Box<[u64]>>,
+    // Boxed: the code holds their addresses, which a growing `Vec` would move.
+    #[allow(clippy::vec_box)]
     wides: Vec<Box<Wide>>,
 }
 
