@@ -431,6 +431,7 @@ pub fn run(
     csv: Option<(&mut dyn Write, &Path)>,
     trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
+    options: Options,
 ) -> Result<Totals> {
     let csv = match csv {
         Some((out, path)) => {
@@ -454,7 +455,7 @@ pub fn run(
         measure: Measure::new(net),
         csv,
     };
-    let run = program.run_feed(&mut feed, trace, progress, Options::default())?;
+    let run = program.run_feed(&mut feed, trace, progress, options)?;
     if let Some(csv) = &mut feed.csv {
         let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
         written.map_err(|e| csv.error(e))?;

@@ -38,9 +38,18 @@ fn streamed(net: &Netlist, source: &mut dyn RowSource, traced: bool) -> (Vec<u8>
     let csv = Some((&mut table as &mut dyn std::io::Write, Path::new("t.csv")));
     let totals = if traced {
         let mut trace = VcdTrace::new(&mut wave, net, "w.vcd").unwrap();
-        streaming::run(&program, net, source, csv, Some(&mut trace), None).unwrap()
+        streaming::run(
+            &program,
+            net,
+            source,
+            csv,
+            Some(&mut trace),
+            None,
+            Default::default(),
+        )
+        .unwrap()
     } else {
-        streaming::run(&program, net, source, csv, None, None).unwrap()
+        streaming::run(&program, net, source, csv, None, None, Default::default()).unwrap()
     };
     (table, wave, totals)
 }
@@ -108,16 +117,38 @@ fn csv_read_line_by_line_matches_parse_csv() {
     // Errors name the same line, column and row.
     let bad = format!("{text}0.5,2000\n");
     let want = stimulus::parse_csv(&bad, "s.csv", &net, false).unwrap_err();
-    let mut rows =
-        CsvRows::open(std::io::Cursor::new(bad.as_bytes()), "s.csv", &net, Default::default()).unwrap();
+    let mut rows = CsvRows::open(
+        std::io::Cursor::new(bad.as_bytes()),
+        "s.csv",
+        &net,
+        Default::default(),
+    )
+    .unwrap();
     let program = Program::new(&net);
-    let got = streaming::run(&program, &net, &mut rows, None, None, None).unwrap_err();
+    let got = streaming::run(
+        &program,
+        &net,
+        &mut rows,
+        None,
+        None,
+        None,
+        Default::default(),
+    )
+    .unwrap_err();
     assert_eq!(want.to_string(), got.to_string());
     // Clamped rows are counted alike.
     let wide = "cos,n\n1.5,3\n0.5,2000\n0.7,4\n";
     let parsed = stimulus::parse_csv(wide, "w.csv", &net, true).unwrap();
-    let mut rows =
-        CsvRows::open(std::io::Cursor::new(wide.as_bytes()), "w.csv", &net, glint::stimulus::CsvOptions { clamp: true, round_inputs: false }).unwrap();
+    let mut rows = CsvRows::open(
+        std::io::Cursor::new(wide.as_bytes()),
+        "w.csv",
+        &net,
+        glint::stimulus::CsvOptions {
+            clamp: true,
+            round_inputs: false,
+        },
+    )
+    .unwrap();
     let got = streamed(&net, &mut rows, false);
     assert_eq!(got.2.clamped, 2);
     assert_same(in_memory(&net, &parsed, false), got);

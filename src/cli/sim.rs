@@ -3,7 +3,7 @@
 use super::{print_json, table};
 use crate::builtin;
 use crate::error::{Error, Result};
-use crate::kernel::Program;
+use crate::kernel::{self, Options, Program};
 use crate::metrics::{NamedValues, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
@@ -61,7 +61,8 @@ pub struct SimArgs {
     /// all its ports. No GTKWave save file is written for a filtered waveform.
     #[arg(long, value_name = "PATTERN", conflicts_with = "no_vcd")]
     pub vcd_signals: Option<String>,
-    /// Simulator: the compiled kernel, or the reference simulator it is tested against.
+    /// Simulator: the compiled kernel (native code), the kernel's lane engine on one lane, or
+    /// the reference simulator both are tested against.
     #[arg(long, value_enum, default_value_t = Backend::Kernel)]
     pub backend: Backend,
     /// Print one JSON object instead of a table.
@@ -72,8 +73,11 @@ pub struct SimArgs {
 /// Which simulator `glint sim` uses; both give the same results, cycles and waveforms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
-    /// The compiled kernel (`glint::kernel`).
+    /// The compiled kernel (`glint::kernel`), as native code where Cranelift can compile for
+    /// this host.
     Kernel,
+    /// The kernel's lane engine on one lane.
+    Lanes,
     /// The reference simulator (`glint::sim`).
     Reference,
 }
@@ -82,7 +86,19 @@ impl Backend {
     fn name(self) -> &'static str {
         match self {
             Backend::Kernel => "kernel",
+            Backend::Lanes => "lanes",
             Backend::Reference => "reference",
+        }
+    }
+
+    /// The kernel's options for this backend (the reference simulator has none).
+    fn kernel_options(self) -> Options {
+        match self {
+            Backend::Lanes => Options {
+                backend: kernel::Backend::Lanes,
+                ..Options::default()
+            },
+            Backend::Kernel | Backend::Reference => Options::default(),
         }
     }
 }
@@ -111,7 +127,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     };
     let trace = trace.as_mut().map(|t| t as &mut dyn Trace);
     let totals = match args.backend {
-        Backend::Kernel => {
+        Backend::Kernel | Backend::Lanes => {
             // Streamed: rows in chunks, results written as they come out.
             let bar = progress_bar(match &args.stimulus {
                 Some(_) => None,
@@ -128,13 +144,33 @@ pub fn run(args: SimArgs) -> Result<()> {
                     let file = std::fs::File::open(path)
                         .map_err(|e| Error::io(path, "read the stimulus", e))?;
                     let reader = std::io::BufReader::with_capacity(1 << 16, file);
-                    let mut source =
-                        CsvRows::open(reader, &path.display().to_string(), &net, csv_options(&args))?;
-                    streaming::run(&program, &net, &mut source, csv_arg, trace, bar.as_ref())?
+                    let mut source = CsvRows::open(
+                        reader,
+                        &path.display().to_string(),
+                        &net,
+                        csv_options(&args),
+                    )?;
+                    streaming::run(
+                        &program,
+                        &net,
+                        &mut source,
+                        csv_arg,
+                        trace,
+                        bar.as_ref(),
+                        args.backend.kernel_options(),
+                    )?
                 }
                 None => {
                     let mut source = RandomRows::new(&net, rows, args.seed);
-                    streaming::run(&program, &net, &mut source, csv_arg, trace, bar.as_ref())?
+                    streaming::run(
+                        &program,
+                        &net,
+                        &mut source,
+                        csv_arg,
+                        trace,
+                        bar.as_ref(),
+                        args.backend.kernel_options(),
+                    )?
                 }
             };
             if let Some(bar) = bar {
@@ -390,7 +426,8 @@ impl Summary<'_> {
                 max_rel_err_visible: e.max_rel_visible.error,
                 max_abs_err: e.max_abs.error,
                 mean_abs_err: e.mean_abs,
-                worst_highlight: (e.highlight_count > 0).then(|| self.worst(&e.max_rel_highlight, &t.worst_highlight_inputs)),
+                worst_highlight: (e.highlight_count > 0)
+                    .then(|| self.worst(&e.max_rel_highlight, &t.worst_highlight_inputs)),
                 worst_abs: (e.count > 0).then(|| self.worst(&e.max_abs, &t.worst_abs_inputs)),
             });
         SimReport {
