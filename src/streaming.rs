@@ -13,11 +13,14 @@ use crate::netlist::Netlist;
 use crate::output::csv::{write_f64, write_header};
 use crate::sim::{FitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::Path;
 
 /// Rows per chunk fed to the kernel.
 pub const CHUNK_ROWS: usize = 1 << 14;
+
+/// The longest stimulus line read (a row of numbers needs far less).
+pub const MAX_LINE_BYTES: usize = 1 << 16;
 
 /// CSV bytes gathered before they are handed to the writer.
 const CSV_BLOCK: usize = 1 << 16;
@@ -120,14 +123,21 @@ impl<R: BufRead> Lines<R> {
     fn next_data_line(&mut self) -> Result<Option<usize>> {
         loop {
             self.line.clear();
-            let read = self
-                .reader
+            let read = (&mut self.reader)
+                .take(MAX_LINE_BYTES as u64 + 1)
                 .read_line(&mut self.line)
                 .map_err(|e| Error::io(Path::new(&self.file), "read the stimulus", e))?;
             if read == 0 {
                 return Ok(None);
             }
             let n = self.line_no;
+            if read > MAX_LINE_BYTES {
+                return Err(Error::new(format!(
+                    "line {} is longer than {MAX_LINE_BYTES} bytes",
+                    n + 1
+                ))
+                .in_file(self.file.clone()));
+            }
             self.line_no += 1;
             // As `str::lines` splits: without the `\n` and one `\r` before it.
             if self.line.ends_with('\n') {

@@ -175,7 +175,15 @@ fn absurd_run_lengths_are_refused_before_anything_is_allocated() {
     let dir = temp_dir("cli-limits");
     for (args, message) in [
         (
-            &["sim", "--random", "100000000000", "--out", "r.csv"][..],
+            &[
+                "sim",
+                "--random",
+                "100000000000",
+                "--out",
+                "r.csv",
+                "--backend",
+                "reference",
+            ][..],
             "error: --random 100000000000: at most 16777216 rows (2^24) are simulated in one run; \
              split the run over several seeds\n",
         ),
@@ -195,12 +203,29 @@ fn absurd_run_lengths_are_refused_before_anything_is_allocated() {
         .unwrap()
         .set_len(3 << 30)
         .unwrap();
-    let out = glint(&dir, &["sim", "--stimulus", "huge.csv", "--no-vcd"]);
+    let out = glint(
+        &dir,
+        &[
+            "sim",
+            "--stimulus",
+            "huge.csv",
+            "--no-vcd",
+            "--backend",
+            "reference",
+        ],
+    );
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(
         String::from_utf8_lossy(&out.stderr),
         "error: huge.csv: the stimulus is 3221225472 bytes; at most 1073741824 (1 GiB) are read: \
          split it into several files\n"
+    );
+    // Streamed, it is read line by line, and its first line is refused at 64 KiB.
+    let out = glint(&dir, &["sim", "--stimulus", "huge.csv", "--no-vcd"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: huge.csv: line 1 is longer than 65536 bytes\n"
     );
     std::fs::remove_file(dir.join("huge.csv")).unwrap();
     let files: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
