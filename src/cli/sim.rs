@@ -90,6 +90,11 @@ pub fn run(args: SimArgs) -> Result<()> {
         None => format!("random, seed {}", args.seed),
     };
     let rows = args.random.unwrap_or(DEFAULT_RANDOM_ROWS);
+    // The reference simulator needs the whole stimulus: read (and checked) before any output.
+    let in_memory = match args.backend {
+        Backend::Reference => Some(load_stimulus(&args, &net, rows)?),
+        Backend::Kernel => None,
+    };
     // Open every output before simulating, so a bad path fails fast and nothing is half-written.
     let vcd_path = vcd_path(&args, &net)?;
     let mut vcd_file = vcd_path.as_deref().map(AtomicFile::create).transpose()?;
@@ -139,7 +144,7 @@ pub fn run(args: SimArgs) -> Result<()> {
         }
         Backend::Reference => {
             // In memory, as the reference simulator needs the whole stimulus.
-            let stimulus = load_stimulus(&args, &net, rows)?;
+            let stimulus = in_memory.expect("loaded above");
             let bar = progress_bar(Some(stimulus.rows.len() as u64));
             let outcome = match trace {
                 Some(trace) => sim::run(&net, &stimulus, trace, bar.as_ref())?,
