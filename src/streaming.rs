@@ -104,7 +104,7 @@ pub struct CsvRows<'n, R: BufRead> {
     net: &'n Netlist,
     lines: Lines<R>,
     columns: CsvColumns,
-    clamp: bool,
+    options: stimulus::CsvOptions,
     clamped: usize,
     rows: usize,
 }
@@ -155,7 +155,12 @@ impl<R: BufRead> Lines<R> {
 
 impl<'n, R: BufRead> CsvRows<'n, R> {
     /// Reads the header from `reader`; `file` names it in errors.
-    pub fn open(reader: R, file: &str, net: &'n Netlist, clamp: bool) -> Result<CsvRows<'n, R>> {
+    pub fn open(
+        reader: R,
+        file: &str,
+        net: &'n Netlist,
+        options: stimulus::CsvOptions,
+    ) -> Result<CsvRows<'n, R>> {
         let mut lines = Lines {
             reader,
             file: file.to_string(),
@@ -170,7 +175,7 @@ impl<'n, R: BufRead> CsvRows<'n, R> {
             net,
             lines,
             columns,
-            clamp,
+            options,
             clamped: 0,
             rows: 0,
         })
@@ -194,7 +199,7 @@ impl<R: BufRead> RowSource for CsvRows<'_, R> {
                 self.rows,
                 &self.lines.file,
                 self.net,
-                self.clamp,
+                self.options,
                 &mut chunk.codes[at..],
                 &mut reals[at..],
             )?;

@@ -1,8 +1,12 @@
 //! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and fitted
 //! into its output format.
 
-use super::{expect_intermediate, Describe, Env, Fault, Kind, Source};
-use crate::format::{Fit, Format, Overflow, Round};
+use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
+use crate::export::verilog::{self, Writer};
+use crate::format::{FitOutcome, Format, Overflow, Round};
+use crate::kernel::range::{self, Interval};
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// Add or subtract.
@@ -64,7 +68,7 @@ impl Add {
 
     /// The result's code and how it fitted.
     #[inline]
-    pub fn eval(&self, a: u64, b: u64) -> (u64, Fit) {
+    pub fn eval(&self, a: u64, b: u64) -> (u64, FitOutcome) {
         let frac = self.exact_frac();
         let a = self.a.int_of(a) << (frac - self.a.frac) as u32;
         let b = self.b.int_of(b) << (frac - self.b.frac) as u32;
@@ -77,6 +81,10 @@ impl Add {
 }
 
 impl Describe for AddDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        Some(&mut self.format)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -89,12 +97,12 @@ impl Describe for AddDesc {
         Some(self.format)
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         let (a, b) = (inputs[0], inputs[1]);
         let frac = a.frac.max(b.frac).max(self.format.frac);
         let aligned = |f: Format| f.width as i64 + (frac - f.frac) as i64;
         expect_intermediate(aligned(a).max(aligned(b)) + 1, "sum")?;
-        Ok(Kind::Add(Add {
+        Ok(Primitive::Add(Add {
             op: self.op,
             a,
             b,
@@ -105,12 +113,138 @@ impl Describe for AddDesc {
     }
 }
 
+impl Component for Add {
+    fn format(&self) -> Format {
+        self.out
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        self.eval(ins.get(0), ins.get(1))
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        Some(Misfit::of(self.overflow))
+    }
+
+    fn range(&self, inputs: &[Interval]) -> (bool, Interval) {
+        let frac = self.exact_frac();
+        let a = inputs[0].shifted_left(frac - self.a.frac);
+        let b = inputs[1].shifted_left(frac - self.b.frac);
+        let exact = match self.op {
+            AddOp::Add => Interval {
+                lo: a.lo + b.lo,
+                hi: a.hi + b.hi,
+            },
+            AddOp::Sub => Interval {
+                lo: a.lo - b.hi,
+                hi: a.hi - b.lo,
+            },
+        };
+        range::into_format(
+            exact.rescale(frac, self.out.frac, self.round),
+            self.out,
+            self.overflow,
+        )
+    }
+
+    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
+        let input = |i: usize| node.inputs[i];
+        let frac = self.exact_frac();
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (cost::signed_width(self.a) + sa).max(cost::signed_width(self.b) + sb) + 1;
+        let (lo_a, hi_a) = cost::int_range(net, input(0));
+        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let (lo_b, hi_b) = (lo_b << sb, hi_b << sb);
+        let (lo_a, hi_a) = (lo_a << sa, hi_a << sa);
+        let range = match self.op {
+            AddOp::Add => (lo_a + lo_b, hi_a + hi_b),
+            AddOp::Sub => (lo_a - hi_b, hi_a - lo_b),
+        };
+        let rq = cost::Requantize::new(w, frac, range, self.out, self.round, self.overflow);
+        // Below the coarser operand's LSB one operand is zero: the sum bits are wires.
+        let low = sa.max(sb);
+        let bits = (rq.top + 1).saturating_sub(low);
+        let adder =
+            if cost::constant(net, input(0)).is_some() || cost::constant(net, input(1)).is_some() {
+                let cells = bits.saturating_sub(1);
+                cost::Cost::new(
+                    cells as f64 * cost::gate::HALF_ADDER,
+                    bits,
+                    format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
+                )
+            } else {
+                let cells = bits.saturating_sub(1);
+                cost::Cost::new(
+                    cells as f64 * cost::gate::FULL_ADDER
+                        + if bits > 0 {
+                            cost::gate::HALF_ADDER
+                        } else {
+                            0.0
+                        },
+                    2 * bits,
+                    format!(
+                        "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
+                    ),
+                )
+            };
+        adder.then(rq.cost(true))
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        let op = match self.op {
+            crate::component::AddOp::Add => "+",
+            crate::component::AddOp::Sub => "-",
+        };
+        format!("{} {op} {} -> {}", f(0), f(1), self.out)
+    }
+
+    fn verilog_comment(&self, ins: &[(String, Format)]) -> String {
+        let f = |i: usize| ins[i].1.to_string();
+        format!(
+            "Add {} {} {} -> {}, {:?}, {:?}",
+            f(0),
+            if self.op == AddOp::Add { "+" } else { "-" },
+            f(1),
+            self.out,
+            self.round,
+            self.overflow
+        )
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let frac = self.exact_frac();
+        let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
+        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb) + 1;
+        let sum = hdl.helper(y, "exact", w, false);
+        let a = hdl.aligned(&ins[0].0, self.a, sa, w);
+        let b = hdl.aligned(&ins[1].0, self.b, sb, w);
+        let op = match self.op {
+            AddOp::Add => "+",
+            AddOp::Sub => "-",
+        };
+        hdl.assign(&sum, &format!("{a} {op} {b}"));
+        hdl.requantize(
+            y,
+            &sum,
+            frac,
+            self.out,
+            self.round,
+            verilog::Limit::of(self.overflow, self.out),
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::component::testing::*;
 
-    fn add(op: AddOp, a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Kind {
+    fn add(op: AddOp, a: &str, b: &str, out: &str, round: Round, overflow: Overflow) -> Primitive {
         let desc = AddDesc {
             name: "s".into(),
             a: "a".into(),
@@ -134,7 +268,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&a, &[1, 1]), (3, Fit::Exact));
+        assert_eq!(eval(&a, &[1, 1]), (3, FitOutcome::Exact));
         // 1 − c in u1.15: 1.0 − 0.9921875 = 2^-7
         let d = add(
             AddOp::Sub,
@@ -144,7 +278,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, Fit::Exact));
+        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, FitOutcome::Exact));
     }
 
     #[test]
@@ -202,9 +336,9 @@ mod tests {
         // −0.3 + 0.2 < 0 → 0; 1.9 + 0.5 > max → 0xFFFF
         let minus = fmt("s4.12").code_of_real(-0.3, false).unwrap();
         let fifth = fmt("u0.16").code_of_real(0.2, false).unwrap();
-        assert_eq!(eval(&s, &[minus, fifth]), (0, Fit::Saturated));
+        assert_eq!(eval(&s, &[minus, fifth]), (0, FitOutcome::Saturated));
         let big = fmt("s4.12").code_of_real(1.9, false).unwrap();
-        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, Fit::Saturated));
+        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, FitOutcome::Saturated));
         let w = add(
             AddOp::Add,
             "u4.0",
@@ -213,7 +347,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&w, &[15, 2]), (1, Fit::Wrapped));
+        assert_eq!(eval(&w, &[15, 2]), (1, FitOutcome::Wrapped));
         let ws = add(
             AddOp::Sub,
             "s4.0",
@@ -223,6 +357,6 @@ mod tests {
             Overflow::Wrap,
         );
         // −8 − 1 wraps to +7
-        assert_eq!(eval(&ws, &[8, 1]), (7, Fit::Wrapped));
+        assert_eq!(eval(&ws, &[8, 1]), (7, FitOutcome::Wrapped));
     }
 }

@@ -1,7 +1,11 @@
 //! Concatenation: bit fields side by side, the first part in the high bits. Wiring only.
 
-use super::{Describe, Env, Fault, Ins, Kind, Source, MAX_FAN_IN};
-use crate::format::Format;
+use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN};
+use crate::export::verilog::{self, Writer};
+use crate::format::{FitOutcome, Format};
+use crate::kernel::range::Interval;
+use crate::netlist::{Netlist, Node};
+use crate::report::cost;
 use serde::Deserialize;
 
 /// `Concat(name, parts: [...], format)`: `y = {parts[0], parts[1], …}`.
@@ -27,6 +31,10 @@ pub struct Concat {
 }
 
 impl Describe for ConcatDesc {
+    fn adjustable_format(&mut self) -> Option<&mut Format> {
+        None
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -39,7 +47,7 @@ impl Describe for ConcatDesc {
         self.format
     }
 
-    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Kind, Fault> {
+    fn elaborate(&self, inputs: &[Format], _: &Env) -> Result<Primitive, Fault> {
         if self.parts.is_empty() || self.parts.len() > MAX_FAN_IN {
             return Err(Fault::field(
                 "parts",
@@ -63,7 +71,7 @@ impl Describe for ConcatDesc {
                 ),
             ));
         }
-        Ok(Kind::Concat(Concat {
+        Ok(Primitive::Concat(Concat {
             widths: inputs.iter().map(|f| f.width).collect(),
             format,
         }))
@@ -78,6 +86,47 @@ impl Concat {
             let shifted = if w == 64 { 0 } else { acc << w };
             shifted | ins.get(i)
         })
+    }
+}
+
+impl Component for Concat {
+    fn format(&self) -> Format {
+        self.format
+    }
+
+    fn output_port(&self) -> &'static str {
+        "y"
+    }
+
+    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+        (self.eval(ins), FitOutcome::Exact)
+    }
+
+    fn misfit(&self) -> Option<Misfit> {
+        None
+    }
+
+    fn range(&self, _inputs: &[Interval]) -> (bool, Interval) {
+        (false, Interval::of(self.format))
+    }
+
+    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+        cost::Cost::wiring("concatenation: wiring")
+    }
+
+    fn summary(&self, inputs: &[Format]) -> String {
+        let f = |i: usize| inputs[i].to_string();
+        let parts: Vec<String> = (0..inputs.len()).map(f).collect();
+        format!("{{{}}} -> {}", parts.join(", "), self.format)
+    }
+
+    fn verilog_comment(&self, _ins: &[(String, Format)]) -> String {
+        format!("Concat {} parts -> {}", self.widths.len(), self.format)
+    }
+
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+        let parts: Vec<Option<String>> = ins.iter().map(|(id, _)| Some(hdl.all(id))).collect();
+        hdl.assign(y, &verilog::concat(parts));
     }
 }
 

@@ -14,10 +14,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::word::{Elem, Int};
-use crate::component::{
-    add::AddOp, shift::Dir, Add, CmpOp, Compare, Ins, Kind, Mul, Saturate, Shift,
-};
-use crate::format::{Fit, Format, Overflow, Round};
+use crate::component::{add::AddOp, shift::Dir, Add, Cmp, CmpOp, Ins, Mul, Primitive, Sat, Shift};
+use crate::format::{FitOutcome, Format, Overflow, Round};
 
 /// `L` lanes of one signal.
 pub type Word<E, const L: usize> = [E; L];
@@ -322,10 +320,10 @@ pub enum Wide {
     Add(Add),
     /// See [`Mul`].
     Mul(Mul),
-    /// See [`Compare`].
-    Cmp(Compare),
-    /// See [`Saturate`].
-    Sat(Saturate),
+    /// See [`Cmp`].
+    Cmp(Cmp),
+    /// See [`Sat`].
+    Sat(Sat),
     /// See [`Shift`].
     Shift(Shift),
 }
@@ -333,11 +331,11 @@ pub enum Wide {
 impl Wide {
     /// The component's code and fit for input codes `ins`.
     #[inline]
-    pub fn eval(&self, ins: &[u64]) -> (u64, Fit) {
+    pub fn eval(&self, ins: &[u64]) -> (u64, FitOutcome) {
         match self {
             Wide::Add(c) => c.eval(ins[0], ins[1]),
             Wide::Mul(c) => c.eval(ins[0], ins[1]),
-            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), Fit::Exact),
+            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), FitOutcome::Exact),
             Wide::Sat(c) => c.eval(ins[0]),
             Wide::Shift(c) => {
                 let ids: [u32; 2] = [0, 1];
@@ -400,7 +398,7 @@ pub struct Compile<'a> {
 }
 
 /// Compiles a combinational node; `args` receives variable-length operand lists.
-pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> Op {
+pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> Op {
     let Compile {
         y,
         fit,
@@ -414,14 +412,16 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
         FitTo::new(out, bounds, overflow, may_misfit, bits)
     };
     match kind {
-        Kind::Const(_) | Kind::Reg(_) => unreachable!("constants and registers are not ops"),
-        Kind::Slice(c) => Op::Slice {
+        Primitive::Const(_) | Primitive::Reg(_) => {
+            unreachable!("constants and registers are not ops")
+        }
+        Primitive::Slice(c) => Op::Slice {
             a: inputs[0],
             y,
             shift: c.lo,
             mask: c.format.mask(),
         },
-        Kind::Concat(c) => {
+        Primitive::Concat(c) => {
             let mut pairs = Vec::new();
             let mut offset: u32 = c.widths.iter().sum();
             for (&signal, &w) in inputs.iter().zip(&c.widths) {
@@ -433,7 +433,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 parts: push(args, &pairs),
             }
         }
-        Kind::Cmp(c) => {
+        Primitive::Cmp(c) => {
             let frac = c.a.frac.max(c.b.frac);
             let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
             let fast = readable(c.a, bits)
@@ -480,7 +480,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 },
             }
         }
-        Kind::Add(c) => {
+        Primitive::Add(c) => {
             let frac = c.exact_frac();
             let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
             let rescale = Rescale::new(frac, c.out.frac, c.round, bits);
@@ -511,7 +511,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Mul(c) => {
+        Primitive::Mul(c) => {
             let rescale = Rescale::new(c.a.frac + c.b.frac, c.out.frac, c.round, bits);
             let ((alo, ahi), (blo, bhi)) = (ints(c.a), ints(c.b));
             let corners = [alo * blo, alo * bhi, ahi * blo, ahi * bhi];
@@ -537,7 +537,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Sat(c) => {
+        Primitive::Sat(c) => {
             let rescale = Rescale::new(c.a.frac, c.out.frac, c.round, bits);
             let (lo, hi) = ints(c.a);
             if !(readable(c.a, bits) && rescale.exact_on(lo, hi, bits)) {
@@ -552,7 +552,7 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 fit,
             }
         }
-        Kind::Shift(c) => match c.by {
+        Primitive::Shift(c) => match c.by {
             Some(by) => {
                 let by = by.min(MAX_AMOUNT as u32);
                 let from = match c.dir {
@@ -586,31 +586,31 @@ pub fn compile(kind: &Kind, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> 
                 None => wide(args, inputs, y, fit, Wide::Shift(c.clone())),
             },
         },
-        Kind::Rom(c) => Op::Table {
+        Primitive::Rom(c) => Op::Table {
             a: inputs[0],
             y,
             words: c.words.clone().into_boxed_slice(),
             fit,
         },
-        Kind::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
+        Primitive::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
             a: inputs[0],
             y,
             words: inputs[1..].iter().map(|&s| constant(s).unwrap()).collect(),
             fit,
         },
-        Kind::Mux(c) if c.count == 2 && !may_misfit => Op::Mux2 {
+        Primitive::Mux(c) if c.count == 2 && !may_misfit => Op::Mux2 {
             sel: inputs[0],
             a: inputs[1],
             b: inputs[2],
             y,
         },
-        Kind::Mux(_) => Op::MuxN {
+        Primitive::Mux(_) => Op::MuxN {
             sel: inputs[0],
             y,
             inputs: push(args, &inputs[1..]),
             fit,
         },
-        Kind::Priority(_) => Op::Priority {
+        Primitive::Priority(_) => Op::Priority {
             y,
             inputs: push(args, inputs),
         },
@@ -1064,7 +1064,7 @@ impl Op {
                     }
                     let (code, f) = kind.eval(&codes[..inputs.len()]);
                     out[l] = E::of(code);
-                    m[l] = E::bit(f != Fit::Exact);
+                    m[l] = E::bit(f != FitOutcome::Exact);
                 }
                 v[*y as usize] = out;
                 if let Some(slot) = fit {

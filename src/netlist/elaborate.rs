@@ -6,7 +6,7 @@ use super::describe::{parse, PipelineDesc};
 use super::locate::Locator;
 use super::{Alias, Driver, Netlist, Node, NodeId, Origin, Port, Signal, SignalId};
 use crate::builtin;
-use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Kind};
+use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Primitive};
 use crate::error::{printable, Error, Pos, Result};
 use crate::format::Format;
 use crate::reference::Reference;
@@ -244,9 +244,11 @@ impl Elaborator {
             .components
             .iter()
             .enumerate()
-            .filter_map(|(i, c)| match c {
-                ComponentDesc::Instance(inst) => Some((i, inst.clone())),
-                _ => None,
+            .filter_map(|(i, c)| {
+                let ComponentDesc::Instance(inst) = c else {
+                    return None;
+                };
+                Some((i, inst.clone()))
             })
             .collect();
         for (ci, inst) in instances {
@@ -408,7 +410,7 @@ impl Elaborator {
                 });
                 self.nodes.push(Node {
                     name,
-                    kind: Kind::Const(crate::component::Const {
+                    kind: Primitive::Const(crate::component::Const {
                         format: Format::BIT,
                         code: 0,
                     }),
