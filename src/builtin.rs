@@ -48,6 +48,18 @@ pub const BUILTINS: &[Builtin] = &[
         name: "exp2_pwl8",
         text: include_str!("../pipelines/exp2_pwl8.ron"),
     },
+    Builtin {
+        name: "shade_rsqrt",
+        text: include_str!("../pipelines/shade_rsqrt.ron"),
+    },
+    Builtin {
+        name: "shade_blinn",
+        text: include_str!("../pipelines/shade_blinn.ron"),
+    },
+    Builtin {
+        name: "shade_phong",
+        text: include_str!("../pipelines/shade_phong.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

@@ -19,6 +19,8 @@ pub enum Function {
     Exp2,
     /// x itself.
     Identity,
+    /// 1/√x, the seed of a reciprocal square root; 1/√0 = +∞ saturates to the format's maximum.
+    InvSqrt,
 }
 
 impl Function {
@@ -28,6 +30,7 @@ impl Function {
             Function::Log2 => x.log2(),
             Function::Exp2 => x.exp2(),
             Function::Identity => x,
+            Function::InvSqrt => 1.0 / x.sqrt(),
         }
     }
 }
