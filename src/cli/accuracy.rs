@@ -21,6 +21,10 @@ pub struct AccuracyArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Measure only these values of the outer input (n), e.g. `--n 1,36,1000`.
     #[arg(long, value_name = "N,...", value_delimiter = ',')]
     pub n: Option<Vec<f64>>,
@@ -62,7 +66,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     if let Some(dir) = &args.plot {
         plot::check_dir(dir)?;
     }

@@ -16,6 +16,10 @@ pub struct BenchArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Random rows per measurement (the reference simulator and the VCD run use a tenth).
     #[arg(long, value_name = "N", default_value_t = 2_000_000)]
     pub rows: usize,
@@ -65,7 +69,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         ));
     }
     crate::stimulus::check_random_rows("--rows", args.rows)?;
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let plan = Plan {
         rows: args.rows,
         reps: args.reps,

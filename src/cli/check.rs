@@ -13,6 +13,10 @@ pub struct CheckArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -28,7 +32,7 @@ pub struct ListArgs {
 
 /// Validates a pipeline and lists its components.
 pub fn run(args: CheckArgs) -> Result<()> {
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let source = |s: u32| match net.signals[s as usize].driver {
         Driver::Node(n) => net.nodes[n].name.clone(),
         _ => net.signals[s as usize].name.clone(),

@@ -35,6 +35,10 @@ pub struct RomArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Folder to write `<rom>.hex` and `<rom>.bin` into (it must exist).
     #[arg(short, long, value_name = "DIR", default_value = ".")]
     pub output: PathBuf,
@@ -49,6 +53,10 @@ pub struct VerilogArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Write the Verilog here (default: stdout). Verilator's lint wants the file named after
     /// the module, `<pipeline>.v`.
     #[arg(short, long, value_name = "FILE.v")]
@@ -72,7 +80,7 @@ pub fn run(args: ExportArgs) -> Result<()> {
 }
 
 fn export_roms(args: RomArgs) -> Result<()> {
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     if !args.output.is_dir() {
         return Err(
             Error::new("the folder does not exist").in_file(args.output.display().to_string())
@@ -128,7 +136,7 @@ fn export_roms(args: RomArgs) -> Result<()> {
 }
 
 fn export_verilog(args: VerilogArgs) -> Result<()> {
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let options = Options {
         rom_modules: args.rom_modules,
     };

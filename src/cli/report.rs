@@ -16,6 +16,10 @@ use serde_json::{json, Value};
 pub struct ReportArgs {
     /// Pipeline file, or the name of a built-in pipeline (default: fig2_cosn).
     pub pipeline: Option<String>,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -54,7 +58,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
     let yosys = if args.no_yosys { None } else { yosys::find() };
     let mut variants = Vec::new();
     for spec in &specs {
-        let net = netlist::load(spec)?;
+        let net = netlist::load_swapped(spec, &args.instance)?;
         let report = report::report(&net, args.gate_delay_ps);
         let figures = match &yosys {
             Some(path) => {

@@ -29,6 +29,10 @@ pub struct SimArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Stimulus CSV: a header naming the input ports (and optionally `valid`), one row per clock.
     #[arg(long, value_name = "FILE.csv", conflicts_with = "random")]
     pub stimulus: Option<PathBuf>,
@@ -99,7 +103,7 @@ impl Backend {
 
 /// Runs `glint sim`.
 pub fn run(args: SimArgs) -> Result<()> {
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let (stimulus, stimulus_label) = match &args.stimulus {
         Some(path) => {
             let size = std::fs::metadata(path)

@@ -19,6 +19,10 @@ pub struct StressArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Check only these values of the outer input (n), e.g. `--n 0,1,36,1000`.
     #[arg(long, value_name = "N,...", value_delimiter = ',')]
     pub n: Option<Vec<f64>>,
@@ -41,13 +45,14 @@ pub struct StressArgs {
 
 /// Runs `glint stress`.
 pub fn run(args: StressArgs) -> Result<()> {
-    let net = crate::netlist::load(&args.pipeline)?;
+    let net = crate::netlist::load_swapped(&args.pipeline, &args.instance)?;
     let options = stress::Options {
         outer: args.n.clone(),
         limit: args.limit.max(1),
         seed: args.seed,
         widths: !args.no_widths,
         widths_outer: args.widths_n.clone(),
+        swaps: args.instance.clone(),
     };
     let total: u64 = match &args.n {
         Some(n) => n.len() as u64 * codes(&net.inputs[0]),
@@ -59,7 +64,7 @@ pub fn run(args: StressArgs) -> Result<()> {
         "rows",
     );
     let knobs = if options.widths {
-        widths::count(&args.pipeline, &net)?
+        widths::count(&args.pipeline, &args.instance, &net)?
     } else {
         0
     };

@@ -80,6 +80,11 @@ pub struct InstanceDesc {
     pub pipeline: String,
     /// The instance's inputs (and `in_valid`), each bound to a signal of this pipeline.
     pub inputs: Bindings,
+    /// The instance's slot in cycles: its outputs and `out_valid` are delayed by registers to
+    /// exactly this latency, so that any block of this latency or less can be swapped in
+    /// (`--instance`); a block that takes longer is an error.
+    #[serde(default)]
+    pub latency: Option<u32>,
 }
 
 /// Port-to-signal bindings of an instance, in file order, repetitions kept so that a port

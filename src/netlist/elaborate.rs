@@ -4,6 +4,7 @@
 
 use super::describe::{parse, PipelineDesc};
 use super::locate::Locator;
+use super::swap::{self, InstanceSwap, Widening};
 use super::{Alias, Driver, Netlist, Node, NodeId, Origin, Port, Signal, SignalId};
 use crate::builtin;
 use crate::component::{ComponentDesc, Env, Fault, InstanceDesc, Kind};
@@ -105,15 +106,43 @@ pub type Edit<'a> = dyn FnMut(&str, &mut PipelineDesc) + 'a;
 /// component's format, to see what a narrower one does). Positions in errors are those of the
 /// unedited text.
 pub fn load_edited(spec: &str, edit: &mut Edit) -> Result<Netlist> {
+    load_swapped_edited(spec, &[], edit)
+}
+
+/// Loads a pipeline like [`load`] with instances swapped for other pipelines
+/// (`--instance NAME=PIPELINE`, see [`swap`]).
+pub fn load_swapped(spec: &str, swaps: &[InstanceSwap]) -> Result<Netlist> {
+    load_swapped_edited(spec, swaps, &mut |_, _| {})
+}
+
+/// [`load_swapped`] and [`load_edited`] at once.
+pub fn load_swapped_edited(spec: &str, swaps: &[InstanceSwap], edit: &mut Edit) -> Result<Netlist> {
     let source = PipelineSource::find(spec)?;
     let text = source.text()?;
-    Elaborator::new(&text, &source, edit)?.finish()
+    Elaborator::new(&text, &source, edit, swaps)?.finish()
 }
 
 /// Elaborates pipeline text; `file` names it in errors and `source` says where instances and
 /// hex files are found.
 pub fn load_source(text: &str, source: &PipelineSource) -> Result<Netlist> {
-    Elaborator::new(text, source, &mut |_, _| {})?.finish()
+    Elaborator::new(text, source, &mut |_, _| {}, &[])?.finish()
+}
+
+/// Cycles from `in_valid` to `out_valid` when `out_valid` is a chain of registers from
+/// `in_valid` (as in every pipeline glint ships).
+pub fn valid_latency(net: &Netlist) -> Option<u32> {
+    let mut signal = net.out_valid;
+    let mut cycles = 0;
+    loop {
+        match net.signals[signal as usize].driver {
+            Driver::InValid => return Some(cycles),
+            Driver::Node(n) if net.nodes[n].kind.is_register() => {
+                cycles += 1;
+                signal = net.nodes[n].inputs[0];
+            }
+            _ => return None,
+        }
+    }
 }
 
 /// A name in a pipeline's namespace.
@@ -190,6 +219,8 @@ struct Elaborator {
     node_home: Vec<(usize, usize)>,
     /// Instance inputs each node's inputs pass through, with the signal they end at.
     node_hops: Vec<Vec<(SignalId, Hop)>>,
+    /// `--instance` swaps, and whether each has found its instance.
+    swaps: Vec<(InstanceSwap, bool)>,
 }
 
 fn valid_identifier(name: &str) -> bool {
@@ -199,17 +230,76 @@ fn valid_identifier(name: &str) -> bool {
 }
 
 impl Elaborator {
-    fn new(text: &str, source: &PipelineSource, edit: &mut Edit) -> Result<Elaborator> {
+    fn new(
+        text: &str,
+        source: &PipelineSource,
+        edit: &mut Edit,
+        swaps: &[InstanceSwap],
+    ) -> Result<Elaborator> {
         let mut el = Elaborator {
             units: Vec::new(),
             signals: Vec::new(),
             nodes: Vec::new(),
             node_home: Vec::new(),
             node_hops: Vec::new(),
+            swaps: swaps.iter().map(|s| (s.clone(), false)).collect(),
         };
         let mut stack = vec![(source.identity(), source.display())];
-        el.load_unit(text, source, String::new(), None, &mut stack, edit)?;
+        el.load_unit(text, source, String::new(), None, 0, &mut stack, edit)?;
+        if let Some((unused, _)) = el.swaps.iter().find(|(_, used)| !used) {
+            let instances: Vec<String> = el
+                .units
+                .iter()
+                .skip(1)
+                .map(|u| u.prefix.trim_end_matches('.').to_string())
+                .collect();
+            return Err(Error::new(format!(
+                "--instance {unused}: `{}` has no instance `{}` (its instances: {})",
+                el.units[0].desc.name,
+                unused.instance,
+                if instances.is_empty() {
+                    "none".into()
+                } else {
+                    instances.join(", ")
+                }
+            ))
+            .in_file(source.display()));
+        }
         Ok(el)
+    }
+
+    /// Feeds the widened inputs of a swapped block through lossless conversions written into
+    /// unit `u`, and names the new pipeline in its instance component `ci`.
+    fn widen(&mut self, u: usize, ci: usize, pipeline: &str, widenings: &[Widening]) -> Result<()> {
+        let unit = &mut self.units[u];
+        let ComponentDesc::Instance(inst) = &mut unit.desc.components[ci] else {
+            unreachable!("an instance")
+        };
+        inst.pipeline = pipeline.to_string();
+        let inst_name = inst.name.clone();
+        let mut added = Vec::new();
+        for w in widenings {
+            let name = format!("{inst_name}_{}_widened", w.port);
+            let Some(binding) = inst.inputs.0.iter_mut().find(|(port, _)| *port == w.port) else {
+                continue; // reported as not driven when the bindings are checked
+            };
+            added.push(swap::widening_component(&name, &binding.1, w.format));
+            binding.1 = name;
+        }
+        for comp in added {
+            let name = comp.name().to_string();
+            if unit.names.contains_key(&name) {
+                return Err(unit.err(
+                    None,
+                    Some(unit.component_subject(&inst_name, None)),
+                    format!("--instance: the widened input `{name}` clashes with a name in the pipeline"),
+                ));
+            }
+            unit.names
+                .insert(name, Entity::Component(unit.desc.components.len()));
+            unit.desc.components.push(comp);
+        }
+        Ok(())
     }
 
     /// Parses one file, checks its names and loads its instances, depth first.
@@ -219,12 +309,14 @@ impl Elaborator {
         source: &PipelineSource,
         prefix: String,
         parent: Option<(usize, usize)>,
+        pad: u32,
         stack: &mut Vec<(String, String)>,
         edit: &mut Edit,
     ) -> Result<usize> {
         let file = source.display();
         let (mut desc, locator) = parse(text, &file)?;
         edit(&prefix, &mut desc);
+        swap::pad(&mut desc, pad);
         let mut unit = Unit {
             desc,
             locator,
@@ -260,8 +352,22 @@ impl Elaborator {
                     format!("instances nest deeper than {MAX_DEPTH} levels"),
                 ));
             }
-            let child_source = resolve_pipeline(&inst.pipeline, unit.dir.as_deref())
+            let mut child_source = resolve_pipeline(&inst.pipeline, unit.dir.as_deref())
                 .map_err(|m| unit.err(at, subject.clone(), m))?;
+            let full_name = format!("{}{}", unit.prefix, inst.name);
+            let mut swapped = None;
+            if let Some(k) = self.swaps.iter().position(|(s, _)| s.instance == full_name) {
+                self.swaps[k].1 = true;
+                let swap = self.swaps[k].0.clone();
+                let new_source = PipelineSource::find(&swap.pipeline)?;
+                let (old, _) = parse(&child_source.text()?, &child_source.display())?;
+                let (new, _) = parse(&new_source.text()?, &new_source.display())?;
+                let widenings = swap::fit(&swap, &old, &old.name, &new, &new.name)?;
+                self.widen(index, ci, &swap.pipeline, &widenings)?;
+                swapped = Some((swap, old.name));
+                child_source = new_source;
+            }
+            let unit = &self.units[index];
             let identity = child_source.identity();
             if stack.iter().any(|(id, _)| *id == identity) {
                 let chain: Vec<&str> = stack.iter().map(|(_, shown)| shown.as_str()).collect();
@@ -277,6 +383,39 @@ impl Elaborator {
                 ));
             }
             let child_text = child_source.text()?;
+            let pad = match inst.latency {
+                None => 0,
+                Some(slot) => {
+                    let alone = Elaborator::new(&child_text, &child_source, &mut |_, _| {}, &[])?
+                        .finish()?;
+                    let at = unit.locator.field_pos(&inst.name, "latency");
+                    let Some(cycles) = valid_latency(&alone) else {
+                        return Err(unit.err(
+                            at,
+                            subject,
+                            format!(
+                                "`{}` cannot be padded to `latency: {slot}`: its out_valid is not a chain of registers from in_valid",
+                                alone.name
+                            ),
+                        ));
+                    };
+                    if cycles > slot {
+                        let swapped_in = swapped
+                            .as_ref()
+                            .map(|(s, old)| format!(" (swapped in for `{old}` by --instance {s})"))
+                            .unwrap_or_default();
+                        return Err(unit.err(
+                            at,
+                            subject,
+                            format!(
+                                "`{}`{swapped_in} takes {cycles} cycles, more than the instance's slot, `latency: {slot}`",
+                                alone.name
+                            ),
+                        ));
+                    }
+                    slot - cycles
+                }
+            };
             let prefix = format!("{}{}.", unit.prefix, inst.name);
             stack.push((identity, child_source.display()));
             let child = self.load_unit(
@@ -284,6 +423,7 @@ impl Elaborator {
                 &child_source,
                 prefix,
                 Some((index, ci)),
+                pad,
                 stack,
                 edit,
             )?;

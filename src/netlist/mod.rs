@@ -5,13 +5,18 @@
 pub mod describe;
 mod elaborate;
 pub mod locate;
+pub mod swap;
 
 use crate::component::Kind;
 use crate::error::Pos;
 use crate::format::Format;
 use crate::reference::Reference;
 
-pub use elaborate::{load, load_edited, load_source, Edit, PipelineSource};
+pub use elaborate::{
+    load, load_edited, load_source, load_swapped, load_swapped_edited, valid_latency, Edit,
+    PipelineSource,
+};
+pub use swap::InstanceSwap;
 
 /// Index of a signal in [`Netlist::signals`].
 pub type SignalId = u32;

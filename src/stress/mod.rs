@@ -45,6 +45,8 @@ pub struct Options {
     pub widths: bool,
     /// Outer values (n) the width search measures, instead of its own choice.
     pub widths_outer: Option<Vec<f64>>,
+    /// `--instance` swaps applied whenever the pipeline is elaborated.
+    pub swaps: Vec<crate::netlist::InstanceSwap>,
 }
 
 impl Default for Options {
@@ -55,6 +57,7 @@ impl Default for Options {
             seed: 1,
             widths: true,
             widths_outer: None,
+            swaps: Vec::new(),
         }
     }
 }
@@ -577,7 +580,7 @@ pub fn stress(
     progress: Option<&indicatif::ProgressBar>,
     search_progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
-    let net = crate::netlist::load(spec)?;
+    let net = crate::netlist::load_swapped(spec, &options.swaps)?;
     let mut report = check(&net, backend, options, progress)?;
     let targets = net
         .reference

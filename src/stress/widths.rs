@@ -24,6 +24,7 @@ use crate::accuracy::Backend;
 use crate::component::{ComponentDesc, Kind};
 use crate::error::Result;
 use crate::format::Format;
+use crate::netlist::InstanceSwap;
 use crate::netlist::{self, describe::PipelineDesc, Driver, Netlist};
 use serde::Serialize;
 
@@ -160,9 +161,9 @@ fn split_name(name: &str) -> (&str, &str) {
 }
 
 /// The adjustable formats of `spec`, grouped.
-fn knobs(spec: &str, net: &Netlist) -> Result<Vec<Vec<Member>>> {
+fn knobs(spec: &str, swaps: &[InstanceSwap], net: &Netlist) -> Result<Vec<Vec<Member>>> {
     let mut units: Vec<(String, PipelineDesc)> = Vec::new();
-    netlist::load_edited(spec, &mut |prefix, desc| {
+    netlist::load_swapped_edited(spec, swaps, &mut |prefix, desc| {
         units.push((prefix.to_string(), desc.clone()))
     })?;
     let mut members: Vec<Member> = Vec::new();
@@ -340,25 +341,26 @@ impl Searcher<'_> {
     fn trial_all(&mut self, edits: &[(&[Member], i32, i32)]) -> Result<Trial> {
         crate::interrupt::check()?;
         let mut invalid: Option<String> = None;
-        let loaded = netlist::load_edited(self.spec, &mut |prefix, desc| {
-            for &(knob, frac, int) in edits {
-                for m in knob.iter().filter(|m| m.prefix == prefix) {
-                    let Some(f) = member_format(desc, m) else {
-                        continue;
-                    };
-                    match narrowed(*f, frac, int) {
-                        Some(n) => *f = n,
-                        None => {
-                            invalid = Some(format!(
-                                "{} ({f}) has no {} bit to spare",
-                                m.label(),
-                                if frac > 0 { "fraction" } else { "integer" }
-                            ))
+        let loaded =
+            netlist::load_swapped_edited(self.spec, &self.options.swaps, &mut |prefix, desc| {
+                for &(knob, frac, int) in edits {
+                    for m in knob.iter().filter(|m| m.prefix == prefix) {
+                        let Some(f) = member_format(desc, m) else {
+                            continue;
+                        };
+                        match narrowed(*f, frac, int) {
+                            Some(n) => *f = n,
+                            None => {
+                                invalid = Some(format!(
+                                    "{} ({f}) has no {} bit to spare",
+                                    m.label(),
+                                    if frac > 0 { "fraction" } else { "integer" }
+                                ))
+                            }
                         }
                     }
                 }
-            }
-        });
+            });
         if let Some(why) = invalid {
             return Ok(Trial::Invalid(why));
         }
@@ -437,7 +439,7 @@ pub fn search(
         },
         designs: 0,
     };
-    let groups = knobs(spec, net)?;
+    let groups = knobs(spec, &options.swaps, net)?;
     let base = match searcher.trial(&[], 0, 0)? {
         Trial::Ran(r) => r,
         Trial::Invalid(why) => return Err(crate::error::Error::new(why)),
@@ -452,7 +454,7 @@ pub fn search(
         }
         let declared = {
             let mut f = None;
-            let _ = netlist::load_edited(spec, &mut |prefix, desc| {
+            let _ = netlist::load_swapped_edited(spec, &options.swaps, &mut |prefix, desc| {
                 if let Some(m) = group.iter().find(|m| m.prefix == prefix) {
                     if f.is_none() {
                         f = member_format(desc, m).map(|f| *f);
@@ -558,6 +560,6 @@ pub fn search(
 }
 
 /// Number of adjustable formats of `spec` (for a progress bar).
-pub fn count(spec: &str, net: &Netlist) -> Result<u64> {
-    Ok(knobs(spec, net)?.len() as u64)
+pub fn count(spec: &str, swaps: &[InstanceSwap], net: &Netlist) -> Result<u64> {
+    Ok(knobs(spec, swaps, net)?.len() as u64)
 }
