@@ -49,6 +49,10 @@ pub const BUILTINS: &[Builtin] = &[
         text: include_str!("../pipelines/exp2_pwl8.ron"),
     },
     Builtin {
+        name: "cosn_visual",
+        text: include_str!("../pipelines/cosn_visual.ron"),
+    },
+    Builtin {
         name: "shade_rsqrt",
         text: include_str!("../pipelines/shade_rsqrt.ron"),
     },

@@ -11,6 +11,7 @@
 pub mod backend;
 pub mod claims;
 pub mod plot;
+pub mod shade;
 
 pub use backend::{Backend, KernelBackend, SimBackend};
 

@@ -67,6 +67,12 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         return Ok(());
     }
     let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
+    if matches!(
+        net.reference.as_ref().map(|r| r.function),
+        Some(crate::reference::Function::Shade(_))
+    ) {
+        return run_shade(&net, &args);
+    }
     if let Some(dir) = &args.plot {
         plot::check_dir(dir)?;
     }
@@ -350,4 +356,87 @@ fn number(v: f64, unit: &str) -> String {
         "bits" => format!("{v} bits"),
         _ => format!("{v:.4}"),
     }
+}
+
+/// `glint accuracy` on a shading pipeline: the shading grid, errors in 8-bit levels.
+fn run_shade(net: &crate::netlist::Netlist, args: &AccuracyArgs) -> Result<()> {
+    if args.n.is_some() || args.plot.is_some() {
+        return Err(crate::error::Error::new(
+            "--n and --plot apply to cos^n and 2^x pipelines; a shading pipeline is measured over the shading grid (docs/shading.md)",
+        )
+        .in_file(net.file.clone()));
+    }
+    let rows = accuracy::shade::grid_reals().len() as u64;
+    let bar = progress_bar(rows.max(1 << 20), &format!("measuring {}", net.name));
+    let report = accuracy::shade::measure(net, rows_backend(args.backend), None, bar.as_ref())?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if args.json {
+        print_json(&json!({ "shade": report, "holds": report.holds() }));
+    } else {
+        print!("{}", shade_text(&report));
+    }
+    if report.holds() {
+        Ok(())
+    } else {
+        Err(crate::error::Error::new(format!(
+            "max error {} levels exceeds the declared max_levels {}",
+            report.max_levels,
+            report.target.unwrap_or_default()
+        ))
+        .in_file(net.file.clone()))
+    }
+}
+
+fn shade_text(r: &accuracy::shade::ShadeReport) -> String {
+    let mut out = format!(
+        "glint accuracy: {} ({})\nexact function  {}\ninputs          {}\n\n",
+        r.pipeline, r.file, r.function, r.plan
+    );
+    let h = &r.histogram;
+    let rows = vec![
+        vec!["channels compared".into(), r.channels.to_string()],
+        vec![
+            "max error".into(),
+            format!(
+                "{} levels ({} {} exact {}) at {}",
+                r.max_levels,
+                r.worst.channel,
+                r.worst.approx,
+                r.worst.exact,
+                inputs_text(&r.input_names, &r.worst.inputs)
+            ),
+        ],
+        vec!["mean error".into(), format!("{:.4} levels", r.mean_levels)],
+        vec![
+            "channels off by 0 / 1 / 2 / 3 / >=4".into(),
+            format!("{} / {} / {} / {} / {}", h[0], h[1], h[2], h[3], h[4]),
+        ],
+        vec![
+            "declared max_levels".into(),
+            match r.target {
+                Some(t) => format!(
+                    "{t} ({})",
+                    if r.max_levels <= t { "holds" } else { "FAILS" }
+                ),
+                None => "-".into(),
+            },
+        ],
+    ];
+    out.push_str(&table(&["figure", "value"], &rows));
+    out.push('\n');
+    let by_n: Vec<Vec<String>> = r
+        .by_n
+        .iter()
+        .map(|b| {
+            vec![
+                b.n.to_string(),
+                b.max_levels.to_string(),
+                b.differing.to_string(),
+            ]
+        })
+        .collect();
+    out.push_str(&table(&["n", "max error (levels)", "channels off"], &by_n));
+    out
 }

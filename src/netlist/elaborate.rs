@@ -1036,11 +1036,22 @@ impl Elaborator {
                     .ok_or_else(|| err(format!("no input port `{a}`")))
             })
             .collect::<Result<Vec<_>>>()?;
-        let out = outputs
+        let outs = out
             .iter()
-            .position(|p| p.name == out)
-            .ok_or_else(|| err(format!("no output port `{out}`")))?;
+            .map(|o| {
+                outputs
+                    .iter()
+                    .position(|p| p.name == *o)
+                    .ok_or_else(|| err(format!("no output port `{o}`")))
+            })
+            .collect::<Result<Vec<_>>>()?;
         let targets = desc.targets();
+        let max_levels = desc.max_levels();
+        if max_levels.is_some_and(|v| !(v.is_finite() && v >= 0.0)) {
+            return Err(err(
+                "`max_levels` must be a finite number of levels ≥ 0".into()
+            ));
+        }
         for (name, value) in [
             ("max_rel_highlight", targets.max_rel_highlight),
             ("max_rel_visible", targets.max_rel_visible),
@@ -1052,8 +1063,10 @@ impl Elaborator {
         Ok(Some(Reference {
             function,
             args,
-            out,
+            out: outs[0],
+            outs,
             targets,
+            max_levels,
         }))
     }
 

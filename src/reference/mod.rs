@@ -4,6 +4,7 @@
 
 pub mod minimax;
 pub mod models;
+pub mod shade;
 
 use serde::Deserialize;
 
@@ -25,6 +26,15 @@ pub enum ReferenceDesc {
         /// Declared largest relative error where cos^n ≥ 1/16.
         #[serde(default)]
         max_rel_visible: Option<f64>,
+    },
+    /// `Shade(model: Blinn, max_levels: 4)`: the outputs `r`, `g`, `b` ≈ the 8-bit codes of the
+    /// shading formula ([`shade`]) of the inputs named in [`shade::INPUTS`].
+    Shade {
+        /// Blinn or Phong.
+        model: shade::Model,
+        /// Declared largest error in 8-bit levels over `glint accuracy`'s shading grid.
+        #[serde(default)]
+        max_levels: Option<f64>,
     },
     /// `Exp2(x: "x", out: "y")`: out ≈ 2^x.
     Exp2 {
@@ -66,14 +76,23 @@ pub enum Function {
     CosPow,
     /// 2^x.
     Exp2,
+    /// The shading formula's 8-bit codes, one output per channel.
+    Shade(shade::Model),
 }
 
 impl Function {
     /// The function at its arguments, in the order the description names them.
+    /// Its first (for cos^n and 2^x its only) output.
     pub fn eval(self, args: &[f64]) -> f64 {
+        self.eval_output(args, 0)
+    }
+
+    /// Its output `k`, in the order of the reference's output ports.
+    pub fn eval_output(self, args: &[f64], k: usize) -> f64 {
         match self {
             Function::CosPow => cos_pow(args[0], args[1]),
             Function::Exp2 => args[0].exp2(),
+            Function::Shade(model) => shade::exact_code(model, args, k),
         }
     }
 
@@ -82,16 +101,33 @@ impl Function {
         match self {
             Function::CosPow => "cos^n",
             Function::Exp2 => "2^x",
+            Function::Shade(shade::Model::Blinn) => "Blinn shading (8-bit codes)",
+            Function::Shade(shade::Model::Phong) => "Phong shading (8-bit codes)",
         }
     }
 }
 
 impl ReferenceDesc {
-    /// The function, its argument ports in order, and its output port.
-    pub fn parts(&self) -> (Function, Vec<&str>, &str) {
+    /// The function, its argument ports in order, and its output ports.
+    pub fn parts(&self) -> (Function, Vec<&str>, Vec<&str>) {
         match self {
-            ReferenceDesc::CosPow { cos, n, out, .. } => (Function::CosPow, vec![cos, n], out),
-            ReferenceDesc::Exp2 { x, out, .. } => (Function::Exp2, vec![x], out),
+            ReferenceDesc::CosPow { cos, n, out, .. } => {
+                (Function::CosPow, vec![cos, n], vec![out])
+            }
+            ReferenceDesc::Exp2 { x, out, .. } => (Function::Exp2, vec![x], vec![out]),
+            ReferenceDesc::Shade { model, .. } => (
+                Function::Shade(*model),
+                shade::INPUTS.to_vec(),
+                shade::OUTPUTS.to_vec(),
+            ),
+        }
+    }
+
+    /// The largest error in 8-bit levels declared (shading references).
+    pub fn max_levels(&self) -> Option<f64> {
+        match *self {
+            ReferenceDesc::Shade { max_levels, .. } => max_levels,
+            _ => None,
         }
     }
 
@@ -111,6 +147,7 @@ impl ReferenceDesc {
                 max_rel_highlight,
                 max_rel_visible,
             },
+            ReferenceDesc::Shade { .. } => Targets::default(),
         }
     }
 }
@@ -131,10 +168,14 @@ pub struct Reference {
     pub function: Function,
     /// Input port index of each argument.
     pub args: Vec<usize>,
-    /// Output port index of the approximated result.
+    /// Output port index of the approximated result (the first, for several).
     pub out: usize,
+    /// Output port index of every result, in the function's output order.
+    pub outs: Vec<usize>,
     /// The accuracy figures it declares.
     pub targets: Targets,
+    /// The largest error in 8-bit levels it declares (shading).
+    pub max_levels: Option<f64>,
 }
 
 #[cfg(test)]

@@ -258,6 +258,20 @@ fn fixed_points(function: Function) -> Vec<FixedPoint> {
             applies: |a| a[0] == 0.0,
             exact: 1.0,
         }],
+        // Checked on the first output, r: arguments 9, 12, 15 are ka_r, kd_r, ks_r; 19, 22 are
+        // il_r, ia_r (shade::INPUTS).
+        Function::Shade(_) => vec![
+            FixedPoint {
+                rule: "ka_r = kd_r = ks_r = 0 gives r = 0",
+                applies: |a| a[9] == 0.0 && a[12] == 0.0 && a[15] == 0.0,
+                exact: 0.0,
+            },
+            FixedPoint {
+                rule: "il_r = ia_r = 0 gives r = 0",
+                applies: |a| a[19] == 0.0 && a[22] == 0.0,
+                exact: 0.0,
+            },
+        ],
     }
 }
 
