@@ -12,12 +12,14 @@
 //!   (half width ≈ 2°) to n = 1, is crossed; each at lengths 1, 0.85 and 0.7 (interpolated
 //!   normals are shorter than 1).
 //! - n: 0, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000.
-//! - Two material and light sets, each channel its own: (ka, kd, ks) = (0.1, 0.9, 1.0),
-//!   (0.3, 0.5, 0.5), (0, 0.2, 0.8) under Il = 1, Ia = 0.2; and a saturating red (1, 1, 1) under
+//! - Three material and light sets, each channel its own: (ka, kd, ks) = (0.1, 0.9, 1.0),
+//!   (0.3, 0.5, 0.5), (0, 0.2, 0.8) under Il = 1, Ia = 0.2; a saturating red (1, 1, 1) under
 //!   Il = Ia = 1, a specular-only green (0, 0, 1) and a diffuse-only blue (0, 1, 0) under Il = 1,
-//!   Ia = 0, which isolate the specular and the diffuse paths.
+//!   Ia = 0, which isolate the specular and the diffuse paths; and a black red (0, 0, 0) under
+//!   Il = Ia = 1, a white green (1, 1, 1) in the dark (Il = Ia = 0), and (0.5, 0.3, 0.9) under
+//!   Il = 0.7, Ia = 0.1.
 //!
-//! 12 × 513 × 3 × 11 × 2 = 406,296 rows, 3 channels each.
+//! 12 × 513 × 3 × 11 × 3 = 609,444 rows, 3 channels each.
 
 use super::Backend;
 use crate::error::{Error, Result};
@@ -114,7 +116,7 @@ struct Lighting {
     ia: V3,
 }
 
-fn lightings() -> [Lighting; 2] {
+fn lightings() -> [Lighting; 3] {
     [
         Lighting {
             k: [[0.1, 0.9, 1.0], [0.3, 0.5, 0.5], [0.0, 0.2, 0.8]],
@@ -125,6 +127,11 @@ fn lightings() -> [Lighting; 2] {
             k: [[1.0, 1.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
             il: [1.0; 3],
             ia: [1.0, 0.0, 0.0],
+        },
+        Lighting {
+            k: [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.5, 0.3, 0.9]],
+            il: [1.0, 0.0, 0.7],
+            ia: [1.0, 0.0, 0.1],
         },
     ]
 }
@@ -350,7 +357,7 @@ pub fn measure(
         function: reference.function.label().to_string(),
         input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
         plan: if rows == all {
-            format!("shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × 11 n × 2 material sets)")
+            format!("shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × 11 n × 3 material sets)")
         } else {
             format!(
                 "shading grid, 1 in {} of its {all} rows: {rows} rows",
@@ -394,7 +401,7 @@ mod tests {
     #[test]
     fn grid_shape() {
         let rows = grid_reals();
-        assert_eq!(rows.len(), 12 * 513 * 3 * 11 * 2);
+        assert_eq!(rows.len(), 12 * 513 * 3 * 11 * 3);
         // Normals around H: the first after the lattice is H itself, unit length.
         let (l, v) = (lights()[1], views()[2]);
         let ns = normals(l, v);

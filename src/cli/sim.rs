@@ -223,17 +223,19 @@ fn progress_bar(rows: u64) -> Option<indicatif::ProgressBar> {
 /// Errors of every result against the pipeline's exact function.
 pub fn measure(net: &Netlist, stimulus: &Stimulus, outcome: &Outcome) -> Option<ErrorStats> {
     let reference = net.reference.as_ref()?;
-    let out_format = net.outputs[reference.out].format;
     let mut stats = ErrorStats::default();
     for result in &outcome.results {
         let row = &stimulus.rows[result.row];
         let args: Vec<f64> = reference.args.iter().map(|&a| row.reals[a]).collect();
-        let exact = reference.function.eval(&args);
-        stats.add(
-            result.row,
-            exact,
-            out_format.real_of(result.outputs[reference.out]),
-        );
+        // Every output the reference covers (a shading pipeline's r, g, b) is one measurement.
+        for (k, &o) in reference.outs.iter().enumerate() {
+            let exact = reference.function.eval_output(&args, k);
+            stats.add(
+                result.row,
+                exact,
+                net.outputs[o].format.real_of(result.outputs[o]),
+            );
+        }
     }
     Some(stats)
 }
@@ -344,7 +346,10 @@ impl Summary<'_> {
         );
         if let (Some(e), Some(r)) = (&self.errors, &self.net.reference) {
             let label = r.function.label();
-            if e.highlight_count > 0 {
+            // A shading pipeline's outputs are 8-bit codes: its errors are in levels, and a
+            // relative error of a code says nothing.
+            let shading = matches!(r.function, crate::reference::Function::Shade(_));
+            if e.highlight_count > 0 && !shading {
                 let w = &e.max_rel_highlight;
                 row(
                     &format!("max rel err, {label} >= 0.75"),
@@ -358,8 +363,9 @@ impl Summary<'_> {
             }
             if e.count > 0 {
                 let w = &e.max_abs;
+                let unit = if shading { " (8-bit levels)" } else { "" };
                 row(
-                    &format!("max abs err vs {label}"),
+                    &format!("max abs err vs {label}{unit}"),
                     format!(
                         "{:.5} at {} (exact {:.5}, got {:.5})",
                         w.error,

@@ -56,7 +56,11 @@ pub fn run(args: StressArgs) -> Result<()> {
     };
     let total: u64 = match &args.n {
         Some(n) => n.len() as u64 * codes(&net.inputs[0]),
-        None => net.inputs.iter().map(codes).product(),
+        None => net
+            .inputs
+            .iter()
+            .map(codes)
+            .fold(1u64, |total, c| total.saturating_mul(c)),
     };
     let bar = bar(
         total.min(args.limit),
@@ -127,12 +131,16 @@ fn failures(r: &Report) -> String {
         }
     }
     for a in r.accuracy.iter().filter(|a| !a.holds) {
-        parts.push(format!(
-            "{} {:.4} % > {:.4} %",
-            a.figure,
-            100.0 * a.measured,
-            100.0 * a.target
-        ));
+        parts.push(if a.figure == "max_levels" {
+            format!("max_levels {} > {}", a.measured, a.target)
+        } else {
+            format!(
+                "{} {:.4} % > {:.4} %",
+                a.figure,
+                100.0 * a.measured,
+                100.0 * a.target
+            )
+        });
     }
     parts.join(", ")
 }
@@ -274,15 +282,22 @@ fn report_text(r: &Report) -> String {
         rows.push(vec![format!("fixed point: {rule}"), format!("{n} rows")]);
     }
     for a in &r.accuracy {
+        let holds = if a.holds { "holds" } else { "DOES NOT HOLD" };
+        let at = inputs_text(names, &a.inputs);
         rows.push(vec![
             a.figure.clone(),
-            format!(
-                "{:.4} % at {} (target {:.4} %): {}",
-                100.0 * a.measured,
-                inputs_text(names, &a.inputs),
-                100.0 * a.target,
-                if a.holds { "holds" } else { "DOES NOT HOLD" }
-            ),
+            if a.figure == "max_levels" {
+                format!(
+                    "{} levels at {at} (target {} levels): {holds}",
+                    a.measured, a.target
+                )
+            } else {
+                format!(
+                    "{:.4} % at {at} (target {:.4} %): {holds}",
+                    100.0 * a.measured,
+                    100.0 * a.target
+                )
+            },
         ]);
     }
     rows.push(vec![

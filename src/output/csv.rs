@@ -20,7 +20,9 @@ pub fn write_results(
         header.push(format!("{}_raw", p.name));
     }
     if let Some(r) = &netlist.reference {
-        header.push(format!("{}_exact", netlist.outputs[r.out].name));
+        for &o in &r.outs {
+            header.push(format!("{}_exact", netlist.outputs[o].name));
+        }
     }
     header.push("cycle".into());
     writeln!(out, "{}", header.join(","))?;
@@ -41,8 +43,10 @@ pub fn write_results(
         }
         if let Some(r) = &netlist.reference {
             let args: Vec<f64> = r.args.iter().map(|&a| row.reals[a]).collect();
-            line.push_str(&r.function.eval(&args).to_string());
-            line.push(',');
+            for k in 0..r.outs.len() {
+                line.push_str(&r.function.eval_output(&args, k).to_string());
+                line.push(',');
+            }
         }
         line.push_str(&result.out_cycle.to_string());
         writeln!(out, "{line}")?;

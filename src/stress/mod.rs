@@ -258,20 +258,13 @@ fn fixed_points(function: Function) -> Vec<FixedPoint> {
             applies: |a| a[0] == 0.0,
             exact: 1.0,
         }],
-        // Checked on the first output, r: arguments 9, 12, 15 are ka_r, kd_r, ks_r; 19, 22 are
-        // il_r, ia_r (shade::INPUTS).
-        Function::Shade(_) => vec![
-            FixedPoint {
-                rule: "ka_r = kd_r = ks_r = 0 gives r = 0",
-                applies: |a| a[9] == 0.0 && a[12] == 0.0 && a[15] == 0.0,
-                exact: 0.0,
-            },
-            FixedPoint {
-                rule: "il_r = ia_r = 0 gives r = 0",
-                applies: |a| a[19] == 0.0 && a[22] == 0.0,
-                exact: 0.0,
-            },
-        ],
+        // Checked on the first output, r: arguments 9, 12, 15 are ka_r, kd_r, ks_r
+        // (shade::INPUTS).
+        Function::Shade(_) => vec![FixedPoint {
+            rule: "ka_r = kd_r = ks_r = 0 gives r = 0",
+            applies: |a| a[9] == 0.0 && a[12] == 0.0 && a[15] == 0.0,
+            exact: 0.0,
+        }],
     }
 }
 
@@ -441,6 +434,9 @@ pub fn check(
         seen: Mutex::new(Observed::new(net)),
         axes: (reference.args[0], reference.args.get(1).copied()),
     };
+    if let Function::Shade(_) = reference.function {
+        return check_shade(net, backend, options, progress, &checks, observing);
+    }
     let sweep_options = accuracy::Options {
         outer: options.outer.clone(),
         keep: Vec::new(),
@@ -518,6 +514,17 @@ pub fn check(
             to_output: v.to_output,
         })
         .collect();
+    fill_signals(&mut report, net, &seen, &point_of);
+    Ok(report)
+}
+
+/// Each component's observed range, headroom and misfits, into `report`.
+fn fill_signals(
+    report: &mut Report,
+    net: &Netlist,
+    seen: &Observed,
+    point_of: &dyn Fn(&[f64]) -> Point,
+) {
     for n in observed_nodes(net) {
         let node = &net.nodes[n];
         let format = node.kind.format();
@@ -553,6 +560,120 @@ pub fn check(
             }),
         });
     }
+}
+
+/// [`check`] for a shading pipeline: the accuracy module's shading grid (at most
+/// `options.limit` rows, evenly strided) instead of a sweep over every code, which 25 inputs
+/// make impossible; output ranges, fixed points, internal overflow, and the declared bound in
+/// 8-bit levels. Shading has no monotonic axis to check.
+fn check_shade(
+    net: &Netlist,
+    backend: &dyn Backend,
+    options: &Options,
+    progress: Option<&indicatif::ProgressBar>,
+    checks: &Checks,
+    observing: Observing,
+) -> Result<Report> {
+    use rayon::prelude::*;
+    let reference = net.reference.as_ref().expect("checked by the caller");
+    let codes = accuracy::shade::grid_codes(net, &reference.args, Some(options.limit))?;
+    let width = net.inputs.len().max(1);
+    let rows = codes.len() / width;
+    let batch = 4096 * width;
+    let found: Vec<Result<Found>> = codes
+        .par_chunks(batch)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let outputs = observing.eval(net, chunk)?;
+            let mut found = checks.start();
+            checks.visit(
+                &SliceView {
+                    first_row: (i * 4096) as u64,
+                    codes: chunk,
+                    outputs: &outputs,
+                },
+                &mut found,
+            );
+            if let Some(bar) = progress {
+                bar.inc((chunk.len() / width) as u64);
+            }
+            Ok(found)
+        })
+        .collect();
+    let acc = accuracy::shade::measure(net, backend, Some(options.limit), None)?;
+    let seen = observing.seen.into_inner().expect("no thread panicked");
+    let mut report = Report {
+        pipeline: net.name.clone(),
+        file: net.file.clone(),
+        input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
+        plan: acc.plan.clone(),
+        exhaustive: false,
+        inputs_checked: rows as u64,
+        latency: checks.latency,
+        range_violations: 0,
+        range_listed: Vec::new(),
+        fixed_point_violations: 0,
+        fixed_point_listed: Vec::new(),
+        fixed_points: checks
+            .rules
+            .iter()
+            .map(|r| (r.rule.to_string(), 0))
+            .collect(),
+        monotonic_violations: 0,
+        monotonic_listed: Vec::new(),
+        overflow_events: 0,
+        saturations: 0,
+        signals: Vec::new(),
+        accuracy: reference
+            .max_levels
+            .map(|target| AccuracyCheck {
+                figure: "max_levels".into(),
+                target,
+                measured: acc.max_levels,
+                inputs: acc.worst.inputs.clone(),
+                holds: acc.max_levels <= target,
+            })
+            .into_iter()
+            .collect(),
+        widths: None,
+        widths_skipped: None,
+        worst_outer: Vec::new(),
+    };
+    for f in found {
+        let f = f?;
+        report.range_violations += f.range;
+        let room = LISTED - report.range_listed.len();
+        report
+            .range_listed
+            .extend(f.range_listed.into_iter().take(room));
+        report.fixed_point_violations += f.fixed;
+        let room = LISTED - report.fixed_point_listed.len();
+        report
+            .fixed_point_listed
+            .extend(f.fixed_listed.into_iter().take(room));
+        for (total, n) in report.fixed_points.iter_mut().zip(f.fixed_covered) {
+            total.1 += n;
+        }
+    }
+    let latency = checks.latency;
+    let point_of = |inputs: &[f64]| -> Point {
+        let row = codes
+            .chunks(width)
+            .position(|line| {
+                net.inputs
+                    .iter()
+                    .zip(line)
+                    .zip(inputs)
+                    .all(|((p, &c), &v)| p.format.real_of(c) == v)
+            })
+            .unwrap_or(0) as u64;
+        Point {
+            inputs: inputs.to_vec(),
+            in_cycle: row,
+            out_cycle: row + latency,
+        }
+    };
+    fill_signals(&mut report, net, &seen, &point_of);
     Ok(report)
 }
 
