@@ -101,8 +101,8 @@ impl Function {
         match self {
             Function::CosPow => "cos^n",
             Function::Exp2 => "2^x",
-            Function::Shade(shade::Model::Blinn) => "Blinn shading (8-bit codes)",
-            Function::Shade(shade::Model::Phong) => "Phong shading (8-bit codes)",
+            Function::Shade(shade::Model::Blinn) => "Blinn shading",
+            Function::Shade(shade::Model::Phong) => "Phong shading",
         }
     }
 }

@@ -155,7 +155,9 @@ pub fn edge_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
             codes.push(row);
         }
     }
-    if net.inputs.len() >= 2 {
+    // Pairs of edges for a few inputs; a pipeline with many (a shading pipeline's 25) would
+    // make tens of thousands of rows, so it gets each input's edges on their own.
+    if (2..=4).contains(&net.inputs.len()) {
         for (p, list) in edges.iter().enumerate() {
             for q in 0..net.inputs.len() {
                 if q == p {
