@@ -465,7 +465,7 @@ fn every_command_takes_instance() {
 #[test]
 fn accuracy_and_stress_on_a_shading_pipeline() {
     let net = netlist::load("shade_blinn").unwrap();
-    let report = accuracy::shade::measure(&net, &KernelBackend, Some(40_000), None).unwrap();
+    let report = accuracy::shade::measure(&net, &KernelBackend, Some(40_000), None, None).unwrap();
     assert!(
         report.rows >= 30_000 && report.rows <= 40_000,
         "{}",

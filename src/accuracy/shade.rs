@@ -136,14 +136,16 @@ fn lightings() -> [Lighting; 3] {
     ]
 }
 
-/// The grid's rows as the 25 reals of [`shade::INPUTS`], before rounding to codes.
-pub fn grid_reals() -> Vec<[f64; 25]> {
+/// The grid's rows as the 25 reals of [`shade::INPUTS`], before rounding to codes, with the
+/// values of n given (`None`: [`N_VALUES`]).
+pub fn grid_reals(ns: Option<&[f64]>) -> Vec<[f64; 25]> {
+    let ns = ns.unwrap_or(&N_VALUES);
     let mut rows = Vec::new();
     for l in lights() {
         for v in views() {
             for n_dir in normals(l, v) {
                 for length in LENGTHS {
-                    for &n in &N_VALUES {
+                    for &n in ns {
                         for set in lightings() {
                             let mut row = [0.0; 25];
                             for j in 0..3 {
@@ -168,9 +170,14 @@ pub fn grid_reals() -> Vec<[f64; 25]> {
 }
 
 /// The grid as rows of input codes in the pipeline's port order (at most `limit` rows, evenly
-/// strided, when given).
-pub fn grid_codes(net: &Netlist, args: &[usize], limit: Option<u64>) -> Result<Vec<u64>> {
-    let reals = grid_reals();
+/// strided, when given; the values of n given, when given).
+pub fn grid_codes(
+    net: &Netlist,
+    args: &[usize],
+    limit: Option<u64>,
+    ns: Option<&[f64]>,
+) -> Result<Vec<u64>> {
+    let reals = grid_reals(ns);
     let stride = match limit {
         Some(l) if (reals.len() as u64) > l.max(1) => (reals.len() as u64).div_ceil(l.max(1)),
         _ => 1,
@@ -258,11 +265,13 @@ struct Partial {
     by_n_differing: Vec<u64>,
 }
 
-/// Runs the grid (at most `limit` rows) through `backend` and measures every channel.
+/// Runs the grid (at most `limit` rows; with the values of n given, when given) through
+/// `backend` and measures every channel.
 pub fn measure(
     net: &Netlist,
     backend: &dyn Backend,
     limit: Option<u64>,
+    ns: Option<&[f64]>,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<ShadeReport> {
     let err = |m: String| Error::new(m).in_file(net.file.clone());
@@ -274,7 +283,14 @@ pub fn measure(
             "not a shading pipeline (`reference: Shade(...)`)".into()
         ));
     };
-    let codes = grid_codes(net, &reference.args, limit)?;
+    if let Some(bad) = ns.and_then(|ns| {
+        ns.iter()
+            .find(|&&n| !(n.fract() == 0.0 && (0.0..=1000.0).contains(&n)))
+    }) {
+        return Err(err(format!("n = {bad} is not an integer in 0..=1000")));
+    }
+    let n_values: Vec<f64> = ns.map_or(N_VALUES.to_vec(), <[f64]>::to_vec);
+    let codes = grid_codes(net, &reference.args, limit, ns)?;
     let width = net.inputs.len();
     let rows = codes.len() / width;
     let n_port = reference.args[18];
@@ -284,8 +300,8 @@ pub fn measure(
         .map(|batch| {
             let outputs = backend.eval(net, batch)?;
             let mut part = Partial {
-                by_n_max: vec![0.0; N_VALUES.len()],
-                by_n_differing: vec![0; N_VALUES.len()],
+                by_n_max: vec![0.0; n_values.len()],
+                by_n_differing: vec![0; n_values.len()],
                 ..Partial::default()
             };
             let mut args = vec![0.0; reference.args.len()];
@@ -295,7 +311,7 @@ pub fn measure(
                 }
                 let intensities = shade::intensities(model, &args);
                 let n = net.inputs[n_port].format.real_of(row[n_port]);
-                let slot = N_VALUES.iter().position(|&v| v == n);
+                let slot = n_values.iter().position(|&v| v == n);
                 for (k, &o) in reference.outs.iter().enumerate() {
                     let exact = shade::code(intensities[k]);
                     let approx = net.outputs[o].format.real_of(outs[o]);
@@ -329,8 +345,8 @@ pub fn measure(
         })
         .collect();
     let mut total = Partial {
-        by_n_max: vec![0.0; N_VALUES.len()],
-        by_n_differing: vec![0; N_VALUES.len()],
+        by_n_max: vec![0.0; n_values.len()],
+        by_n_differing: vec![0; n_values.len()],
         ..Partial::default()
     };
     for part in partials {
@@ -350,14 +366,17 @@ pub fn measure(
         }
     }
     let channels = (rows * reference.outs.len()) as u64;
-    let all = grid_reals().len();
+    let all = grid_reals(ns).len();
     Ok(ShadeReport {
         pipeline: net.name.clone(),
         file: net.file.clone(),
         function: reference.function.label().to_string(),
         input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
         plan: if rows == all {
-            format!("shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × 11 n × 3 material sets)")
+            format!(
+                "shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × {} n × 3 material sets)",
+                n_values.len()
+            )
         } else {
             format!(
                 "shading grid, 1 in {} of its {all} rows: {rows} rows",
@@ -374,7 +393,7 @@ pub fn measure(
         },
         histogram: total.histogram,
         worst: total.max,
-        by_n: N_VALUES
+        by_n: n_values
             .iter()
             .zip(total.by_n_max.iter().zip(&total.by_n_differing))
             .map(|(&n, (&max_levels, &differing))| ByN {
@@ -400,7 +419,7 @@ mod tests {
 
     #[test]
     fn grid_shape() {
-        let rows = grid_reals();
+        let rows = grid_reals(None);
         assert_eq!(rows.len(), 12 * 513 * 3 * 11 * 3);
         // Normals around H: the first after the lattice is H itself, unit length.
         let (l, v) = (lights()[1], views()[2]);

@@ -25,7 +25,8 @@ pub struct AccuracyArgs {
     /// instances by dotted name, `cosn.exp2=exp2_cubic`).
     #[arg(long = "instance", value_name = "NAME=PIPELINE")]
     pub instance: Vec<crate::netlist::InstanceSwap>,
-    /// Measure only these values of the outer input (n), e.g. `--n 1,36,1000`.
+    /// Measure only these values of the outer input (n), e.g. `--n 1,36,1000` (a shading
+    /// pipeline: the shading grid with these n).
     #[arg(long, value_name = "N,...", value_delimiter = ',')]
     pub n: Option<Vec<f64>>,
     /// The paper's numerical claims beside glint's measurements, instead of one pipeline.
@@ -360,15 +361,16 @@ fn number(v: f64, unit: &str) -> String {
 
 /// `glint accuracy` on a shading pipeline: the shading grid, errors in 8-bit levels.
 fn run_shade(net: &crate::netlist::Netlist, args: &AccuracyArgs) -> Result<()> {
-    if args.n.is_some() || args.plot.is_some() {
+    if args.plot.is_some() {
         return Err(crate::error::Error::new(
-            "--n and --plot apply to cos^n and 2^x pipelines; a shading pipeline is measured over the shading grid (docs/shading.md)",
+            "--plot applies to cos^n and 2^x pipelines; a shading pipeline is measured over the shading grid (docs/shading.md)",
         )
         .in_file(net.file.clone()));
     }
-    let rows = accuracy::shade::grid_reals().len() as u64;
-    let bar = progress_bar(rows.max(1 << 20), &format!("measuring {}", net.name));
-    let report = accuracy::shade::measure(net, rows_backend(args.backend), None, bar.as_ref())?;
+    let ns = args.n.as_deref();
+    let rows = accuracy::shade::grid_reals(ns).len() as u64;
+    let bar = progress_bar(rows, &format!("measuring {}", net.name));
+    let report = accuracy::shade::measure(net, rows_backend(args.backend), None, ns, bar.as_ref())?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

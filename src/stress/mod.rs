@@ -576,7 +576,8 @@ fn check_shade(
 ) -> Result<Report> {
     use rayon::prelude::*;
     let reference = net.reference.as_ref().expect("checked by the caller");
-    let codes = accuracy::shade::grid_codes(net, &reference.args, Some(options.limit))?;
+    let ns = options.outer.as_deref();
+    let codes = accuracy::shade::grid_codes(net, &reference.args, Some(options.limit), ns)?;
     let width = net.inputs.len().max(1);
     let rows = codes.len() / width;
     let batch = 4096 * width;
@@ -600,7 +601,7 @@ fn check_shade(
             Ok(found)
         })
         .collect();
-    let acc = accuracy::shade::measure(net, backend, Some(options.limit), None)?;
+    let acc = accuracy::shade::measure(net, backend, Some(options.limit), ns, None)?;
     let seen = observing.seen.into_inner().expect("no thread panicked");
     let mut report = Report {
         pipeline: net.name.clone(),
