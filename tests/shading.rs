@@ -190,7 +190,7 @@ fn glints_reference_is_the_independent_model() {
         (glint::reference::shade::Model::Blinn, false),
         (glint::reference::shade::Model::Phong, true),
     ] {
-        for row in glint::accuracy::shade::grid_reals()
+        for row in glint::accuracy::shade::grid_reals(None)
             .iter()
             .take(513 * 3 * 11 * 3)
         {

@@ -211,6 +211,14 @@ fn output_site(unit: &Unit, output: &str) -> Site {
     }
 }
 
+/// Where a unit sits in the hierarchy: its components' name prefix, its parent unit and
+/// instance component, and the registers that pad it to its instance's latency slot.
+struct Place {
+    prefix: String,
+    parent: Option<(usize, usize)>,
+    pad: u32,
+}
+
 struct Elaborator {
     units: Vec<Unit>,
     signals: Vec<Signal>,
@@ -245,7 +253,17 @@ impl Elaborator {
             swaps: swaps.iter().map(|s| (s.clone(), false)).collect(),
         };
         let mut stack = vec![(source.identity(), source.display())];
-        el.load_unit(text, source, String::new(), None, 0, &mut stack, edit)?;
+        el.load_unit(
+            text,
+            source,
+            Place {
+                prefix: String::new(),
+                parent: None,
+                pad: 0,
+            },
+            &mut stack,
+            edit,
+        )?;
         if let Some((unused, _)) = el.swaps.iter().find(|(_, used)| !used) {
             let instances: Vec<String> = el
                 .units
@@ -307,12 +325,15 @@ impl Elaborator {
         &mut self,
         text: &str,
         source: &PipelineSource,
-        prefix: String,
-        parent: Option<(usize, usize)>,
-        pad: u32,
+        place: Place,
         stack: &mut Vec<(String, String)>,
         edit: &mut Edit,
     ) -> Result<usize> {
+        let Place {
+            prefix,
+            parent,
+            pad,
+        } = place;
         let file = source.display();
         let (mut desc, locator) = parse(text, &file)?;
         edit(&prefix, &mut desc);
@@ -421,9 +442,11 @@ impl Elaborator {
             let child = self.load_unit(
                 &child_text,
                 &child_source,
-                prefix,
-                Some((index, ci)),
-                pad,
+                Place {
+                    prefix,
+                    parent: Some((index, ci)),
+                    pad,
+                },
                 stack,
                 edit,
             )?;
