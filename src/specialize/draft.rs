@@ -272,6 +272,11 @@ impl Draft {
                 port(r.args[1])
             ),
             Function::Exp2 => format!("Exp2(x: {}, out: {out}{targets})", port(r.args[0])),
+            // Its ports are named by convention (reference::shade::INPUTS and OUTPUTS).
+            Function::Shade(model) => match r.max_levels {
+                Some(v) => format!("Shade(model: {model:?}, max_levels: {v:?})"),
+                None => format!("Shade(model: {model:?})"),
+            },
         }
     }
 
