@@ -56,6 +56,22 @@ pub const BUILTINS: &[Builtin] = &[
         name: "fig2_paper",
         text: include_str!("../pipelines/fig2_paper.ron"),
     },
+    Builtin {
+        name: "cosn_visual",
+        text: include_str!("../pipelines/cosn_visual.ron"),
+    },
+    Builtin {
+        name: "shade_rsqrt",
+        text: include_str!("../pipelines/shade_rsqrt.ron"),
+    },
+    Builtin {
+        name: "shade_blinn",
+        text: include_str!("../pipelines/shade_blinn.ron"),
+    },
+    Builtin {
+        name: "shade_phong",
+        text: include_str!("../pipelines/shade_phong.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

@@ -266,6 +266,8 @@ impl Totals {
 struct Measure {
     totals: Totals,
     args: Vec<f64>,
+    /// The exact value of each output the reference covers, for the result just added.
+    exact: Vec<f64>,
 }
 
 impl Measure {
@@ -276,10 +278,12 @@ impl Measure {
                 ..Totals::default()
             },
             args: Vec::new(),
+            exact: Vec::new(),
         }
     }
 
-    /// Adds one result; returns the exact function's value, where the pipeline names one.
+    /// Adds one result; returns the exact function's value of each output it covers, where the
+    /// pipeline names one.
     fn add(
         &mut self,
         net: &Netlist,
@@ -288,7 +292,7 @@ impl Measure {
         out_cycle: u64,
         reals: &[f64],
         outputs: &[u64],
-    ) -> Option<f64> {
+    ) -> Option<&[f64]> {
         let t = &mut self.totals;
         t.results += 1;
         let latency = out_cycle - in_cycle;
@@ -299,9 +303,13 @@ impl Measure {
         let (reference, stats) = net.reference.as_ref().zip(t.errors.as_mut())?;
         self.args.clear();
         self.args.extend(reference.args.iter().map(|&a| reals[a]));
-        let exact = reference.function.eval(&self.args);
-        let out_format = net.outputs[reference.out].format;
-        stats.add(row, exact, out_format.real_of(outputs[reference.out]));
+        self.exact.clear();
+        // Every output the reference covers (a shading pipeline's r, g, b) is one measurement.
+        for (k, &o) in reference.outs.iter().enumerate() {
+            let exact = reference.function.eval_output(&self.args, k);
+            stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
+            self.exact.push(exact);
+        }
         // A worst row changes only to a later row: the one just added.
         if stats.max_rel_highlight.row == row {
             t.worst_highlight_inputs.clear();
@@ -311,7 +319,7 @@ impl Measure {
             t.worst_abs_inputs.clear();
             t.worst_abs_inputs.extend_from_slice(reals);
         }
-        Some(exact)
+        Some(&self.exact)
     }
 
     /// Row 0's reals: the worst rows before any error has been seen.
@@ -412,7 +420,7 @@ impl Feed for SimFeed<'_> {
                     write_code(code, buf);
                     buf.push(b',');
                 }
-                if let Some(exact) = exact {
+                for &exact in exact.unwrap_or(&[]) {
                     write_f64(exact, buf);
                     buf.push(b',');
                 }

@@ -30,6 +30,10 @@ pub struct SimArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Stimulus CSV: a header naming the input ports (and optionally `valid`), one row per clock.
     #[arg(long, value_name = "FILE.csv", conflicts_with = "random")]
     pub stimulus: Option<PathBuf>,
@@ -105,7 +109,7 @@ impl Backend {
 
 /// Runs `glint sim`.
 pub fn run(args: SimArgs) -> Result<()> {
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let stimulus_label = match &args.stimulus {
         Some(path) => path.display().to_string(),
         None => format!("random, seed {}", args.seed),
@@ -114,7 +118,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     // The reference simulator needs the whole stimulus: read (and checked) before any output.
     let in_memory = match args.backend {
         Backend::Reference => Some(load_stimulus(&args, &net, rows)?),
-        Backend::Kernel => None,
+        Backend::Kernel | Backend::Lanes => None,
     };
     // Open every output before simulating, so a bad path fails fast and nothing is half-written.
     let vcd_path = vcd_path(&args, &net)?;
@@ -364,6 +368,9 @@ pub struct SimErrors {
     pub max_abs_err: f64,
     /// Mean absolute error.
     pub mean_abs_err: f64,
+    /// The outputs are a shading pipeline's 8-bit codes, the errors in levels (text only).
+    #[serde(skip)]
+    pub shading: bool,
     /// Where the largest relative error ≥ 0.75 is (if any result is there).
     pub worst_highlight: Option<WorstResult>,
     /// Where the largest absolute error is (if any result).
@@ -431,6 +438,7 @@ impl Summary<'_> {
                 max_rel_err_visible: e.max_rel_visible.error,
                 max_abs_err: e.max_abs.error,
                 mean_abs_err: e.mean_abs,
+                shading: matches!(r.function, crate::reference::Function::Shade(_)),
                 worst_highlight: (e.highlight_count > 0)
                     .then(|| self.worst(&e.max_rel_highlight, &t.worst_highlight_inputs)),
                 worst_abs: (e.count > 0).then(|| self.worst(&e.max_abs, &t.worst_abs_inputs)),
@@ -497,7 +505,9 @@ impl SimReport {
         );
         if let Some(e) = &self.error {
             let label = &e.function;
-            if let Some(w) = &e.worst_highlight {
+            // A shading pipeline's outputs are 8-bit codes: its errors are in levels, and a
+            // relative error of a code says nothing.
+            if let Some(w) = e.worst_highlight.as_ref().filter(|_| !e.shading) {
                 row(
                     &format!("max rel err, {label} >= 0.75"),
                     format!(
@@ -509,8 +519,9 @@ impl SimReport {
                 );
             }
             if let Some(w) = &e.worst_abs {
+                let unit = if e.shading { " (8-bit levels)" } else { "" };
                 row(
-                    &format!("max abs err vs {label}"),
+                    &format!("max abs err vs {label}{unit}"),
                     format!(
                         "{:.5} at {} (exact {:.5}, got {:.5})",
                         w.error, w.inputs, w.exact, w.approx

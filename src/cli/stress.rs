@@ -20,6 +20,10 @@ pub struct StressArgs {
     /// Pipeline file, or the name of a built-in pipeline.
     #[arg(default_value = builtin::DEFAULT)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name, `cosn.exp2=exp2_cubic`).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// Check only these values of the outer input (n), e.g. `--n 0,1,36,1000`.
     #[arg(long, value_name = "N,...", value_delimiter = ',')]
     pub n: Option<Vec<f64>>,
@@ -42,17 +46,22 @@ pub struct StressArgs {
 
 /// Runs `glint stress`.
 pub fn run(args: StressArgs) -> Result<()> {
-    let net = crate::netlist::load(&args.pipeline)?;
+    let net = crate::netlist::load_swapped(&args.pipeline, &args.instance)?;
     let options = stress::Options {
         outer: args.n.clone(),
         limit: args.limit.max(1),
         seed: args.seed,
         widths: !args.no_widths,
         widths_outer: args.widths_n.clone(),
+        swaps: args.instance.clone(),
     };
     let total: u64 = match &args.n {
         Some(n) => n.len() as u64 * codes(&net.inputs[0]),
-        None => net.inputs.iter().map(codes).product(),
+        None => net
+            .inputs
+            .iter()
+            .map(codes)
+            .fold(1u64, |total, c| total.saturating_mul(c)),
     };
     let bar = bar(
         total.min(args.limit),
@@ -60,7 +69,7 @@ pub fn run(args: StressArgs) -> Result<()> {
         "rows",
     );
     let knobs = if options.widths {
-        widths::count(&args.pipeline, &net)?
+        widths::count(&args.pipeline, &args.instance, &net)?
     } else {
         0
     };
@@ -123,12 +132,16 @@ fn failures(r: &Report) -> String {
         }
     }
     for a in r.accuracy.iter().filter(|a| !a.holds) {
-        parts.push(format!(
-            "{} {:.4} % > {:.4} %",
-            a.figure,
-            100.0 * a.measured,
-            100.0 * a.target
-        ));
+        parts.push(if a.figure == "max_levels" {
+            format!("max_levels {} > {}", a.measured, a.target)
+        } else {
+            format!(
+                "{} {:.4} % > {:.4} %",
+                a.figure,
+                100.0 * a.measured,
+                100.0 * a.target
+            )
+        });
     }
     parts.join(", ")
 }
@@ -387,15 +400,22 @@ fn report_text(r: &Report) -> String {
         rows.push(vec![format!("fixed point: {rule}"), format!("{n} rows")]);
     }
     for a in &r.accuracy {
+        let holds = if a.holds { "holds" } else { "DOES NOT HOLD" };
+        let at = inputs_text(names, &a.inputs);
         rows.push(vec![
             a.figure.clone(),
-            format!(
-                "{:.4} % at {} (target {:.4} %): {}",
-                100.0 * a.measured,
-                inputs_text(names, &a.inputs),
-                100.0 * a.target,
-                if a.holds { "holds" } else { "DOES NOT HOLD" }
-            ),
+            if a.figure == "max_levels" {
+                format!(
+                    "{} levels at {at} (target {} levels): {holds}",
+                    a.measured, a.target
+                )
+            } else {
+                format!(
+                    "{:.4} % at {at} (target {:.4} %): {holds}",
+                    100.0 * a.measured,
+                    100.0 * a.target
+                )
+            },
         ]);
     }
     rows.push(vec![
