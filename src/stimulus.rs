@@ -2,7 +2,9 @@
 //!
 //! A stimulus CSV has a header naming every input port (any order) and optionally a `valid`
 //! column (1 or 0; a 0 row is a bubble: its values are applied with `in_valid` low). Every other
-//! line is one row of real numbers. `#` starts a comment line.
+//! line is one row of real numbers. `#` starts a comment line. Columns naming no input (`x`, `y`
+//! and the `<port>_raw` codes `glint render --inputs` writes beside the values) are ignored, as
+//! long as every input has its column.
 
 use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
@@ -55,7 +57,7 @@ impl Stimulus {
 
 /// Converts one real value of input port `port` to its code, clamping (and saying so) when
 /// asked or when the port saturates; `Err` holds the reason.
-fn code_of(
+pub(crate) fn code_of(
     netlist: &Netlist,
     port: usize,
     value: f64,
@@ -116,6 +118,7 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut port_of_column = Vec::new();
     let mut valid_column = None;
+    let mut unknown = None;
     for (c, name) in columns.iter().enumerate() {
         let col = column_offset(header, c);
         if *name == "valid" {
@@ -131,23 +134,30 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
             }
             port_of_column.push(Some(p));
         } else {
-            let names: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
-            return Err(Error::new(format!(
-                "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
-                printable(name),
-                netlist.name,
-                names.join(", ")
-            ))
-            .in_file(file)
-            .at(at(header_line, col)));
+            // Other columns (`x`, `y`, `<port>_raw` in what `glint render --inputs` writes)
+            // are ignored when every input has its column; when one is missing, the first
+            // unknown column is likely its misspelling, and the error.
+            unknown.get_or_insert(c);
+            port_of_column.push(None);
         }
     }
-    if let Some(missing) = netlist
+    let missing = netlist
         .inputs
         .iter()
         .enumerate()
-        .find(|(p, _)| !port_of_column.contains(&Some(*p)))
-    {
+        .find(|(p, _)| !port_of_column.contains(&Some(*p)));
+    if let (Some(_), Some(c)) = (missing, unknown) {
+        let names: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
+        return Err(Error::new(format!(
+            "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
+            printable(columns[c]),
+            netlist.name,
+            names.join(", ")
+        ))
+        .in_file(file)
+        .at(at(header_line, column_offset(header, c))));
+    }
+    if let Some(missing) = missing {
         return Err(Error::new(format!(
             "the header has no column for input `{}`",
             missing.1.name
@@ -201,13 +211,15 @@ pub fn parse_csv(text: &str, file: &str, netlist: &Netlist, clamp: bool) -> Resu
                 };
                 continue;
             }
+            let Some(p) = port_of_column[c] else {
+                continue;
+            };
             let value: f64 = field
                 .parse()
                 .map_err(|_| fail(format!("`{}` is not a number", printable(field))))?;
             if value.is_infinite() {
                 return Err(fail(format!("`{}` is infinite", printable(field))));
             }
-            let p = port_of_column[c].expect("input column");
             let (code, clamped) = code_of(netlist, p, value, Some(field), clamp).map_err(fail)?;
             row_clamped |= clamped;
             codes[p] = code;

@@ -6,6 +6,7 @@ mod accuracy;
 mod bench;
 mod check;
 mod export;
+mod render;
 mod report;
 mod sim;
 mod stress;
@@ -45,6 +46,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Error against gates and run time over a design space and the reference methods.
     Sweep(sweep::SweepArgs),
+    /// Render a scene through a shading pipeline to PNG, beside the exact image.
+    Render(render::RenderArgs),
 }
 
 /// Runs a parsed command line.
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Stress(args) => stress::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Render(args) => render::run(args),
     }
 }
 

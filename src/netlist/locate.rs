@@ -15,6 +15,15 @@ enum Tok {
     Other,
 }
 
+/// One step of a path into a RON value: a struct's field or a list's element.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step<'a> {
+    /// The value of field `name`.
+    Field(&'a str),
+    /// Element `index` (from 0) of a list.
+    Index(usize),
+}
+
 /// A struct-like item with a `name: "…"` field: its name, kind and token range.
 #[derive(Clone, Debug)]
 struct Named {
@@ -168,6 +177,60 @@ impl Locator {
             .map(|n| n.name.as_str())
     }
 
+    /// Where the value at `path` starts, from the file's outermost value down: a field of a
+    /// struct, or an element of a list; a value written `Kind(…)` is found at its kind.
+    pub fn path_pos(&self, path: &[Step]) -> Option<Pos> {
+        let mut at = 0;
+        self.toks.first()?;
+        for step in path {
+            let open = self.open_of(at)?;
+            let depth = self.toks[open].2 + 1;
+            let close = matching_close(&self.toks, open);
+            at = match *step {
+                Step::Field(field) => (open + 1..close)
+                    .find(|&i| {
+                        self.toks[i].2 == depth
+                            && self.toks[i].0 == Tok::Ident(field.to_string())
+                            && self.toks.get(i + 1).map(|t| &t.0) == Some(&Tok::Colon)
+                    })
+                    .map(|i| i + 2)
+                    .filter(|&i| i < close)?,
+                Step::Index(index) => {
+                    let mut seen = 0;
+                    let mut start = None;
+                    let mut at_start = true;
+                    for i in open + 1..close {
+                        if self.toks[i].2 != depth {
+                            at_start = false;
+                            continue;
+                        }
+                        if self.toks[i].0 == Tok::Comma {
+                            seen += 1;
+                            at_start = true;
+                            continue;
+                        }
+                        if at_start && seen == index {
+                            start = Some(i);
+                            break;
+                        }
+                        at_start = false;
+                    }
+                    start?
+                }
+            };
+        }
+        Some(self.toks[at].1)
+    }
+
+    /// The bracket a value starting at token `at` opens: `(` itself, or the one after a kind.
+    fn open_of(&self, at: usize) -> Option<usize> {
+        match (&self.toks.get(at)?.0, self.toks.get(at + 1).map(|t| &t.0)) {
+            (Tok::Open(_), _) => Some(at),
+            (Tok::Ident(_), Some(Tok::Open(_))) => Some(at + 1),
+            _ => None,
+        }
+    }
+
     fn field_value_index(&self, item: &Named, field: &str) -> Option<usize> {
         let depth = self.toks[item.open].2 + 1;
         (item.open + 1..item.close)
@@ -316,5 +379,12 @@ mod tests {
         assert_eq!(loc.enclosing(Pos { line: 3, column: 5 }), Some("top"));
         assert_eq!(loc.item_pos("top"), None);
         assert_eq!(loc.root_field_pos("components"), p(3, 17));
+        use Step::{Field, Index};
+        assert_eq!(loc.path_pos(&[Field("components"), Index(1)]), p(5, 9));
+        assert_eq!(
+            loc.path_pos(&[Field("components"), Index(1), Field("inputs"), Index(2)]),
+            p(6, 32)
+        );
+        assert_eq!(loc.path_pos(&[Field("components"), Index(9)]), None);
     }
 }
