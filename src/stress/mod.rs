@@ -45,6 +45,8 @@ pub struct Options {
     pub widths: bool,
     /// Outer values (n) the width search measures, instead of its own choice.
     pub widths_outer: Option<Vec<f64>>,
+    /// `--instance` swaps applied whenever the pipeline is elaborated.
+    pub swaps: Vec<crate::netlist::InstanceSwap>,
 }
 
 impl Default for Options {
@@ -55,6 +57,7 @@ impl Default for Options {
             seed: 1,
             widths: true,
             widths_outer: None,
+            swaps: Vec::new(),
         }
     }
 }
@@ -255,6 +258,20 @@ fn fixed_points(function: Function) -> Vec<FixedPoint> {
             applies: |a| a[0] == 0.0,
             exact: 1.0,
         }],
+        // Checked on the first output, r: arguments 9, 12, 15 are ka_r, kd_r, ks_r; 19, 22 are
+        // il_r, ia_r (shade::INPUTS).
+        Function::Shade(_) => vec![
+            FixedPoint {
+                rule: "ka_r = kd_r = ks_r = 0 gives r = 0",
+                applies: |a| a[9] == 0.0 && a[12] == 0.0 && a[15] == 0.0,
+                exact: 0.0,
+            },
+            FixedPoint {
+                rule: "il_r = ia_r = 0 gives r = 0",
+                applies: |a| a[19] == 0.0 && a[22] == 0.0,
+                exact: 0.0,
+            },
+        ],
     }
 }
 
@@ -577,7 +594,7 @@ pub fn stress(
     progress: Option<&indicatif::ProgressBar>,
     search_progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
-    let net = crate::netlist::load(spec)?;
+    let net = crate::netlist::load_swapped(spec, &options.swaps)?;
     let mut report = check(&net, backend, options, progress)?;
     let targets = net
         .reference
