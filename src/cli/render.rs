@@ -7,7 +7,7 @@ use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
 use crate::output::{atomic, gtkw, vcd::VcdTrace};
-use crate::render::{self, image, Binding, Model, Rows};
+use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
 use crate::stimulus::{Row, Stimulus};
 use clap::Args;
@@ -30,6 +30,10 @@ pub struct RenderArgs {
     /// Shading pipeline: a file or a built-in name.
     #[arg(long, default_value = DEFAULT_PIPELINE)]
     pub pipeline: String,
+    /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
+    /// instances by dotted name).
+    #[arg(long = "instance", value_name = "NAME=PIPELINE")]
+    pub instance: Vec<crate::netlist::InstanceSwap>,
     /// The hardware image (default: render_out/<scene>.png).
     #[arg(short = 'o', long = "out", value_name = "OUT.png")]
     pub out: Option<PathBuf>,
@@ -134,7 +138,7 @@ fn ensure_parent(path: &Path) -> Result<()> {
 
 fn render_command(args: &RenderArgs) -> Result<()> {
     let start = Instant::now();
-    let net = netlist::load(&args.pipeline)?;
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let binding = Binding::new(&net)?;
     let scene = scene::load(&args.scene)?;
     let window = args.window.as_deref().map(parse_window).transpose()?;
@@ -184,7 +188,7 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     let simulate_seconds = t.elapsed().as_secs_f64();
 
     let hardware = render::hardware_colors(&binding, &sim);
-    let exact = render::reference(&scene, &frame, Model::of_pipeline(&net.name));
+    let exact = render::reference(&scene, &frame, render::model_of(&net));
     let errors = image::errors(&hardware, &exact);
     let hw_image = image::Rgb::compose(&frame, scene.background, &hardware);
     let exact_image = image::Rgb::compose(&frame, scene.background, &exact);
@@ -279,8 +283,8 @@ fn text(s: &Summary, scene: &str, file: &str, net: &Netlist, written: &[String])
     table(&["glint render", ""], &rows)
 }
 
-/// The pixel stream as a stimulus: `x, y`, each input's value, each input's code
-/// (`<port>_raw`), each output's code.
+/// The pixel stream as a stimulus: `x, y`, each input's value and code (`<port>, <port>_raw`,
+/// as `glint sim --out` writes them), each output's code (`<port>_raw`).
 fn write_inputs(
     out: &mut dyn Write,
     net: &Netlist,
@@ -289,8 +293,10 @@ fn write_inputs(
     sim: &render::Simulated,
 ) -> std::io::Result<()> {
     let mut header = vec!["x".to_string(), "y".to_string()];
-    header.extend(net.inputs.iter().map(|p| p.name.clone()));
-    header.extend(net.inputs.iter().map(|p| format!("{}_raw", p.name)));
+    for p in &net.inputs {
+        header.push(p.name.clone());
+        header.push(format!("{}_raw", p.name));
+    }
     header.extend(net.outputs.iter().map(|p| format!("{}_raw", p.name)));
     writeln!(out, "{}", header.join(","))?;
     let k = rows.inputs;
@@ -299,11 +305,11 @@ fn write_inputs(
         use std::fmt::Write as _;
         line.clear();
         write!(line, "{},{}", s.x, s.y).expect("to a string");
-        for v in &rows.reals[r * k..(r + 1) * k] {
-            write!(line, ",{v}").expect("to a string");
-        }
-        for c in &rows.codes[r * k..(r + 1) * k] {
-            write!(line, ",{c}").expect("to a string");
+        for (v, c) in rows.reals[r * k..(r + 1) * k]
+            .iter()
+            .zip(&rows.codes[r * k..(r + 1) * k])
+        {
+            write!(line, ",{v},{c}").expect("to a string");
         }
         for c in &sim.outputs[r * sim.width..(r + 1) * sim.width] {
             write!(line, ",{c}").expect("to a string");

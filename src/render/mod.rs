@@ -15,7 +15,7 @@
 pub mod image;
 mod shade;
 
-pub use shade::{shade, Model};
+pub use shade::{model_of, shade, Model};
 
 use crate::error::{Error, Result};
 use crate::kernel::{Options, Program, Stream};

@@ -3,23 +3,15 @@
 use crate::scene::math::{self, Vec3};
 use crate::scene::{Material, Sample};
 
-/// How the specular cosine is formed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub enum Model {
-    /// cos γ = N·H, H = (L + V)/|L + V|.
-    Blinn,
-    /// cos λ = R·V = 2(N·L)(N·V) − L·V.
-    Phong,
-}
+pub use crate::reference::shade::Model;
 
-impl Model {
-    /// The model a pipeline computes, from its name (`…phong…` is Phong, anything else Blinn).
-    pub fn of_pipeline(name: &str) -> Model {
-        if name.to_ascii_lowercase().contains("phong") {
-            Model::Phong
-        } else {
-            Model::Blinn
-        }
+/// The model a pipeline computes: its `Shade` reference's, else Phong when its name says so,
+/// else Blinn.
+pub fn model_of(net: &crate::netlist::Netlist) -> Model {
+    match net.reference.as_ref().map(|r| r.function) {
+        Some(crate::reference::Function::Shade(model)) => model,
+        _ if net.name.to_ascii_lowercase().contains("phong") => Model::Phong,
+        _ => Model::Blinn,
     }
 }
 

@@ -166,8 +166,18 @@ fn message(code: &ron::Error) -> String {
             "unknown field `{found}`{}: expected one of {}",
             outer
                 .as_ref()
-                .map(|o| format!(" in `{o}`"))
+                .map(|o| format!(" in `{}`", o.strip_suffix("Desc").unwrap_or(o).to_lowercase()))
                 .unwrap_or_default(),
+            expected
+                .iter()
+                .map(|f| format!("`{f}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        ron::Error::NoSuchEnumVariant {
+            expected, found, ..
+        } => format!(
+            "unknown object `{found}`: an object is one of {}",
             expected
                 .iter()
                 .map(|f| format!("`{f}`"))

@@ -30,6 +30,7 @@ fn check_indices(text: &str, file: &str) -> Result<()> {
                             continue;
                         }
                         let what = ["vertex", "texture coordinate", "normal"][k];
+                        let plural = ["vertices", "texture coordinates", "normals"][k];
                         let at = Pos {
                             line: l + 1,
                             column: start + 1,
@@ -42,9 +43,9 @@ fn check_indices(text: &str, file: &str) -> Result<()> {
                         let resolved = if index < 0 { counts[k] + 1 + index } else { index };
                         if index == 0 || resolved < 1 || resolved > counts[k] {
                             return Err(Error::new(format!(
-                                "`{word}`: {what} index {index} is out of range: {} {what}{} defined before this line",
+                                "`{word}`: {what} index {index} is out of range: {} {} defined before this line",
                                 counts[k],
-                                if counts[k] == 1 { " is" } else { "s are" }
+                                if counts[k] == 1 { format!("{what} is") } else { format!("{plural} are") }
                             ))
                             .in_file(file)
                             .at(Some(at)));

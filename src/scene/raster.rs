@@ -101,7 +101,7 @@ impl Projected {
         for y in rows {
             for x in first as usize..=last as usize {
                 let p = [x as f64 + 0.5, y as f64 + 0.5];
-                let Some((w, _)) = covers(self.screen, p) else {
+                let Some((w, area)) = covers(self.screen, p) else {
                     continue;
                 };
                 let q = [0, 1, 2].map(|i| w[i] * self.inv_depth[i]);
@@ -117,7 +117,8 @@ impl Projected {
                 if math::dot(n, self.facing) < 0.0 {
                     n = math::scale(n, -1.0);
                 }
-                cover(x, y, 1.0 / sum, n);
+                // Σ λᵢ/zᵢ with λᵢ = wᵢ/area is 1/z at the pixel.
+                cover(x, y, area / sum, n);
             }
         }
     }
