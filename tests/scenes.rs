@@ -33,8 +33,16 @@ fn shipped_meshes_are_their_generators_output() {
         std::fs::write("scenes/torus.obj", &torus).unwrap();
         std::fs::write("scenes/teapot.obj", &teapot).unwrap();
     }
-    assert_eq!(std::fs::read_to_string("scenes/torus.obj").unwrap(), torus, "GLINT_REGENERATE=1 rewrites it");
-    assert_eq!(std::fs::read_to_string("scenes/teapot.obj").unwrap(), teapot, "GLINT_REGENERATE=1 rewrites it");
+    assert_eq!(
+        std::fs::read_to_string("scenes/torus.obj").unwrap(),
+        torus,
+        "GLINT_REGENERATE=1 rewrites it"
+    );
+    assert_eq!(
+        std::fs::read_to_string("scenes/teapot.obj").unwrap(),
+        teapot,
+        "GLINT_REGENERATE=1 rewrites it"
+    );
     let (patches, points) = generate::teapot_patches();
     assert_eq!((patches.len(), points.len()), (32, 306));
     // Newell's rim: control point 1 is (1.4, 0, 2.4), the last is (1.425, -0.798, 0).
@@ -73,7 +81,10 @@ fn sphere_normals_are_the_closed_form_at_every_pixel() {
             let b = math::dot(eye, d);
             let disc = b * b - (16.0 - 1.0);
             if disc < 0.0 {
-                assert!(samples.peek().is_none_or(|s| (s.x, s.y) != (x, y)), "({x}, {y}) misses");
+                assert!(
+                    samples.peek().is_none_or(|s| (s.x, s.y) != (x, y)),
+                    "({x}, {y}) misses"
+                );
                 continue;
             }
             covered += 1;
@@ -91,25 +102,32 @@ fn sphere_normals_are_the_closed_form_at_every_pixel() {
     }
     assert!(samples.next().is_none());
     assert_eq!(covered, f.samples.len());
-    assert!(covered > 400, "the sphere fills part of the image ({covered})");
+    assert!(
+        covered > 400,
+        "the sphere fills part of the image ({covered})"
+    );
 }
 
 /// Top-left coverage by integer arithmetic: doubled coordinates, exact edge functions.
 fn covered_exactly(t: [[i64; 2]; 3], p: [i64; 2]) -> bool {
-    let e = |a: [i64; 2], b: [i64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+    let e =
+        |a: [i64; 2], b: [i64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
     let mut t = t;
-    let area = (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[1][1] - t[0][1]) * (t[2][0] - t[0][0]);
+    let area =
+        (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[1][1] - t[0][1]) * (t[2][0] - t[0][0]);
     if area == 0 {
         return false;
     }
     if area < 0 {
         t.swap(1, 2);
     }
-    [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])].iter().all(|&(a, b)| {
-        let w = e(a, b);
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        w > 0 || (w == 0 && ((dy == 0 && dx > 0) || dy < 0))
-    })
+    [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+        .iter()
+        .all(|&(a, b)| {
+            let w = e(a, b);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            w > 0 || (w == 0 && ((dy == 0 && dx > 0) || dy < 0))
+        })
 }
 
 #[test]
@@ -126,7 +144,10 @@ fn triangle_coverage_follows_the_top_left_rule() {
                 let want = covered_exactly(t, p2);
                 let screen = t.map(|v| v.map(|c| c as f64 / 2.0));
                 let got = raster::covers(screen, [px as f64 + 0.5, py as f64 + 0.5]).is_some();
-                assert_eq!(got, want, "triangle {t:?} (half pixels), pixel ({px}, {py})");
+                assert_eq!(
+                    got, want,
+                    "triangle {t:?} (half pixels), pixel ({px}, {py})"
+                );
                 checked += want as usize;
             }
         }
@@ -151,7 +172,8 @@ fn normals_are_interpolated_perspective_correctly() {
     let s = scene::parse(&text, "t.ron", &scene::Files::Dir(&dir)).unwrap();
     let f = scene::front_end(&s);
     let p = [[-1.5, -1.0, 1.0], [1.5, -1.2, -2.0], [0.0, 1.4, -0.5]];
-    let n = [[1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [-1.0, -1.0, 1.0]].map(|v| math::normalize(v).unwrap());
+    let n =
+        [[1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [-1.0, -1.0, 1.0]].map(|v| math::normalize(v).unwrap());
     let eye = [0.0, 0.0, 4.0];
     assert!(f.samples.len() > 300);
     for s in &f.samples {
@@ -160,9 +182,14 @@ fn normals_are_interpolated_perspective_correctly() {
         let g = math::cross(math::sub(p[1], p[0]), math::sub(p[2], p[0]));
         let t = math::dot(g, math::sub(p[0], eye)) / math::dot(g, d);
         let q = math::add(eye, math::scale(d, t));
-        let area = |a: Vec3, b: Vec3, c: Vec3| math::dot(math::cross(math::sub(b, a), math::sub(c, a)), g);
+        let area =
+            |a: Vec3, b: Vec3, c: Vec3| math::dot(math::cross(math::sub(b, a), math::sub(c, a)), g);
         let total = area(p[0], p[1], p[2]);
-        let b = [area(q, p[1], p[2]) / total, area(p[0], q, p[2]) / total, area(p[0], p[1], q) / total];
+        let b = [
+            area(q, p[1], p[2]) / total,
+            area(p[0], q, p[2]) / total,
+            area(p[0], p[1], q) / total,
+        ];
         assert!(b.iter().all(|&w| w > -1e-9), "({}, {}) is inside", s.x, s.y);
         let mut want = [0.0; 3];
         for i in 0..3 {
@@ -170,13 +197,23 @@ fn normals_are_interpolated_perspective_correctly() {
         }
         // The face is seen from its front (g points to the eye), as the normals do: no flip.
         for i in 0..3 {
-            assert!((s.normal[i] - want[i]).abs() < 1e-9, "({}, {}): {:?} vs {want:?}", s.x, s.y, s.normal);
+            assert!(
+                (s.normal[i] - want[i]).abs() < 1e-9,
+                "({}, {}): {:?} vs {want:?}",
+                s.x,
+                s.y,
+                s.normal
+            );
         }
     }
 }
 
 fn obj_mesh(obj: &str) -> glint::Result<scene::Mesh> {
-    let dir = std::env::temp_dir().join(format!("glint_scene_obj_{}_{}", std::process::id(), obj.len()));
+    let dir = std::env::temp_dir().join(format!(
+        "glint_scene_obj_{}_{}",
+        std::process::id(),
+        obj.len()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("m.obj"), obj).unwrap();
     let text = scene_text(r#"Mesh(obj: "m.obj", material: "red")"#, "");
@@ -201,7 +238,10 @@ fn obj_polygons_normals_and_indices() {
     let corner = m.triangles[0][0];
     assert_eq!(corner[0], 0);
     let got = m.normals[corner[1] as usize];
-    assert!((0..3).all(|i| (got[i] - want[i]).abs() < 1e-15), "{got:?} vs {want:?}");
+    assert!(
+        (0..3).all(|i| (got[i] - want[i]).abs() < 1e-15),
+        "{got:?} vs {want:?}"
+    );
     // With `vn`, the file's normals, made unit.
     let m = obj_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 2\nf 1//1 2//1 3//1\n").unwrap();
     assert_eq!(m.normals, vec![[0.0, 0.0, 1.0]]);
@@ -214,13 +254,21 @@ fn obj_polygons_normals_and_indices() {
         "",
     );
     let s = scene::parse(&text, "m.ron", &scene::Files::Dir(&dir)).unwrap();
-    let Shape::Mesh(m) = &s.objects[0].shape else { unreachable!() };
+    let Shape::Mesh(m) = &s.objects[0].shape else {
+        unreachable!()
+    };
     let p = m.positions[0];
-    assert!((p[0] - 1.0).abs() < 1e-12 && p[1].abs() < 1e-12 && (p[2] - 2.0).abs() < 1e-12, "{p:?}");
+    assert!(
+        (p[0] - 1.0).abs() < 1e-12 && p[1].abs() < 1e-12 && (p[2] - 2.0).abs() < 1e-12,
+        "{p:?}"
+    );
 }
 
 fn obj_error(obj: &str) -> String {
-    obj_mesh(obj).unwrap_err().to_string().replace(&format!("{}", std::env::temp_dir().display()), "TMP")
+    obj_mesh(obj)
+        .unwrap_err()
+        .to_string()
+        .replace(&format!("{}", std::env::temp_dir().display()), "TMP")
 }
 
 #[test]
@@ -230,11 +278,22 @@ fn bad_obj_files_name_their_line() {
     let e = obj_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//1\n");
     assert!(e.ends_with("m.obj:5:8: `2//2`: normal index 2 is out of range: 1 normal is defined before this line"), "{e}");
     let e = obj_error("v 0 0 0\nf 0 1 1\n");
-    assert!(e.ends_with("m.obj:2:3: `0`: vertex index 0 is out of range: 1 vertex is defined before this line"), "{e}");
+    assert!(
+        e.ends_with(
+            "m.obj:2:3: `0`: vertex index 0 is out of range: 1 vertex is defined before this line"
+        ),
+        "{e}"
+    );
     let e = obj_error("v 0 0 0\nv 1 0 0\nf 1 2\n");
-    assert!(e.ends_with("m.obj:3:1: a face of 2 corners: a face needs at least 3"), "{e}");
+    assert!(
+        e.ends_with("m.obj:3:1: a face of 2 corners: a face needs at least 3"),
+        "{e}"
+    );
     let e = obj_error("v 0 0 0\nf 1 x 1\n");
-    assert!(e.ends_with("m.obj:2:5: `x`: `x` is not a vertex index"), "{e}");
+    assert!(
+        e.ends_with("m.obj:2:5: `x`: `x` is not a vertex index"),
+        "{e}"
+    );
 }
 
 /// Every bad scene gets its exact error, at its place.
@@ -271,4 +330,37 @@ fn bad_scenes_get_exact_errors() {
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+#[test]
+fn the_nearest_surface_wins_whatever_the_order() {
+    let dir = std::env::temp_dir().join(format!("glint_scene_depth_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A big far triangle (normals +z) and a small near one (normals +x+z), in both orders.
+    let far = "v -3 -3 -1\nv 3 -3 -1\nv 0 3 -1\n";
+    let near = "v -0.5 -0.5 1\nv 0.5 -0.5 1\nv 0 0.5 1\n";
+    for (name, obj) in [
+        (
+            "a.obj",
+            format!("{far}{near}vn 0 0 1\nvn 1 0 1\nf 1//1 2//1 3//1\nf 4//2 5//2 6//2\n"),
+        ),
+        (
+            "b.obj",
+            format!("{near}{far}vn 1 0 1\nvn 0 0 1\nf 4//2 5//2 6//2\nf 1//1 2//1 3//1\n"),
+        ),
+    ] {
+        std::fs::write(dir.join(name), obj).unwrap();
+        let text = scene_text(&format!(r#"Mesh(obj: "{name}", material: "red")"#), "");
+        let s = scene::parse(&text, "d.ron", &scene::Files::Dir(&dir)).unwrap();
+        let f = scene::front_end(&s);
+        let centre = f.samples.iter().find(|s| (s.x, s.y) == (32, 24)).unwrap();
+        let k = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(
+            (centre.normal[0] - k).abs() < 1e-12,
+            "{name}: {:?}",
+            centre.normal
+        );
+        let corner = f.samples.iter().find(|s| (s.x, s.y) == (32, 40)).unwrap();
+        assert_eq!(corner.normal, [0.0, 0.0, 1.0], "{name}");
+    }
 }

@@ -130,8 +130,9 @@ fn parse_window(text: &str) -> Result<[u32; 4]> {
 /// Makes the folder a file goes in, if it is missing.
 fn ensure_parent(path: &Path) -> Result<()> {
     match path.parent() {
-        Some(dir) if !dir.as_os_str().is_empty() && !dir.exists() => std::fs::create_dir_all(dir)
-            .map_err(|e| Error::io(dir, "create the folder", e)),
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.exists() => {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create the folder", e))
+        }
         _ => Ok(()),
     }
 }
@@ -173,8 +174,10 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         indicatif::ProgressDrawTarget::hidden(),
     );
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} rendering {bar:40} {pos}/{len} pixels {eta}")
-            .expect("valid template"),
+        indicatif::ProgressStyle::with_template(
+            "{spinner} rendering {bar:40} {pos}/{len} pixels {eta}",
+        )
+        .expect("valid template"),
     );
     let mut shown = false;
     let sim = render::simulate(&program, &rows, &mut |done| {
@@ -199,15 +202,17 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         atomic::write(p, &exact_image.png())?;
     }
     if let Some(p) = &args.error {
-        atomic::write(p, &image::error_map(&frame, &hardware, &exact, &errors)?.png())?;
+        atomic::write(
+            p,
+            &image::error_map(&frame, &hardware, &exact, &errors)?.png(),
+        )?;
     }
     if let Some(p) = &args.flip {
         atomic::write(p, &flip_map.png())?;
     }
     if let Some(p) = &args.inputs {
         let mut file = atomic::AtomicFile::create(p)?;
-        write_inputs(&mut file, &net, &frame, &rows, &sim)
-            .map_err(|e| Error::io(p, "write", e))?;
+        write_inputs(&mut file, &net, &frame, &rows, &sim).map_err(|e| Error::io(p, "write", e))?;
         file.commit()?;
     }
     if let (Some(p), Some(w)) = (&args.vcd, window) {
@@ -238,7 +243,10 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         if let Some(v) = &args.vcd {
             written.push(v.with_extension("gtkw").display().to_string());
         }
-        print!("{}", text(&summary, &scene.name, &scene.file, &net, &written));
+        print!(
+            "{}",
+            text(&summary, &scene.name, &scene.file, &net, &written)
+        );
     }
     Ok(())
 }
@@ -246,7 +254,10 @@ fn render_command(args: &RenderArgs) -> Result<()> {
 fn text(s: &Summary, scene: &str, file: &str, net: &Netlist, written: &[String]) -> String {
     let mut rows: Vec<Vec<String>> = Vec::new();
     let mut row = |k: &str, v: String| rows.push(vec![k.to_string(), v]);
-    row("scene", format!("{scene} ({file}), {} × {}", s.width, s.height));
+    row(
+        "scene",
+        format!("{scene} ({file}), {} × {}", s.width, s.height),
+    );
     row("pipeline", format!("{} ({})", net.name, net.file));
     row(
         "pixels",

@@ -140,7 +140,12 @@ const LEGEND_WIDTH: u32 = 190;
 
 /// The heat map of the largest channel difference at each covered pixel (background black),
 /// with a legend of the colours and the image's figures to its right.
-pub fn error_map(frame: &Frame, hardware: &[[u8; 3]], exact: &[[u8; 3]], e: &Errors) -> Result<Rgb> {
+pub fn error_map(
+    frame: &Frame,
+    hardware: &[[u8; 3]],
+    exact: &[[u8; 3]],
+    e: &Errors,
+) -> Result<Rgb> {
     use plotters::prelude::*;
     crate::accuracy::plot::register_font();
     let (w, h) = (frame.width as u32, frame.height as u32);
@@ -182,8 +187,12 @@ pub fn error_map(frame: &Frame, hardware: &[[u8; 3]], exact: &[[u8; 3]], e: &Err
             },
         ];
         for (i, line) in lines.iter().enumerate() {
-            root.draw(&Text::new(line.as_str(), (x0, y + 18 * i as i32), font.clone()))
-                .map_err(|e| fail(&e))?;
+            root.draw(&Text::new(
+                line.as_str(),
+                (x0, y + 18 * i as i32),
+                font.clone(),
+            ))
+            .map_err(|e| fail(&e))?;
         }
         root.present().map_err(|e| fail(&e))?;
     }

@@ -138,8 +138,11 @@ impl Binding {
                 .iter()
                 .position(|p| p.name == name)
                 .ok_or_else(|| {
-                    Error::new(format!("`{}` has no output `{name}`: a shading pipeline outputs r, g, b", net.name))
-                        .in_file(net.file.clone())
+                    Error::new(format!(
+                        "`{}` has no output `{name}`: a shading pipeline outputs r, g, b",
+                        net.name
+                    ))
+                    .in_file(net.file.clone())
                 })?;
             let f = net.outputs[i].format;
             if f.signed || f.width != 8 {
@@ -275,7 +278,10 @@ pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Re
     let mut drain = None;
     let batch = 4 * crate::kernel::LANES * rayon::current_num_threads().max(1);
     for group in streams.chunks(batch) {
-        for (stream, run) in group.iter().zip(program.run_batch(group, Options::default())) {
+        for (stream, run) in group
+            .iter()
+            .zip(program.run_batch(group, Options::default()))
+        {
             let run = run?;
             drain.get_or_insert(run.cycles - stream.rows() as u64);
             if run.out_cycles.len() != stream.rows() {

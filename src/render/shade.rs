@@ -25,9 +25,7 @@ pub fn shade(model: Model, s: &Sample, m: &Material, ambient: Vec3, light: Vec3)
             let spec = match model {
                 Model::Blinn => math::normalize(math::add(s.to_light, s.to_eye))
                     .map_or(0.0, |h| math::dot(n, h)),
-                Model::Phong => {
-                    2.0 * nl * math::dot(n, s.to_eye) - math::dot(s.to_light, s.to_eye)
-                }
+                Model::Phong => 2.0 * nl * math::dot(n, s.to_eye) - math::dot(s.to_light, s.to_eye),
             };
             (nl.max(0.0), spec.max(0.0))
         }

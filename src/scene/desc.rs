@@ -166,7 +166,10 @@ fn message(code: &ron::Error) -> String {
             "unknown field `{found}`{}: expected one of {}",
             outer
                 .as_ref()
-                .map(|o| format!(" in `{}`", o.strip_suffix("Desc").unwrap_or(o).to_lowercase()))
+                .map(|o| format!(
+                    " in `{}`",
+                    o.strip_suffix("Desc").unwrap_or(o).to_lowercase()
+                ))
                 .unwrap_or_default(),
             expected
                 .iter()
@@ -203,7 +206,10 @@ impl Checker<'_> {
     /// A finite vector; `what` names it in the message.
     fn vector(&self, v: Vec3, path: &[Step], what: &str) -> Result<Vec3> {
         if let Some(bad) = v.iter().find(|c| !c.is_finite()) {
-            return Err(self.at(path, format!("{what} has a component {bad}: every number must be finite")));
+            return Err(self.at(
+                path,
+                format!("{what} has a component {bad}: every number must be finite"),
+            ));
         }
         Ok(v)
     }
@@ -211,9 +217,8 @@ impl Checker<'_> {
     /// A finite vector of non-zero length, made unit.
     fn direction(&self, v: Vec3, path: &[Step], what: &str) -> Result<Vec3> {
         let v = self.vector(v, path, what)?;
-        math::normalize(v).ok_or_else(|| {
-            self.at(path, format!("{what} is a zero-length direction"))
-        })
+        math::normalize(v)
+            .ok_or_else(|| self.at(path, format!("{what} is a zero-length direction")))
     }
 
     /// A finite vector of non-negative components.
@@ -229,7 +234,10 @@ impl Checker<'_> {
         use Step::{Field, Index};
         for (field, v) in [("width", d.width), ("height", d.height)] {
             if v == 0 {
-                return Err(self.at(&[Field(field)], format!("{field} is 0: an image needs at least one pixel")));
+                return Err(self.at(
+                    &[Field(field)],
+                    format!("{field} is 0: an image needs at least one pixel"),
+                ));
             }
         }
         let pixels = d.width.saturating_mul(d.height);
@@ -251,7 +259,10 @@ impl Checker<'_> {
         if !(c.fov_y > 0.0 && c.fov_y < 180.0) {
             return Err(self.at(
                 &cam_path("fov_y"),
-                format!("camera.fov_y is {}: it must lie strictly between 0 and 180 degrees", c.fov_y),
+                format!(
+                    "camera.fov_y is {}: it must lie strictly between 0 and 180 degrees",
+                    c.fov_y
+                ),
             ));
         }
         if math::normalize(math::sub(target, eye)).is_none() {
@@ -272,7 +283,11 @@ impl Checker<'_> {
             &[Field("light"), Field("to_light")],
             "light.to_light",
         )?;
-        let light = self.amounts(d.light.color, &[Field("light"), Field("color")], "light.color")?;
+        let light = self.amounts(
+            d.light.color,
+            &[Field("light"), Field("color")],
+            "light.color",
+        )?;
         let background = self.amounts(d.background, &[Field("background")], "background")?;
         let mut materials: Vec<Material> = Vec::new();
         for (i, m) in d.materials.iter().enumerate() {
@@ -285,7 +300,11 @@ impl Checker<'_> {
             if m.n > 1000 {
                 return Err(self.at(
                     &path("n"),
-                    format!("{} is {}: the shininess is an integer 0..=1000", what("n"), m.n),
+                    format!(
+                        "{} is {}: the shininess is an integer 0..=1000",
+                        what("n"),
+                        m.n
+                    ),
                 ));
             }
             materials.push(Material {
@@ -300,19 +319,28 @@ impl Checker<'_> {
         for (i, o) in d.objects.iter().enumerate() {
             let path = |f| [Field("objects"), Index(i), Field(f)];
             let material_of = |name: &str| {
-                materials.iter().position(|m| m.name == name).ok_or_else(|| {
-                    let known: Vec<String> =
-                        materials.iter().map(|m| format!("`{}`", printable(&m.name))).collect();
-                    self.at(
-                        &path("material"),
-                        format!(
-                            "object {}: no material `{}` (the scene defines {})",
-                            i + 1,
-                            printable(name),
-                            if known.is_empty() { "none".to_string() } else { known.join(", ") }
-                        ),
-                    )
-                })
+                materials
+                    .iter()
+                    .position(|m| m.name == name)
+                    .ok_or_else(|| {
+                        let known: Vec<String> = materials
+                            .iter()
+                            .map(|m| format!("`{}`", printable(&m.name)))
+                            .collect();
+                        self.at(
+                            &path("material"),
+                            format!(
+                                "object {}: no material `{}` (the scene defines {})",
+                                i + 1,
+                                printable(name),
+                                if known.is_empty() {
+                                    "none".to_string()
+                                } else {
+                                    known.join(", ")
+                                }
+                            ),
+                        )
+                    })
             };
             let object = match o {
                 ObjectDesc::Sphere {
@@ -324,7 +352,10 @@ impl Checker<'_> {
                     if !(radius.is_finite() && *radius > 0.0) {
                         return Err(self.at(
                             &path("radius"),
-                            format!("object {}: radius {radius}: it must be positive and finite", i + 1),
+                            format!(
+                                "object {}: radius {radius}: it must be positive and finite",
+                                i + 1
+                            ),
                         ));
                     }
                     Object {
@@ -346,7 +377,10 @@ impl Checker<'_> {
                     if !(scale.is_finite() && *scale > 0.0) {
                         return Err(self.at(
                             &path("scale"),
-                            format!("object {}: scale {scale}: it must be positive and finite", i + 1),
+                            format!(
+                                "object {}: scale {scale}: it must be positive and finite",
+                                i + 1
+                            ),
                         ));
                     }
                     let rotate = self.vector(*rotate, &path("rotate"), "the mesh's rotate")?;

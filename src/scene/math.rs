@@ -65,11 +65,23 @@ mod tests {
     #[test]
     fn rotations_turn_the_right_way_in_the_right_order() {
         // Right-handed: +90° about z takes x to y; about x takes y to z; about y takes z to x.
-        assert!(close(rotate_xyz([1.0, 0.0, 0.0], [0.0, 0.0, 90.0]), [0.0, 1.0, 0.0]));
-        assert!(close(rotate_xyz([0.0, 1.0, 0.0], [90.0, 0.0, 0.0]), [0.0, 0.0, 1.0]));
-        assert!(close(rotate_xyz([0.0, 0.0, 1.0], [0.0, 90.0, 0.0]), [1.0, 0.0, 0.0]));
+        assert!(close(
+            rotate_xyz([1.0, 0.0, 0.0], [0.0, 0.0, 90.0]),
+            [0.0, 1.0, 0.0]
+        ));
+        assert!(close(
+            rotate_xyz([0.0, 1.0, 0.0], [90.0, 0.0, 0.0]),
+            [0.0, 0.0, 1.0]
+        ));
+        assert!(close(
+            rotate_xyz([0.0, 0.0, 1.0], [0.0, 90.0, 0.0]),
+            [1.0, 0.0, 0.0]
+        ));
         // x first, then y: y → z (about x) → x (about y).
-        assert!(close(rotate_xyz([0.0, 1.0, 0.0], [90.0, 90.0, 0.0]), [1.0, 0.0, 0.0]));
+        assert!(close(
+            rotate_xyz([0.0, 1.0, 0.0], [90.0, 90.0, 0.0]),
+            [1.0, 0.0, 0.0]
+        ));
         assert_eq!(normalize([0.0, 0.0, 0.0]), None);
         assert_eq!(cross([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), [0.0, 0.0, 1.0]);
     }

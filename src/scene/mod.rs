@@ -164,7 +164,8 @@ pub fn front_end(scene: &Scene) -> Frame {
                     let slot = &mut hits[(y - first) * w + x];
                     for object in &scene.objects {
                         if let Shape::Sphere { center, radius } = object.shape {
-                            if let Some((depth, normal)) = camera::hit_sphere(cam, ray, center, radius)
+                            if let Some((depth, normal)) =
+                                camera::hit_sphere(cam, ray, center, radius)
                             {
                                 if slot.is_none_or(|s| depth < s.depth) {
                                     *slot = Some(Hit {

@@ -40,7 +40,11 @@ fn check_indices(text: &str, file: &str) -> Result<()> {
                                 .in_file(file)
                                 .at(Some(at))
                         })?;
-                        let resolved = if index < 0 { counts[k] + 1 + index } else { index };
+                        let resolved = if index < 0 {
+                            counts[k] + 1 + index
+                        } else {
+                            index
+                        };
                         if index == 0 || resolved < 1 || resolved > counts[k] {
                             return Err(Error::new(format!(
                                 "`{word}`: {what} index {index} is out of range: {} {} defined before this line",
@@ -53,9 +57,14 @@ fn check_indices(text: &str, file: &str) -> Result<()> {
                     }
                 }
                 if key == "f" && corners < 3 {
-                    return Err(Error::new(format!("a face of {corners} corners: a face needs at least 3"))
-                        .in_file(file)
-                        .at(Some(Pos { line: l + 1, column: 1 })));
+                    return Err(Error::new(format!(
+                        "a face of {corners} corners: a face needs at least 3"
+                    ))
+                    .in_file(file)
+                    .at(Some(Pos {
+                        line: l + 1,
+                        column: 1,
+                    })));
                 }
             }
             _ => {}

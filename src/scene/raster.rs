@@ -13,7 +13,8 @@ use super::{Camera, Scene, Shape};
 /// The edge function of a → b at p: positive on the right of a → b in y-down screen space
 /// (the inside of a triangle wound clockwise on screen), computed the same way for b → a.
 pub fn edge(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let raw = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+    let raw =
+        |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
     if (a[0], a[1]) <= (b[0], b[1]) {
         raw(a, b)
     } else {
@@ -43,7 +44,10 @@ pub fn covers(t: [[f64; 2]; 3], p: [f64; 2]) -> Option<([f64; 3], f64)> {
         return None;
     }
     let mut w = [0.0; 3];
-    for (i, (a, b)) in [(t[1], t[2]), (t[2], t[0]), (t[0], t[1])].into_iter().enumerate() {
+    for (i, (a, b)) in [(t[1], t[2]), (t[2], t[0]), (t[0], t[1])]
+        .into_iter()
+        .enumerate()
+    {
         let e = edge(a, b, p);
         if !(e > 0.0 || (e == 0.0 && top_left(a, b))) {
             return None;
