@@ -22,6 +22,7 @@ pub mod render;
 pub mod report;
 pub mod scene;
 pub mod sim;
+pub mod specialize;
 pub mod stimulus;
 pub mod stress;
 pub mod sweep;

@@ -9,6 +9,7 @@ mod export;
 mod render;
 mod report;
 mod sim;
+mod specialize;
 mod stress;
 mod sweep;
 
@@ -48,6 +49,9 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Render a scene through a shading pipeline to PNG, beside the exact image.
     Render(render::RenderArgs),
+    /// Write the pipeline that constant inputs and narrower input ranges need: folded, pruned,
+    /// checked against the general one.
+    Specialize(specialize::SpecializeArgs),
 }
 
 /// Runs a parsed command line.
@@ -63,6 +67,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Render(args) => render::run(args),
+        Command::Specialize(args) => specialize::run(args),
     }
 }
 

@@ -114,10 +114,9 @@ impl Projected {
                     continue;
                 }
                 let b = q.map(|v| v / sum);
-                let mut n = [0.0; 3];
-                for i in 0..3 {
-                    n = math::add(n, math::scale(self.normals[i], b[i]));
-                }
+                let n = (0..3).fold([0.0; 3], |n, i| {
+                    math::add(n, math::scale(self.normals[i], b[i]))
+                });
                 if math::dot(n, self.facing) < 0.0 {
                     n = math::scale(n, -1.0);
                 }
