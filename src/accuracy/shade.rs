@@ -12,12 +12,14 @@
 //!   (half width ≈ 2°) to n = 1, is crossed; each at lengths 1, 0.85 and 0.7 (interpolated
 //!   normals are shorter than 1).
 //! - n: 0, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000.
-//! - Two material and light sets, each channel its own: (ka, kd, ks) = (0.1, 0.9, 1.0),
-//!   (0.3, 0.5, 0.5), (0, 0.2, 0.8) under Il = 1, Ia = 0.2; and a saturating red (1, 1, 1) under
+//! - Three material and light sets, each channel its own: (ka, kd, ks) = (0.1, 0.9, 1.0),
+//!   (0.3, 0.5, 0.5), (0, 0.2, 0.8) under Il = 1, Ia = 0.2; a saturating red (1, 1, 1) under
 //!   Il = Ia = 1, a specular-only green (0, 0, 1) and a diffuse-only blue (0, 1, 0) under Il = 1,
-//!   Ia = 0, which isolate the specular and the diffuse paths.
+//!   Ia = 0, which isolate the specular and the diffuse paths; and a black red (0, 0, 0) under
+//!   Il = Ia = 1, a white green (1, 1, 1) in the dark (Il = Ia = 0), and (0.5, 0.3, 0.9) under
+//!   Il = 0.7, Ia = 0.1.
 //!
-//! 12 × 513 × 3 × 11 × 2 = 406,296 rows, 3 channels each.
+//! 12 × 513 × 3 × 11 × 3 = 609,444 rows, 3 channels each.
 
 use super::Backend;
 use crate::error::{Error, Result};
@@ -114,7 +116,7 @@ struct Lighting {
     ia: V3,
 }
 
-fn lightings() -> [Lighting; 2] {
+fn lightings() -> [Lighting; 3] {
     [
         Lighting {
             k: [[0.1, 0.9, 1.0], [0.3, 0.5, 0.5], [0.0, 0.2, 0.8]],
@@ -126,17 +128,24 @@ fn lightings() -> [Lighting; 2] {
             il: [1.0; 3],
             ia: [1.0, 0.0, 0.0],
         },
+        Lighting {
+            k: [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.5, 0.3, 0.9]],
+            il: [1.0, 0.0, 0.7],
+            ia: [1.0, 0.0, 0.1],
+        },
     ]
 }
 
-/// The grid's rows as the 25 reals of [`shade::INPUTS`], before rounding to codes.
-pub fn grid_reals() -> Vec<[f64; 25]> {
+/// The grid's rows as the 25 reals of [`shade::INPUTS`], before rounding to codes, with the
+/// values of n given (`None`: [`N_VALUES`]).
+pub fn grid_reals(ns: Option<&[f64]>) -> Vec<[f64; 25]> {
+    let ns = ns.unwrap_or(&N_VALUES);
     let mut rows = Vec::new();
     for l in lights() {
         for v in views() {
             for n_dir in normals(l, v) {
                 for length in LENGTHS {
-                    for &n in &N_VALUES {
+                    for &n in ns {
                         for set in lightings() {
                             let mut row = [0.0; 25];
                             for j in 0..3 {
@@ -161,9 +170,14 @@ pub fn grid_reals() -> Vec<[f64; 25]> {
 }
 
 /// The grid as rows of input codes in the pipeline's port order (at most `limit` rows, evenly
-/// strided, when given).
-pub fn grid_codes(net: &Netlist, args: &[usize], limit: Option<u64>) -> Result<Vec<u64>> {
-    let reals = grid_reals();
+/// strided, when given; the values of n given, when given).
+pub fn grid_codes(
+    net: &Netlist,
+    args: &[usize],
+    limit: Option<u64>,
+    ns: Option<&[f64]>,
+) -> Result<Vec<u64>> {
+    let reals = grid_reals(ns);
     let stride = match limit {
         Some(l) if (reals.len() as u64) > l.max(1) => (reals.len() as u64).div_ceil(l.max(1)),
         _ => 1,
@@ -251,11 +265,13 @@ struct Partial {
     by_n_differing: Vec<u64>,
 }
 
-/// Runs the grid (at most `limit` rows) through `backend` and measures every channel.
+/// Runs the grid (at most `limit` rows; with the values of n given, when given) through
+/// `backend` and measures every channel.
 pub fn measure(
     net: &Netlist,
     backend: &dyn Backend,
     limit: Option<u64>,
+    ns: Option<&[f64]>,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<ShadeReport> {
     let err = |m: String| Error::new(m).in_file(net.file.clone());
@@ -267,7 +283,14 @@ pub fn measure(
             "not a shading pipeline (`reference: Shade(...)`)".into()
         ));
     };
-    let codes = grid_codes(net, &reference.args, limit)?;
+    if let Some(bad) = ns.and_then(|ns| {
+        ns.iter()
+            .find(|&&n| !(n.fract() == 0.0 && (0.0..=1000.0).contains(&n)))
+    }) {
+        return Err(err(format!("n = {bad} is not an integer in 0..=1000")));
+    }
+    let n_values: Vec<f64> = ns.map_or(N_VALUES.to_vec(), <[f64]>::to_vec);
+    let codes = grid_codes(net, &reference.args, limit, ns)?;
     let width = net.inputs.len();
     let rows = codes.len() / width;
     let n_port = reference.args[18];
@@ -277,8 +300,8 @@ pub fn measure(
         .map(|batch| {
             let outputs = backend.eval(net, batch)?;
             let mut part = Partial {
-                by_n_max: vec![0.0; N_VALUES.len()],
-                by_n_differing: vec![0; N_VALUES.len()],
+                by_n_max: vec![0.0; n_values.len()],
+                by_n_differing: vec![0; n_values.len()],
                 ..Partial::default()
             };
             let mut args = vec![0.0; reference.args.len()];
@@ -288,7 +311,7 @@ pub fn measure(
                 }
                 let intensities = shade::intensities(model, &args);
                 let n = net.inputs[n_port].format.real_of(row[n_port]);
-                let slot = N_VALUES.iter().position(|&v| v == n);
+                let slot = n_values.iter().position(|&v| v == n);
                 for (k, &o) in reference.outs.iter().enumerate() {
                     let exact = shade::code(intensities[k]);
                     let approx = net.outputs[o].format.real_of(outs[o]);
@@ -322,8 +345,8 @@ pub fn measure(
         })
         .collect();
     let mut total = Partial {
-        by_n_max: vec![0.0; N_VALUES.len()],
-        by_n_differing: vec![0; N_VALUES.len()],
+        by_n_max: vec![0.0; n_values.len()],
+        by_n_differing: vec![0; n_values.len()],
         ..Partial::default()
     };
     for part in partials {
@@ -343,14 +366,17 @@ pub fn measure(
         }
     }
     let channels = (rows * reference.outs.len()) as u64;
-    let all = grid_reals().len();
+    let all = grid_reals(ns).len();
     Ok(ShadeReport {
         pipeline: net.name.clone(),
         file: net.file.clone(),
         function: reference.function.label().to_string(),
         input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
         plan: if rows == all {
-            format!("shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × 11 n × 2 material sets)")
+            format!(
+                "shading grid: {rows} rows (12 L, V pairs × 513 normals × 3 lengths × {} n × 3 material sets)",
+                n_values.len()
+            )
         } else {
             format!(
                 "shading grid, 1 in {} of its {all} rows: {rows} rows",
@@ -367,7 +393,7 @@ pub fn measure(
         },
         histogram: total.histogram,
         worst: total.max,
-        by_n: N_VALUES
+        by_n: n_values
             .iter()
             .zip(total.by_n_max.iter().zip(&total.by_n_differing))
             .map(|(&n, (&max_levels, &differing))| ByN {
@@ -393,8 +419,8 @@ mod tests {
 
     #[test]
     fn grid_shape() {
-        let rows = grid_reals();
-        assert_eq!(rows.len(), 12 * 513 * 3 * 11 * 2);
+        let rows = grid_reals(None);
+        assert_eq!(rows.len(), 12 * 513 * 3 * 11 * 3);
         // Normals around H: the first after the lattice is H itself, unit length.
         let (l, v) = (lights()[1], views()[2]);
         let ns = normals(l, v);
