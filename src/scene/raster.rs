@@ -114,7 +114,7 @@ impl Projected {
                     continue;
                 }
                 let b = q.map(|v| v / sum);
-                let n = (0..3).fold([0.0; 3], |n, i| {
+                let mut n = (0..3).fold([0.0; 3], |n, i| {
                     math::add(n, math::scale(self.normals[i], b[i]))
                 });
                 if math::dot(n, self.facing) < 0.0 {

@@ -272,6 +272,12 @@ impl Draft {
                 port(r.args[1])
             ),
             Function::Exp2 => format!("Exp2(x: {}, out: {out}{targets})", port(r.args[0])),
+            Function::Shade(model) => format!(
+                "Shade(model: {model:?}{})",
+                r.max_levels
+                    .map(|v| format!(", max_levels: {v:?}"))
+                    .unwrap_or_default()
+            ),
         }
     }
 
