@@ -5,6 +5,8 @@
 //! line is one row of real numbers. `#` starts a comment line. A port whose format has no
 //! fraction bits (`u10.0`) takes only its codes exactly (`2`, not `2.5`): other values are
 //! refused unless rounding is asked for ([`CsvOptions::round_inputs`], `glint sim --round-inputs`).
+//! Columns naming no input (`x`, `y` and the `<port>_raw` codes `glint render --inputs` writes
+//! beside the values) are ignored, as long as every input has its column.
 
 use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
@@ -80,7 +82,7 @@ fn is_exact_code(format: crate::format::Format, code: u64, text: &str, value: f6
 
 /// Converts one real value of input port `port` to its code, clamping (and saying so) when
 /// asked or when the port saturates; `Err` holds the reason.
-fn code_of(
+pub(crate) fn code_of(
     netlist: &Netlist,
     port: usize,
     value: f64,
@@ -151,6 +153,7 @@ impl CsvColumns {
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         let mut port_of_column = Vec::new();
         let mut valid_column = None;
+        let mut unknown = None;
         for (c, name) in names.iter().enumerate() {
             let col = column_offset(header, c);
             if *name == "valid" {
@@ -166,23 +169,30 @@ impl CsvColumns {
                 }
                 port_of_column.push(Some(p));
             } else {
-                let inputs: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
-                return Err(Error::new(format!(
-                    "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
-                    printable(name),
-                    netlist.name,
-                    inputs.join(", ")
-                ))
-                .in_file(file)
-                .at(at(header_line, col)));
+                // Other columns (`x`, `y`, `<port>_raw` in what `glint render --inputs` writes)
+                // are ignored when every input has its column; when one is missing, the first
+                // unknown column is likely its misspelling, and the error.
+                unknown.get_or_insert(c);
+                port_of_column.push(None);
             }
         }
-        if let Some(missing) = netlist
+        let missing = netlist
             .inputs
             .iter()
             .enumerate()
-            .find(|(p, _)| !port_of_column.contains(&Some(*p)))
-        {
+            .find(|(p, _)| !port_of_column.contains(&Some(*p)));
+        if let (Some(_), Some(c)) = (missing, unknown) {
+            let inputs: Vec<&str> = netlist.inputs.iter().map(|p| p.name.as_str()).collect();
+            return Err(Error::new(format!(
+                "unknown column `{}`: `{}` has inputs {} (and an optional `valid` column)",
+                printable(names[c]),
+                netlist.name,
+                inputs.join(", ")
+            ))
+            .in_file(file)
+            .at(at(header_line, column_offset(header, c))));
+        }
+        if let Some(missing) = missing {
             return Err(Error::new(format!(
                 "the header has no column for input `{}`",
                 missing.1.name
@@ -245,13 +255,16 @@ impl CsvColumns {
                 };
                 continue;
             }
+            let Some(p) = self.port_of_column[c] else {
+                continue;
+            };
             let value: f64 = field
                 .parse()
                 .map_err(|_| fail(format!("`{}` is not a number", printable(field))))?;
             if value.is_infinite() {
                 return Err(fail(format!("`{}` is infinite", printable(field))));
             }
-            let p = self.port_of_column[c].expect("input column");
+
             let (code, clamped) =
                 code_of(netlist, p, value, Some(field), options.clamp).map_err(fail)?;
             let format = netlist.inputs[p].format;
