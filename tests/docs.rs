@@ -450,11 +450,6 @@ fn links(text: &str) -> Vec<(usize, String)> {
     found
 }
 
-/// Pages other helpers are writing at the same time as the links to them: a link to one of these
-/// is not broken while the page is missing (then it is checked like any other). Remove an entry
-/// once its page has landed.
-const PAGES_BEING_WRITTEN: &[&str] = &["docs/json.md", "docs/adding-a-component.md"];
-
 #[test]
 fn every_relative_link_points_to_a_file() {
     let mut broken = Vec::new();
@@ -476,10 +471,7 @@ fn every_relative_link_points_to_a_file() {
             };
             checked += 1;
             let at = format!("{}:{line}: ({target})", page.display());
-            let pending = PAGES_BEING_WRITTEN.iter().any(|p| root().join(p) == file);
-            if !file.exists() && pending {
-                eprintln!("{at}: {} is not written yet", file.display());
-            } else if !file.exists() {
+            if !file.exists() {
                 broken.push(format!("{at}: no file {}", file.display()));
             } else if let Some(fragment) = fragment {
                 if file.extension().is_some_and(|e| e == "md")
