@@ -4,12 +4,14 @@
 //! untraced run (bubble stretches fast-forwarded) giving the same outcome; and the native
 //! backend really running where the host has a Cranelift backend.
 
+mod common;
 mod kernel_support;
 
+use common::random_stimulus;
 use glint::kernel::{Backend, Options, Program, Stream};
 use glint::netlist;
 use glint::sim;
-use kernel_support::{load_synthetic, random_stimulus, Recorder};
+use kernel_support::{load_synthetic, Recorder};
 use proptest::prelude::*;
 
 /// Whether Cranelift has a backend for this host (the architectures it supports).
