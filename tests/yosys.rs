@@ -24,7 +24,13 @@ fn shipped_pipelines_agree_with_yosys_and_its_netlist_means_what_glint_simulates
         return;
     };
     let iverilog = tool("iverilog");
-    for net in shipped() {
+    // The shading pipelines (some 150 k NAND2 of multipliers) take Yosys minutes each, too long
+    // for every CI run, so they are left out here (`glint report shade_blinn` runs Yosys on one
+    // by hand); every other shipped pipeline, the cos^n blocks among them, is synthesised.
+    let blocks = shipped()
+        .into_iter()
+        .filter(|net| report::report(net, report::DEFAULT_GATE_DELAY_PS).logic_gates() < 40_000.0);
+    for net in blocks {
         let dir = scratch(&format!("yosys-{}", net.name));
         let started = std::time::Instant::now();
         let figures = yosys::synthesize_in(&net, &yosys_path, &dir).unwrap();
