@@ -278,6 +278,23 @@ struct Found {
     fixed_covered: Vec<u64>,
 }
 
+impl Report {
+    /// Adds one slice's range and fixed-point findings, listing at most [`LISTED`] of each.
+    fn absorb(&mut self, f: Found) {
+        self.range_violations += f.range;
+        let room = LISTED - self.range_listed.len();
+        self.range_listed
+            .extend(f.range_listed.into_iter().take(room));
+        self.fixed_point_violations += f.fixed;
+        let room = LISTED - self.fixed_point_listed.len();
+        self.fixed_point_listed
+            .extend(f.fixed_listed.into_iter().take(room));
+        for (total, n) in self.fixed_points.iter_mut().zip(f.fixed_covered) {
+            total.1 += n;
+        }
+    }
+}
+
 /// The per-slice checks: output ranges and fixed points.
 struct Checks<'a> {
     net: &'a Netlist,
@@ -474,19 +491,7 @@ pub fn check(
         worst_outer: acc.worst_slices().iter().map(|s| s.outer).collect(),
     };
     for f in found {
-        report.range_violations += f.range;
-        let room = LISTED - report.range_listed.len();
-        report
-            .range_listed
-            .extend(f.range_listed.into_iter().take(room));
-        report.fixed_point_violations += f.fixed;
-        let room = LISTED - report.fixed_point_listed.len();
-        report
-            .fixed_point_listed
-            .extend(f.fixed_listed.into_iter().take(room));
-        for (total, n) in report.fixed_points.iter_mut().zip(f.fixed_covered) {
-            total.1 += n;
-        }
+        report.absorb(f);
     }
     let point_of = |inputs: &[f64]| -> Point {
         let int = |p: usize| (inputs[p] / net.inputs[p].format.lsb()).round() as i128;
@@ -641,20 +646,7 @@ fn check_shade(
         worst_outer: Vec::new(),
     };
     for f in found {
-        let f = f?;
-        report.range_violations += f.range;
-        let room = LISTED - report.range_listed.len();
-        report
-            .range_listed
-            .extend(f.range_listed.into_iter().take(room));
-        report.fixed_point_violations += f.fixed;
-        let room = LISTED - report.fixed_point_listed.len();
-        report
-            .fixed_point_listed
-            .extend(f.fixed_listed.into_iter().take(room));
-        for (total, n) in report.fixed_points.iter_mut().zip(f.fixed_covered) {
-            total.1 += n;
-        }
+        report.absorb(f?);
     }
     let latency = checks.latency;
     let point_of = |inputs: &[f64]| -> Point {
