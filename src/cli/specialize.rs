@@ -5,7 +5,8 @@ use crate::error::{Error, Result};
 use crate::netlist;
 use crate::output::atomic;
 use crate::report::{self, Report, DEFAULT_GATE_DELAY_PS};
-use crate::specialize::verify::{self, Backend};
+use crate::specialize::scene::{self as from_scene, PortOverScene};
+use crate::specialize::verify::{self, Backend, PixelEquivalence};
 use crate::specialize::{self as pass, Bound, Constraints};
 use clap::Args;
 use serde::Serialize;
@@ -22,6 +23,11 @@ pub struct SpecializeArgs {
     /// Narrow an input port's range: `cos=0.5:1` (repeatable).
     #[arg(long = "range", value_name = "PORT=MIN:MAX")]
     pub ranges: Vec<String>,
+    /// Take the constraints from a scene (a file or a built-in name): a port whose code is the
+    /// same on every covered pixel becomes a constant, any other is narrowed to the codes the
+    /// pixels hold; the result is also checked on every pixel of the scene.
+    #[arg(long, value_name = "SCENE", conflicts_with_all = ["constants", "ranges"])]
+    pub scene: Option<String>,
     /// The specialised pipeline file to write.
     #[arg(short, long, value_name = "OUT.ron")]
     pub output: PathBuf,
@@ -54,6 +60,17 @@ impl Figures {
             components,
         }
     }
+}
+
+/// What `--scene` adds to the JSON report.
+#[derive(Debug, Serialize)]
+struct SceneJson<'a> {
+    scene: &'a str,
+    file: &'a str,
+    materials: &'a [String],
+    pixels: usize,
+    ports: &'a [PortOverScene],
+    pixel_check: &'a PixelEquivalence,
 }
 
 /// Parses `PORT=VALUE`, or `PORT=MIN:MAX` when `range`.
@@ -96,6 +113,22 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
         return Err(Error::new("the output must be a .ron file").in_file(out));
     }
     let general = netlist::load(&args.pipeline)?;
+    let scene = match &args.scene {
+        Some(spec) => {
+            let scene = crate::scene::load(spec)?;
+            let over = from_scene::constraints(&general, &scene)?;
+            constraints = over.constraints.clone();
+            constraints.origin = Some(format!(
+                "scene `{}` ({}): the codes its {} covered pixels hand over (materials: {})",
+                scene.name,
+                scene.file,
+                over.rows.len(),
+                over.materials.join(", ")
+            ));
+            Some((scene, over))
+        }
+        None => None,
+    };
     // Fail on an unwritable path before the work.
     let file = atomic::AtomicFile::create(&args.output)?;
     let special = pass::specialize(&general, &constraints)?;
@@ -114,6 +147,21 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             check.first_mismatch.unwrap_or_default()
         )));
     }
+    let pixel_check = match &scene {
+        Some((_, over)) => {
+            let c = verify::check_pixels(&general, &special.netlist, &over.rows)?;
+            if c.mismatches > 0 {
+                return Err(Error::new(format!(
+                    "internal error: the specialised pipeline differs from the general one on {} of the scene's {} pixels (first: {}); nothing written",
+                    c.mismatches,
+                    c.pixels,
+                    c.first_mismatch.unwrap_or_default()
+                )));
+            }
+            Some(c)
+        }
+        None => None,
+    };
     {
         use std::io::Write;
         let mut f = file;
@@ -135,10 +183,37 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             "after": after,
             "check": check,
             "notes": special.notes,
+            "scene": scene.as_ref().zip(pixel_check.as_ref()).map(|((sc, over), pc)| SceneJson {
+                scene: &sc.name,
+                file: &sc.file,
+                materials: &over.materials,
+                pixels: over.rows.len(),
+                ports: &over.ports,
+                pixel_check: pc,
+            }),
         }));
         return Ok(());
     }
     println!("glint specialize {} → {out}\n", general.file);
+    if let Some((sc, over)) = &scene {
+        let constant: Vec<&str> = over
+            .ports
+            .iter()
+            .filter(|p| p.constant)
+            .map(|p| p.port.as_str())
+            .collect();
+        println!(
+            "scene `{}`: {} covered pixels, materials {}; constant over the scene: {}\n",
+            sc.name,
+            over.rows.len(),
+            over.materials.join(", "),
+            if constant.is_empty() {
+                "none".to_string()
+            } else {
+                constant.join(" ")
+            }
+        );
+    }
     let rows = vec![
         vec![
             "gates (NAND2)".into(),
@@ -186,5 +261,11 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             " (random, and every corner)"
         }
     );
+    if let Some(c) = &pixel_check {
+        println!(
+            "and on every one of the scene's {} covered pixels: same output codes",
+            c.pixels
+        );
+    }
     Ok(())
 }

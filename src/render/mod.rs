@@ -181,8 +181,10 @@ impl Rows {
     }
 }
 
-/// Checks that every uniform value of the scene fits its port; an error names the material
-/// (or the light), the port and its range.
+/// Checks that every uniform value of the scene, rounded to its port's nearest code (as the
+/// material register holds it), fits the port's range; an error names the material (or the
+/// light), the port and its range. (A specialised pipeline's port declares the range of the
+/// codes its scene gives, so a value is checked as its code.)
 fn check_uniforms(net: &Netlist, binding: &Binding, scene: &Scene) -> Result<()> {
     for (p, &source) in net.inputs.iter().zip(&binding.sources) {
         if !source.is_uniform() {
@@ -190,7 +192,11 @@ fn check_uniforms(net: &Netlist, binding: &Binding, scene: &Scene) -> Result<()>
         }
         for (m, material) in scene.materials.iter().enumerate() {
             let v = source.value_for(scene, m, None);
-            if v < p.min || v > p.max {
+            let held = p
+                .format
+                .code_of_real(v, true)
+                .map_or(v, |c| p.format.real_of(c));
+            if held < p.min || held > p.max {
                 let owner = match source {
                     Source::Light(_) => "light.color".to_string(),
                     Source::Ambient(_) => "ambient".to_string(),

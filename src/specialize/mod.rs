@@ -6,12 +6,13 @@
 //! that cannot be reached go, and registers lose the bits they never use. The result is a
 //! pipeline file like any other, valid for the input ranges it declares on its ports.
 //!
-//! [`Constraints`] are what a caller knows about the inputs; `--scene` will derive them from a
-//! scene's pixel stream.
+//! [`Constraints`] are what a caller knows about the inputs; [`scene::constraints`] derives them
+//! from a scene's pixel stream (`glint specialize --scene`).
 
 pub mod csd;
 pub mod draft;
 mod passes;
+pub mod scene;
 pub mod verify;
 
 use crate::error::{Error, Result};
@@ -34,6 +35,8 @@ pub enum Bound {
 pub struct Constraints {
     /// `(port, bound)`, in the order given.
     pub ports: Vec<(String, Bound)>,
+    /// Where they come from (a scene), said in the written file's comments.
+    pub origin: Option<String>,
 }
 
 impl Constraints {
@@ -173,7 +176,7 @@ pub fn specialize(net: &Netlist, constraints: &Constraints) -> Result<Specialize
         }
     }
     let draft = Draft::of(&current);
-    let ron = draft.ron(&comments(net, &notes));
+    let ron = draft.ron(&comments(net, constraints, &notes));
     let netlist = netlist::load_source(&ron, &PipelineSource::Text(file))?;
     Ok(Specialized {
         ron,
@@ -192,7 +195,7 @@ fn elaborate(draft: &Draft, file: &str) -> Result<Netlist> {
 }
 
 /// The file's leading comments: where it comes from, what it is valid for, what was done.
-fn comments(net: &Netlist, notes: &Notes) -> Vec<String> {
+fn comments(net: &Netlist, constraints: &Constraints, notes: &Notes) -> Vec<String> {
     let mut c = vec![format!(
         "{} specialised by `glint specialize` from {}.",
         net.name, net.file
@@ -202,6 +205,9 @@ fn comments(net: &Netlist, notes: &Notes) -> Vec<String> {
          same output codes as the general pipeline."
             .to_string(),
     );
+    if let Some(origin) = &constraints.origin {
+        c.push(format!("Constraints from {origin}."));
+    }
     let mut section = |title: &str, items: &[String]| {
         if !items.is_empty() {
             c.push(String::new());

@@ -151,3 +151,47 @@ pub fn check(
         first_mismatch,
     })
 }
+
+/// What the check on a scene's pixels compared.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct PixelEquivalence {
+    /// Covered pixels compared.
+    pub pixels: usize,
+    /// Pixels whose output codes differ.
+    pub mismatches: usize,
+    /// The first of them (its row in raster order of the covered pixels), described.
+    pub first_mismatch: Option<String>,
+}
+
+/// Simulates `general` and `special` on the compiled kernel over the same pixel rows (a scene's
+/// covered pixels, as `glint render` streams them) and compares every pixel's output codes.
+pub fn check_pixels(
+    general: &Netlist,
+    special: &Netlist,
+    rows: &crate::render::Rows,
+) -> Result<PixelEquivalence> {
+    let run = |net: &Netlist| crate::render::simulate(&Program::new(net), rows, &mut |_| {});
+    let (a, b) = (run(general)?, run(special)?);
+    let width = a.width.max(1);
+    let mut mismatches = 0;
+    let mut first_mismatch = None;
+    for (i, (ra, rb)) in a
+        .outputs
+        .chunks(width)
+        .zip(b.outputs.chunks(b.width.max(1)))
+        .enumerate()
+    {
+        if ra != rb {
+            mismatches += 1;
+            first_mismatch.get_or_insert_with(|| {
+                format!("pixel row {i}: general {ra:?}, specialised {rb:?}")
+            });
+        }
+    }
+    mismatches += a.outputs.len().abs_diff(b.outputs.len()) / width;
+    Ok(PixelEquivalence {
+        pixels: rows.len(),
+        mismatches,
+        first_mismatch,
+    })
+}
