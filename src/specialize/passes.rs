@@ -7,9 +7,10 @@ use crate::component::{
     add::AddOp, cmp::CmpOp, priority::bits_for, Add, Const, Ins, Primitive, Priority, Rom, Sat,
     Slice,
 };
+use crate::component::{Cmp, Mux};
 use crate::format::{Format, Overflow, Round};
-use crate::kernel::range::signal_ranges;
-use crate::netlist::Netlist;
+use crate::kernel::range::{decide, signal_ranges_refined, Interval, Refinements};
+use crate::netlist::{Driver, Netlist};
 
 /// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
 /// the stimulus rounds them).
@@ -29,7 +30,19 @@ pub fn port_ranges(net: &Netlist) -> Vec<(i128, i128)> {
 
 /// Rewrites `draft` (a draft of `net`, node for node) once; `narrow` also narrows registers.
 pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
-    let ranges = signal_ranges(net, &port_ranges(net));
+    // A register that only the valid chain enables holds its reset only until the first valid
+    // row loads it, and no valid result reads it before: its reset is not one of its values.
+    let loaded: Vec<bool> = (0..draft.nodes.len())
+        .map(|n| match &draft.nodes[n].kind {
+            Primitive::Reg(r) => r.has_enable && valid_chain(draft, draft.nodes[n].inputs[1]),
+            _ => false,
+        })
+        .collect();
+    let refine = Refinements {
+        loaded: &loaded,
+        overrides: &[],
+    };
+    let ranges = signal_ranges_refined(net, &port_ranges(net), &refine);
     let range_of = |node: usize| ranges[net.nodes[node].output as usize];
     let input_range = |node: usize, i: usize| ranges[net.nodes[node].inputs[i] as usize];
     let original = draft.nodes.len();
@@ -101,10 +114,16 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
         shrink_priority(draft, n, notes);
     }
 
-    // ROMs: only the entries the address reaches.
+    // ROMs: only the entries the address reaches; past the first entry whose every use is
+    // absorbed (saturated away), the address is clamped to it.
     for n in 0..original {
         if matches!(draft.nodes[n].kind, Primitive::Rom(_)) {
             prune_rom(draft, n, input_range(n, 0), notes);
+            if matches!(draft.nodes[n].kind, Primitive::Rom(_))
+                && draft.nodes[n].inputs[0] == src_of(net, net.nodes[n].inputs[0])
+            {
+                clamp_rom(net, draft, n, &ranges, &loaded, notes);
+            }
         }
     }
 
@@ -151,42 +170,6 @@ pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {
         }
     }
     notes.removed.extend(draft.remove_dead());
-}
-
-/// Whether a comparison is decided over the operands' integer intervals (at their fractions).
-fn decide(op: CmpOp, a: (i128, i128), fa: i32, b: (i128, i128), fb: i32) -> Option<bool> {
-    let f = fa.max(fb);
-    let (a0, a1) = (a.0 << (f - fa), a.1 << (f - fa));
-    let (b0, b1) = (b.0 << (f - fb), b.1 << (f - fb));
-    let lt = if a1 < b0 {
-        Some(true)
-    } else if a0 >= b1 {
-        Some(false)
-    } else {
-        None
-    };
-    let le = if a1 <= b0 {
-        Some(true)
-    } else if a0 > b1 {
-        Some(false)
-    } else {
-        None
-    };
-    let eq = if a0 == a1 && b0 == b1 && a0 == b0 {
-        Some(true)
-    } else if a1 < b0 || b1 < a0 {
-        Some(false)
-    } else {
-        None
-    };
-    match op {
-        CmpOp::Lt => lt,
-        CmpOp::Le => le,
-        CmpOp::Gt => le.map(|v| !v),
-        CmpOp::Ge => lt.map(|v| !v),
-        CmpOp::Eq => eq,
-        CmpOp::Ne => eq.map(|v| !v),
-    }
 }
 
 /// Replaces node `n` by a constant of its format holding `code`.
@@ -457,6 +440,8 @@ fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &
         return;
     };
     let f = reg.format;
+    // The narrowed register still holds its reset.
+    let (lo, hi) = (lo.min(f.int_of(reg.reset)), hi.max(f.int_of(reg.reset)));
     let Some(width) = (1..f.width).find(|&w| {
         if f.signed {
             lo >= -(1i128 << (w - 1)) && hi < 1i128 << (w - 1)
@@ -503,5 +488,172 @@ fn narrow_register(draft: &mut Draft, n: usize, (lo, hi): (i128, i128), notes: &
         "`{name}`: {f} → {narrow} (values in [{}, {}])",
         f.decimal_of(f.code_of(lo)),
         f.decimal_of(f.code_of(hi))
+    ));
+}
+
+/// The draft source of signal `s` of `net` (the draft is `net`'s, node for node).
+fn src_of(net: &Netlist, s: u32) -> Src {
+    match net.signals[s as usize].driver {
+        Driver::Node(n) => Src::Node(n),
+        Driver::Input(i) => Src::Input(i),
+        Driver::InValid => Src::InValid,
+    }
+}
+
+/// Whether, with signal `src` held to `over` (and every other signal to its interval), every
+/// path from ROM `rom`'s output to an output port or `out_valid` passes a node whose interval
+/// is one value: what the ROM gives for those addresses cannot matter beyond that node. The
+/// signals derived from `src` must each be so at one register depth (one row's values meet).
+fn absorbed(net: &Netlist, loaded: &[bool], src: usize, over: Interval, rom: usize) -> bool {
+    let refine = Refinements {
+        loaded,
+        overrides: &[(src, over)],
+    };
+    let ranges = signal_ranges_refined(net, &port_ranges(net), &refine);
+    let mut readers: Vec<Vec<usize>> = vec![Vec::new(); net.signals.len()];
+    for (n, node) in net.nodes.iter().enumerate() {
+        for &i in &node.inputs {
+            readers[i as usize].push(n);
+        }
+    }
+    let point = |s: usize| ranges[s].0 == ranges[s].1;
+    // Depth (registers passed) of each signal derived from `src`, up to the points.
+    let mut depth: Vec<Option<u32>> = vec![None; net.signals.len()];
+    depth[src] = Some(0);
+    let mut stack = vec![src];
+    while let Some(s) = stack.pop() {
+        if point(s) {
+            continue;
+        }
+        let d = depth[s].expect("set when pushed");
+        for &n in &readers[s] {
+            let out = net.nodes[n].output as usize;
+            let nd = d + matches!(net.nodes[n].kind, Primitive::Reg(_)) as u32;
+            match depth[out] {
+                Some(old) if old != nd => return false,
+                Some(_) => {}
+                None => {
+                    depth[out] = Some(nd);
+                    stack.push(out);
+                }
+            }
+        }
+    }
+    // What the ROM's word reaches, up to the points.
+    let mut seen = vec![false; net.signals.len()];
+    let first = net.nodes[rom].output as usize;
+    seen[first] = true;
+    let mut stack = vec![first];
+    while let Some(s) = stack.pop() {
+        if point(s) {
+            continue;
+        }
+        if s == net.out_valid as usize || net.outputs.iter().any(|p| p.signal as usize == s) {
+            return false;
+        }
+        for &n in &readers[s] {
+            let out = net.nodes[n].output as usize;
+            if !seen[out] {
+                seen[out] = true;
+                stack.push(out);
+            }
+        }
+    }
+    true
+}
+
+/// Clamps ROM `n`'s address at the first entry `k` such that, for every address from `k` on,
+/// what the ROM gives is absorbed ([`absorbed`]) before any output: the address becomes
+/// `min(address, k)` (a comparator and a multiplexer, counted) and the entries past `k` go. The address must be its source's bits `lo..=hi` (a slice, or the signal
+/// itself), the source unsigned, and no source value above bit `hi` may give an address `≥ k`.
+fn clamp_rom(
+    net: &Netlist,
+    draft: &mut Draft,
+    n: usize,
+    ranges: &[(i128, i128)],
+    loaded: &[bool],
+    notes: &mut Notes,
+) {
+    let Primitive::Rom(rom) = &net.nodes[n].kind else {
+        return;
+    };
+    let addr = net.nodes[n].inputs[0] as usize;
+    let (alo, ahi) = ranges[addr];
+    let ahi = ahi.min(rom.words.len() as i128 - 1);
+    if ahi - alo < 3 {
+        return;
+    }
+    let (src, lo_bit, hi_bit) = match net.signals[addr].driver {
+        Driver::Node(s) => match &net.nodes[s].kind {
+            Primitive::Slice(sl) => (
+                net.nodes[s].inputs[0] as usize,
+                sl.lo,
+                sl.lo + sl.format.width - 1,
+            ),
+            _ => (addr, 0, net.signals[addr].format.width - 1),
+        },
+        _ => (addr, 0, net.signals[addr].format.width - 1),
+    };
+    if net.signals[src].format.signed || hi_bit >= 100 {
+        return;
+    }
+    let (slo, shi) = ranges[src];
+    let top = 1i128 << (hi_bit + 1);
+    let holds = |k: i128| {
+        let from = k << lo_bit;
+        if shi >= top + from || from > top {
+            return false;
+        }
+        let over = Interval {
+            lo: slo.max(from),
+            hi: shi.min(top - 1),
+        };
+        over.lo <= over.hi && absorbed(net, loaded, src, over, n)
+    };
+    if !holds(ahi - 1) {
+        return;
+    }
+    let (mut lo, mut hi) = (alo + 1, ahi - 1);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if holds(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    let k = lo;
+    let name = draft.nodes[n].name.clone();
+    let a = draft.nodes[n].inputs[0];
+    let f = draft.format(a);
+    let limit = draft.add_const(&format!("{name}_last"), f, f.code_of(k));
+    let past = draft.add(
+        &format!("{name}_past"),
+        Primitive::Cmp(Cmp {
+            op: CmpOp::Gt,
+            a: f,
+            b: f,
+        }),
+        vec![a, limit],
+    );
+    let clamped = draft.add(
+        &format!("{name}_clamp"),
+        Primitive::Mux(Mux {
+            format: f,
+            count: 2,
+        }),
+        vec![past, a, limit],
+    );
+    draft.nodes[n].inputs[0] = clamped;
+    let Primitive::Rom(rom) = &mut draft.nodes[n].kind else {
+        unreachable!("node {n} is a ROM");
+    };
+    let before = rom.words.len();
+    rom.words.truncate(k as usize + 1);
+    notes.roms.push(format!(
+        "`{name}`: every word from entry {k} to {ahi} is absorbed before any output (held to one value downstream), so the address is clamped to {k} (`{name}_clamp`: a {}-bit comparator and multiplexer) and {} entries kept of {before} ({} bits)",
+        f.width,
+        rom.words.len(),
+        rom.bits()
     ));
 }
