@@ -11,6 +11,7 @@ use common::{glint, ok, temp_dir};
 use glint::builtin::BUILTINS;
 use glint::component::Primitive;
 use glint::netlist::{self, Netlist, PipelineSource};
+use glint::specialize::csd::{csd_digits, MAX_DIGITS};
 use glint::specialize::draft::Draft;
 use glint::specialize::verify::{check, Backend, Equivalence};
 use glint::specialize::{specialize, Constraints, Specialized};
@@ -70,12 +71,14 @@ fn fig2_with_n_80_and_cos_in_half_to_one_is_exact_on_every_cosine_code() {
     assert_eq!(count(&general, "Mul"), 2);
     assert_eq!(count(net, "Mul"), 1);
     assert!(net.nodes.iter().all(|n| n.name != "r1_n"));
-    // d = 1 − cos ≤ 0.5 addresses coarse entries 0..=256 only; every fine entry stays.
+    // d = 1 − cos ≤ 0.5 addresses coarse entries 0..=256 only, and from entry 34 on (cos <
+    // 0.934) every word gives x = 80·log2 cos at the saturation of s4.12, −16: the address is
+    // clamped to 34. Every fine entry stays.
     assert_eq!(rom_entries(&general, "rom_coarse"), 512);
-    assert_eq!(rom_entries(net, "rom_coarse"), 257);
+    assert_eq!(rom_entries(net, "rom_coarse"), 35);
     assert_eq!(rom_entries(net, "rom_fine"), 256);
     assert_eq!(general.rom_bits(), 11264);
-    assert_eq!(net.rom_bits(), 256 * 12 + 257 * 16);
+    assert_eq!(net.rom_bits(), 256 * 12 + 35 * 16);
     assert_eq!(
         general.flip_flops() - net.flip_flops(),
         10,
@@ -92,6 +95,9 @@ fn fig2_with_n_80_and_cos_in_half_to_one_is_exact_on_every_cosine_code() {
     assert!(s
         .ron
         .contains("`rom_coarse`: address in 0..=256, 257 entries kept of 512"));
+    assert!(s
+        .ron
+        .contains("`rom_coarse`: every word from entry 34 to 256 is absorbed before any output"));
     assert!(s.ron.contains("by the constant 80 = +2^6 +2^4, 1 adder(s)"));
     // The kernel agrees too.
     equivalent(&general, &c, 1 << 20, Backend::Kernel);
@@ -189,7 +195,10 @@ fn fig2_onepct_with_n_fixed_is_exact_on_every_cosine_code() {
         let (s, e) = equivalent(&general, &c, 1 << 20, Backend::Kernel);
         assert!(e.exhaustive);
         assert!(e.rows > 60_000);
-        assert_eq!(count(&s.netlist, "Mul"), count(&general, "Mul") - 1);
+        assert_eq!(
+            count(&s.netlist, "Mul"),
+            count(&general, "Mul") - 1 + stays(n as i128)
+        );
     }
     let c = Constraints::default()
         .constant("n", 80.0)
@@ -292,6 +301,11 @@ fn mul_pipeline(
     )
 }
 
+/// Multipliers left by the pass for the constant `k`: one past [`MAX_DIGITS`] digits, else none.
+fn stays(k: i128) -> usize {
+    (csd_digits(k).len() > MAX_DIGITS) as usize
+}
+
 fn format_text(signed: bool, width: u32, frac: i32) -> String {
     format!(
         "{}{}.{frac}",
@@ -326,7 +340,8 @@ proptest! {
         );
         let general = text("mul", &ron);
         let s = specialize(&general, &Constraints::default()).unwrap();
-        prop_assert_eq!(count(&s.netlist, "Mul"), 0, "{}", s.ron);
+        // (Fewer when the analysis folds the product to a constant.)
+        prop_assert!(count(&s.netlist, "Mul") <= stays(kfmt.int_of(kcode)), "{}", s.ron);
         let e = check(&general, &s.netlist, 1 << 12, 1, Backend::Reference).unwrap();
         prop_assert!(e.exhaustive);
         prop_assert_eq!(e.rows, 1usize << xw);
@@ -358,7 +373,13 @@ fn multipliers_by_awkward_constants_are_exact() {
                     Backend::Reference,
                 );
                 assert!(e.exhaustive);
-                assert_eq!(count(&s.netlist, "Mul"), 0);
+                let kf: glint::format::Format = k.parse().unwrap();
+                let code = kf.code_of_real(value, false).unwrap();
+                assert_eq!(
+                    count(&s.netlist, "Mul"),
+                    stays(kf.int_of(code)),
+                    "{k} {value}"
+                );
             }
         }
     }
@@ -382,7 +403,7 @@ fn the_command_writes_a_pipeline_every_command_accepts() {
         ],
     ));
     assert!(
-        out.contains("ROM bits                     11264    7184"),
+        out.contains("ROM bits                     11264    3632"),
         "{out}"
     );
     assert!(out.contains("every input code in range"));
@@ -419,7 +440,7 @@ fn the_command_writes_a_pipeline_every_command_accepts() {
     )))
     .unwrap();
     assert_eq!(json["before"]["rom_bits"], 11264);
-    assert_eq!(json["after"]["rom_bits"], 7184);
+    assert_eq!(json["after"]["rom_bits"], 3632);
     assert_eq!(json["check"]["mismatches"], 0);
     ok(&glint(&dir, &["check", "s.ron"]));
     let report = ok(&glint(

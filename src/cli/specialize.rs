@@ -118,13 +118,6 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             let scene = crate::scene::load(spec)?;
             let over = from_scene::constraints(&general, &scene)?;
             constraints = over.constraints.clone();
-            constraints.origin = Some(format!(
-                "scene `{}` ({}): the codes its {} covered pixels hand over (materials: {})",
-                scene.name,
-                scene.file,
-                over.rows.len(),
-                over.materials.join(", ")
-            ));
             Some((scene, over))
         }
         None => None,

@@ -22,6 +22,11 @@ pub fn csd_digits(mut k: i128) -> Vec<(u32, i8)> {
     digits
 }
 
+/// Digits past which a multiplier by a constant stays a multiplier: three or more terms take
+/// two levels of adders, a longer path than the multiplier's own in `glint report`'s model
+/// (which already counts a multiplier by a constant as one adder per one bit).
+pub const MAX_DIGITS: usize = 2;
+
 /// What a rewrite did, for the file's comments.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Rewrite {
@@ -49,7 +54,8 @@ fn holding(lo: i128, hi: i128, frac: i32) -> Option<Format> {
 
 /// Rewrites node `at`, a multiplier one of whose operands is a constant, into shifts and adds;
 /// the node keeps its name and becomes the last adder (or the one shifter). `None` when neither
-/// operand is a constant or an intermediate sum would not fit 64 bits.
+/// operand is a constant, the constant has more than [`MAX_DIGITS`] digits, or an intermediate
+/// sum would not fit 64 bits.
 pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
     let Primitive::Mul(m) = draft.nodes[at].kind.clone() else {
         return None;
@@ -72,6 +78,9 @@ pub fn rewrite(draft: &mut Draft, at: usize) -> Option<Rewrite> {
     };
     let name = draft.nodes[at].name.clone();
     let digits = csd_digits(k);
+    if digits.len() > MAX_DIGITS {
+        return None;
+    }
     if digits.is_empty() {
         let (code, _) = out.requantize(0, xf.frac + kf.frac, round, overflow);
         draft.nodes[at].kind = Primitive::Const(crate::component::Const { format: out, code });

@@ -599,9 +599,11 @@ fn clamp_rom(
     }
     let (slo, shi) = ranges[src];
     let top = 1i128 << (hi_bit + 1);
+    // Entry `k` itself must be addressed (some value of S gives it), so that the word the
+    // clamp gives is among those the analysis held S's readers to.
     let holds = |k: i128| {
         let from = k << lo_bit;
-        if shi >= top + from || from > top {
+        if shi >= top + from || from > top || from < slo {
             return false;
         }
         let over = Interval {
@@ -613,7 +615,11 @@ fn clamp_rom(
     if !holds(ahi - 1) {
         return;
     }
-    let (mut lo, mut hi) = (alo + 1, ahi - 1);
+    let first = (slo + (1 << lo_bit) - 1) >> lo_bit;
+    let (mut lo, mut hi) = ((alo + 1).max(first), ahi - 1);
+    if lo > hi {
+        return;
+    }
     while lo < hi {
         let mid = (lo + hi) / 2;
         if holds(mid) {

@@ -37,7 +37,8 @@ pub struct SceneConstraints {
     pub ports: Vec<PortOverScene>,
     /// Materials the covered pixels use.
     pub materials: Vec<String>,
-    /// The constraints to specialise to: a constant for each constant port, else a range.
+    /// The constraints to specialise to: a constant for each constant port, else a range; their
+    /// origin names the scene.
     pub constraints: Constraints,
 }
 
@@ -59,7 +60,7 @@ pub fn constraints(net: &Netlist, scene: &Scene) -> Result<SceneConstraints> {
     for s in &frame.samples {
         used[s.material as usize] = true;
     }
-    let materials = scene
+    let materials: Vec<String> = scene
         .materials
         .iter()
         .zip(&used)
@@ -94,6 +95,13 @@ pub fn constraints(net: &Netlist, scene: &Scene) -> Result<SceneConstraints> {
             constant,
         });
     }
+    constraints.origin = Some(format!(
+        "scene `{}` ({}): the codes its {} covered pixels hand over (materials: {})",
+        scene.name,
+        scene.file,
+        rows.len(),
+        materials.join(", ")
+    ));
     Ok(SceneConstraints {
         scene: scene.name.clone(),
         rows,
