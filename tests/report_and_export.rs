@@ -91,12 +91,7 @@ fn stage_depths_are_the_delays_along_their_paths() {
             let enable = net.nodes.iter().find(|n| &n.name == end).is_some_and(
                 |n| matches!(&n.kind, glint::component::Primitive::Reg(reg) if reg.has_enable),
             );
-            let expected = along
-                + if enable {
-                    report::cost::ENABLE_DELAY
-                } else {
-                    0
-                };
+            let expected = along + if enable { glint::cost::ENABLE_DELAY } else { 0 };
             assert_eq!(
                 stage.depth, expected,
                 "{} {}: {:?}",
@@ -164,7 +159,7 @@ fn json_report_holds_the_figures_and_they_add_up() {
         "100",
     ]);
     let cp = j["critical_path_gates"].as_u64().unwrap() as f64;
-    let overhead = report::cost::REGISTER_OVERHEAD as f64;
+    let overhead = glint::cost::REGISTER_OVERHEAD as f64;
     assert_eq!(
         slow["clock_period_ps"].as_f64().unwrap(),
         (cp + overhead) * 100.0

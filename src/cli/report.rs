@@ -305,7 +305,7 @@ fn bytes(bits: u128) -> String {
 fn variant_text(v: &Variant) -> String {
     let r = &v.report;
     let mut out = format!(
-        "glint report: {} ({})\ncost model: NAND2 equivalents (CMOS transistors / 4), src/report/cost.rs; gate delay {} ps\n\n",
+        "glint report: {} ({})\ncost model: NAND2 equivalents (CMOS transistors / 4), src/cost.rs; gate delay {} ps\n\n",
         r.pipeline, r.file, r.gate_delay_ps
     );
     let mut rows: Vec<Vec<String>> = r
@@ -423,7 +423,7 @@ fn variant_text(v: &Variant) -> String {
         format!(
             "({} + {} register overhead) × {} ps = {:.0} ps: {:.0} MHz",
             r.critical_path_gates(),
-            report::cost::REGISTER_OVERHEAD,
+            crate::cost::REGISTER_OVERHEAD,
             r.gate_delay_ps,
             r.clock_period_ps(),
             r.clock_mhz()

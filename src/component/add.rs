@@ -2,11 +2,11 @@
 //! into its output format.
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
-use crate::kernel::range::{self, Interval};
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::{self, Interval};
 use serde::Deserialize;
 
 /// Add or subtract.
@@ -219,7 +219,7 @@ impl Component for Add {
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let frac = self.exact_frac();
         let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
-        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb) + 1;
+        let w = (hdl::signed_width(self.a) + sa).max(hdl::signed_width(self.b) + sb) + 1;
         let sum = hdl.helper(y, "exact", w, false);
         let a = hdl.aligned(&ins[0].0, self.a, sa, w);
         let b = hdl.aligned(&ins[1].0, self.b, sb, w);
@@ -234,7 +234,7 @@ impl Component for Add {
             frac,
             self.out,
             self.round,
-            verilog::Limit::of(self.overflow, self.out),
+            hdl::Limit::of(self.overflow, self.out),
         );
     }
 }

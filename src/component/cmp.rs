@@ -1,11 +1,11 @@
 //! Comparator: compares the real values of two inputs of any formats, exactly.
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 
 /// A comparison.
@@ -156,7 +156,7 @@ impl Component for Cmp {
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let frac = self.a.frac.max(self.b.frac);
         let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
-        let w = (verilog::signed_width(self.a) + sa).max(verilog::signed_width(self.b) + sb);
+        let w = (hdl::signed_width(self.a) + sa).max(hdl::signed_width(self.b) + sb);
         let a = hdl.aligned(&ins[0].0, self.a, sa, w);
         let b = hdl.aligned(&ins[1].0, self.b, sb, w);
         hdl.assign(

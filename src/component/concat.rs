@@ -1,11 +1,11 @@
 //! Concatenation: bit fields side by side, the first part in the high bits. Wiring only.
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 
 /// `Concat(name, parts: [...], format)`: `y = {parts[0], parts[1], …}`.
@@ -126,7 +126,7 @@ impl Component for Concat {
 
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let parts: Vec<Option<String>> = ins.iter().map(|(id, _)| Some(hdl.all(id))).collect();
-        hdl.assign(y, &verilog::concat(parts));
+        hdl.assign(y, &hdl::concat(parts));
     }
 }
 

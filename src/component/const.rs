@@ -4,11 +4,11 @@
 pub mod value;
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use value::ConstValue;
 
@@ -107,7 +107,7 @@ impl Component for Const {
     }
 
     fn verilog(&self, hdl: &mut Writer, y: &str, _ins: &[(String, Format)], _node: &Node) {
-        hdl.assign(y, &verilog::lit(self.format.width, self.code as i128))
+        hdl.assign(y, &hdl::lit(self.format.width, self.code as i128))
     }
 }
 

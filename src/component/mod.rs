@@ -20,11 +20,11 @@ pub mod sat;
 pub mod shift;
 pub mod slice;
 
-use crate::export::verilog::Writer;
+use crate::cost::Cost;
 use crate::format::{FitOutcome, Format, Overflow};
-use crate::kernel::range::Interval;
+use crate::hdl::Writer;
 use crate::netlist::{Netlist, Node};
-use crate::report::cost::Cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -366,7 +366,7 @@ pub trait Component {
     /// Range transfer: from the integers each input can hold (in its format's scale), whether
     /// the output can misfit and what integers it can hold (over-approximated).
     fn range(&self, inputs: &[Interval]) -> (bool, Interval);
-    /// Area and delay in the cost model ([`crate::report::cost`]), as node `node` of `net`.
+    /// Area and delay in the cost model ([`crate::cost`]), as node `node` of `net`.
     fn cost(&self, net: &Netlist, node: &Node) -> Cost;
     /// The report's one-line summary of its formats, given its input formats.
     fn summary(&self, inputs: &[Format]) -> String;

@@ -2,11 +2,11 @@
 //! format.
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
-use crate::kernel::range::{self, Interval};
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::{self, Interval};
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -167,7 +167,7 @@ impl Component for Mul {
         // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
         // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
         let (wa, wb) = (self.a.width, self.b.width);
-        let w = verilog::signed_width(self.a) + verilog::signed_width(self.b);
+        let w = hdl::signed_width(self.a) + hdl::signed_width(self.b);
         let product = hdl.helper(y, "exact", w, false);
         let (a, b) = (&ins[0].0, &ins[1].0);
         let a_zext = hdl.int_of(a, Format::uint(wa), w);
@@ -180,10 +180,10 @@ impl Component for Mul {
                 let mask = hdl.sign_copies(sign_of, w).expect("w > 0");
                 let other_w = hdl.width(other);
                 let whole = hdl.all(other);
-                let shifted = verilog::concat([
-                    verilog::zeros(w - other_w - shift),
+                let shifted = hdl::concat([
+                    hdl::zeros(w - other_w - shift),
                     Some(whole),
-                    verilog::zeros(shift),
+                    hdl::zeros(shift),
                 ]);
                 let _ = write!(expr, " - ({mask} & {shifted})");
             }
@@ -195,7 +195,7 @@ impl Component for Mul {
             self.a.frac + self.b.frac,
             self.out,
             self.round,
-            verilog::Limit::of(self.overflow, self.out),
+            hdl::Limit::of(self.overflow, self.out),
         );
     }
 }

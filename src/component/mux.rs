@@ -4,11 +4,11 @@ use super::{
     expect_format, expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
     MAX_FAN_IN,
 };
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -183,8 +183,8 @@ impl Component for Mux {
         let data_arg = hdl.names.claim(&format!("{y}__data"));
         let mut text = format!(
             "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
-            verilog::range(w),
-            verilog::range(sw),
+            hdl::range(w),
+            hdl::range(sw),
             self.count as u32 * w - 1
         );
         for i in 0..self.count as u32 {
@@ -198,7 +198,7 @@ impl Component for Mux {
         let _ = writeln!(
             text,
             "                default: {f} = {};\n            endcase\n        end\n    endfunction",
-            verilog::lit(w, 0)
+            hdl::lit(w, 0)
         );
         hdl.body.push_str(&text);
         let data: Vec<Option<String>> = ins[1..]
@@ -206,7 +206,7 @@ impl Component for Mux {
             .rev()
             .map(|(id, _)| Some(hdl.all(id)))
             .collect();
-        hdl.assign(y, &format!("{f}({sel}, {})", verilog::concat(data)));
+        hdl.assign(y, &format!("{f}({sel}, {})", hdl::concat(data)));
     }
 }
 

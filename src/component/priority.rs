@@ -4,11 +4,11 @@
 use super::{
     expect_bit, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN,
 };
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -131,8 +131,8 @@ impl Component for Priority {
         let arg = hdl.names.claim(&format!("{y}__requests"));
         let mut text = format!(
             "    function {}{f};\n        input {}{arg};\n        begin\n            {f} = {w}'d{};\n",
-            verilog::range(w),
-            verilog::range(self.count as u32),
+            hdl::range(w),
+            hdl::range(self.count as u32),
             self.count
         );
         for i in (0..self.count).rev() {
@@ -147,7 +147,7 @@ impl Component for Priority {
         hdl.body.push_str(&text);
         let requests: Vec<Option<String>> =
             ins.iter().rev().map(|(id, _)| Some(hdl.all(id))).collect();
-        hdl.assign(y, &format!("{f}({})", verilog::concat(requests)));
+        hdl.assign(y, &format!("{f}({})", hdl::concat(requests)));
     }
 }
 

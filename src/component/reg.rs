@@ -4,11 +4,11 @@
 use super::{
     expect_bit, expect_format, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
 };
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -141,7 +141,7 @@ impl Component for Reg {
         let _ = writeln!(
             hdl.body,
             "    initial {y} = {};",
-            verilog::lit(self.format.width, self.reset as i128)
+            hdl::lit(self.format.width, self.reset as i128)
         );
         if self.has_enable {
             let en = hdl.all(&ins[1].0);

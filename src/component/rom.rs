@@ -3,11 +3,11 @@
 //! cosine), from a list of real values, or from a hex file of raw codes.
 
 use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
 use std::io::BufRead;
@@ -317,20 +317,18 @@ impl Component for Rom {
         let net = hdl.net;
         let addr = hdl.all(&ins[0].0);
         if hdl.options.rom_modules {
-            let module = verilog::rom_module_name(net, node);
+            let module = hdl::rom_module_name(net, node);
             let inst = hdl.names.claim(&format!("{y}__rom"));
             let _ = writeln!(
                 hdl.body,
                 "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
             );
             let body = match hdl.rom_style {
-                verilog::RomStyle::Case => format!(
+                hdl::RomStyle::Case => format!(
                     "{}    assign data_out = lookup(addr_in);\n",
-                    verilog::rom_function(self, "lookup", "addr")
+                    hdl::rom_function(self, "lookup", "addr")
                 ),
-                verilog::RomStyle::Array => {
-                    verilog::rom_array(self, "words", "addr_in", "data_out")
-                }
+                hdl::RomStyle::Array => hdl::rom_array(self, "words", "addr_in", "data_out"),
             };
             let _ = write!(
                 hdl.submodules,
@@ -340,17 +338,17 @@ impl Component for Rom {
                 self.words.len(),
                 self.format,
                 self.bits(),
-                verilog::range(self.addr_width),
-                verilog::range(self.format.width),
+                hdl::range(self.addr_width),
+                hdl::range(self.format.width),
             );
-        } else if hdl.rom_style == verilog::RomStyle::Array {
+        } else if hdl.rom_style == hdl::RomStyle::Array {
             let table = hdl.names.claim(&format!("{y}__words"));
-            let text = verilog::rom_array(self, &table, &addr, y);
+            let text = hdl::rom_array(self, &table, &addr, y);
             hdl.body.push_str(&text);
         } else {
             let f = hdl.names.claim(&format!("{y}__lookup"));
             let arg = hdl.names.claim(&format!("{y}__addr"));
-            let text = verilog::rom_function(self, &f, &arg);
+            let text = hdl::rom_function(self, &f, &arg);
             hdl.body.push_str(&text);
             hdl.assign(y, &format!("{f}({addr})"));
         }

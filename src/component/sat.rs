@@ -2,11 +2,11 @@
 //! optionally clamps it further to a real range [min, max].
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Round};
-use crate::kernel::range::Interval;
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 
 fn truncate() -> Round {
@@ -180,7 +180,7 @@ impl Component for Sat {
 
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let src = hdl.int_vector(y, &ins[0].0, self.a);
-        let limit = verilog::Limit::Clamp {
+        let limit = hdl::Limit::Clamp {
             min: self.min,
             max: self.max,
         };

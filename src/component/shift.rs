@@ -6,11 +6,11 @@ use super::{
     expect_intermediate, expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive,
     Source,
 };
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
-use crate::kernel::range::{self, Interval};
+use crate::hdl::{self, Writer};
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::{self, Interval};
 use serde::Deserialize;
 
 /// Shift direction.
@@ -278,7 +278,7 @@ impl Component for Shift {
 
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let a = &ins[0].0;
-        let limit = verilog::Limit::of(self.overflow, self.out);
+        let limit = hdl::Limit::of(self.overflow, self.out);
         match (self.by, self.dir) {
             (Some(by), dir) => {
                 let src = hdl.int_vector(y, a, self.a);
@@ -291,7 +291,7 @@ impl Component for Shift {
             (None, Dir::Left) => {
                 let amount = ins[1].0.clone();
                 let max_amount = (1u32 << ins[1].1.width) - 1;
-                let w = verilog::signed_width(self.a) + max_amount;
+                let w = hdl::signed_width(self.a) + max_amount;
                 let t = hdl.helper(y, "shifted", w, false);
                 let int = hdl.int_of(a, self.a, w);
                 let amount = hdl.all(&amount);
@@ -306,7 +306,7 @@ impl Component for Shift {
                 let k = (self.a.frac + l as i32 - self.out.frac) as u32;
                 match self.round {
                     Round::Truncate => {
-                        let w = verilog::signed_width(self.a) + l;
+                        let w = hdl::signed_width(self.a) + l;
                         let x = hdl.helper(y, "aligned", w, true);
                         let aligned = hdl.aligned(a, self.a, l, w);
                         hdl.assign(&x, &aligned);
@@ -326,7 +326,7 @@ impl Component for Shift {
                     Round::HalfUp => {
                         // round(x / 2^s) = floor((floor(2x / 2^s) + 1) / 2), and the floor of
                         // 2x / 2^s can be taken in two steps: k bits, then `amount` bits.
-                        let w2 = (verilog::signed_width(self.a) + l + 1).max(k + 2);
+                        let w2 = (hdl::signed_width(self.a) + l + 1).max(k + 2);
                         let x2 = hdl.helper(y, "aligned", w2, false);
                         let aligned = hdl.aligned(a, self.a, l + 1, w2);
                         hdl.assign(&x2, &aligned);
@@ -340,7 +340,7 @@ impl Component for Shift {
                         hdl.assign(&t, &format!("{xs} >>> {amount}"));
                         let u = hdl.helper(y, "round", ws + 1, false);
                         let ext = hdl.sign_extend(&t, ws + 1);
-                        hdl.assign(&u, &format!("{ext} + {}", verilog::lit(ws + 1, 1)));
+                        hdl.assign(&u, &format!("{ext} + {}", hdl::lit(ws + 1, 1)));
                         hdl.requantize(y, &u, self.out.frac + 1, self.out, Round::Truncate, limit);
                     }
                 }

@@ -2,11 +2,11 @@
 //! otherwise. No arithmetic: it is wiring.
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::Writer;
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
+use crate::hdl::Writer;
 use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::range::Interval;
 use serde::Deserialize;
 
 /// `Slice(name, a, hi, lo, format)`: `y = a[hi:lo]`.

@@ -1,5 +1,4 @@
 //! Exporters: the elaborated netlist written for other tools.
 
-pub mod names;
 pub mod rom;
-pub mod verilog;
+pub use crate::hdl as verilog;

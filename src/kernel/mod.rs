@@ -24,7 +24,6 @@ mod engine;
 pub mod functional;
 mod native;
 pub mod op;
-pub mod range;
 pub mod word;
 
 pub use engine::Run;
@@ -224,7 +223,7 @@ pub struct Program {
 impl Program {
     /// Compiles a netlist.
     pub fn new(net: &Netlist) -> Program {
-        let misfits = range::can_misfit(net);
+        let misfits = crate::range::can_misfit(net);
         let signals = net.signals.len();
         // Source groups: bit 0 the inputs; registers grouped by their enable (registers
         // without one each on their own).

@@ -10,14 +10,13 @@
 //!   slowest stage is the critical path, and the clock period is its depth plus the register
 //!   overhead, times the gate delay.
 
-pub mod cost;
 pub mod table2d;
 pub mod yosys;
 
 use crate::component::Primitive;
+use crate::cost::{self, Cost};
 use crate::format::Format;
 use crate::netlist::{Netlist, NodeId, SignalId};
-use cost::Cost;
 use std::collections::VecDeque;
 
 /// Default delay of one gate level: about one fan-out-of-4 gate delay in a 90–130 nm CMOS

@@ -15,7 +15,7 @@
 //!
 //! Both also get the address decoding the cost model gives a ROM of that many entries.
 
-use super::cost;
+use crate::cost;
 use crate::netlist::Netlist;
 use crate::reference::Function;
 

@@ -4,7 +4,7 @@
 //!
 //! Area is counted in the cells Yosys maps to (`abc -g AND,NAND,OR,NOR,XOR,XNOR,MUX`), each
 //! weighed by its CMOS transistor count over 4, the transistors of a NAND2 — the conversion
-//! [`super::yosys`] applies to Yosys's own `stat -tech cmos` count, so that both sides are in
+//! [`crate::report::yosys`] applies to Yosys's own `stat -tech cmos` count, so that both sides are in
 //! the same unit. A gate delay is one level of those cells (what Yosys's `ltp` counts).
 //!
 //! | kind | gates (NAND2 eq) | delay (gate levels) |

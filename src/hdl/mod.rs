@@ -15,9 +15,11 @@
 //! Bits that are computed but never read are gathered into one wire named `unused`, so that
 //! `verilator --lint-only -Wall` passes without waivers.
 
-use super::names::Names;
+pub mod names;
+
 use crate::format::{Format, Overflow, Round};
 use crate::netlist::{Netlist, Node, NodeId};
+use names::Names;
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -54,16 +56,12 @@ pub fn verilog_with_roms(net: &Netlist, options: &Options, style: RomStyle) -> S
 
 /// The module name `verilog` gives a netlist.
 pub fn module_name(net: &Netlist) -> String {
-    super::names::legal(&net.name)
+    names::legal(&net.name)
 }
 
 /// The name `verilog` gives the module of ROM `node` when [`Options::rom_modules`] is set.
 pub fn rom_module_name(net: &Netlist, node: &Node) -> String {
-    format!(
-        "{}__rom__{}",
-        module_name(net),
-        super::names::legal(&node.name)
-    )
+    format!("{}__rom__{}", module_name(net), names::legal(&node.name))
 }
 
 /// The identifiers of a module's data ports, in netlist order.
