@@ -31,10 +31,7 @@
 //! it overestimates multiplexers of constants (up to 1.7×, where logic synthesis finds smaller
 //! two-level forms) and the smallest (4-bit) components.
 
-use crate::component::cmp::CmpOp;
-use crate::component::{Cmp, Primitive};
 use crate::format::{Format, Overflow, Round};
-use crate::netlist::{Netlist, NodeId, SignalId};
 use std::collections::HashMap;
 
 /// NAND2-equivalent area of the cells the model is built from: CMOS transistors / 4, as
@@ -121,27 +118,26 @@ pub(crate) fn signed_width(f: Format) -> u32 {
     f.width + u32::from(!f.signed)
 }
 
-/// The code of a signal that a constant drives.
-pub(crate) fn constant(net: &Netlist, signal: SignalId) -> Option<u64> {
-    let Some(Primitive::Const(c)) = net.driver_node(signal).map(|n| &n.kind) else {
-        return None;
-    };
-    Some(c.code)
+/// What the cost model knows of one input of a component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Operand {
+    /// The signal it reads (equal signals share logic in a multiplexer tree).
+    pub signal: u32,
+    /// The signal's format.
+    pub format: Format,
+    /// The code of the constant that drives it, if one does.
+    pub constant: Option<u64>,
 }
 
-/// The integers a signal can hold: its constant's, or its format's range.
-pub(crate) fn int_range(net: &Netlist, signal: SignalId) -> (i128, i128) {
-    let f = net.signals[signal as usize].format;
-    match constant(net, signal) {
-        Some(code) => (f.int_of(code), f.int_of(code)),
-        None => (f.min_int(), f.max_int()),
+impl Operand {
+    /// The integers it can hold: its constant's, or its format's range.
+    pub(crate) fn int_range(&self) -> (i128, i128) {
+        let f = self.format;
+        match self.constant {
+            Some(code) => (f.int_of(code), f.int_of(code)),
+            None => (f.min_int(), f.max_int()),
+        }
     }
-}
-
-/// The cost of one node of `net`.
-pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
-    let node = &net.nodes[n];
-    node.kind.component().cost(net, node)
 }
 
 /// An unsigned array multiplier over the product columns up to `top` (the columns above it
@@ -198,80 +194,6 @@ pub(crate) fn constant_multiplier(code: u64, f: Format, other: Format, top: u32)
     )
 }
 
-pub(crate) fn compare(c: &Cmp, ka: Option<u64>, kb: Option<u64>) -> Cost {
-    let frac = c.a.frac.max(c.b.frac);
-    let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
-    let w = (signed_width(c.a) + sa).max(signed_width(c.b) + sb);
-    let equality = matches!(c.op, CmpOp::Eq | CmpOp::Ne);
-    match (ka, kb) {
-        (Some(_), Some(_)) => Cost::wiring("comparison of constants: wiring"),
-        (Some(k), None) | (None, Some(k)) => {
-            // x op K, written as x >= T (or its negation): the bits of x below T's lowest one
-            // cannot change the answer, so the chain starts there.
-            let on_left = ka.is_some();
-            let (kf, k_shift, x_shift) = if on_left {
-                (c.a, sa, sb)
-            } else {
-                (c.b, sb, sa)
-            };
-            let op = if on_left { mirror(c.op) } else { c.op };
-            let k_int = kf.int_of(k) << k_shift;
-            let bits = match op {
-                CmpOp::Eq | CmpOp::Ne => w - x_shift,
-                CmpOp::Ge | CmpOp::Lt | CmpOp::Gt | CmpOp::Le => {
-                    let t = if matches!(op, CmpOp::Ge | CmpOp::Lt) {
-                        k_int
-                    } else {
-                        k_int + 1
-                    };
-                    let free = if t == 0 { w - 1 } else { t.trailing_zeros() };
-                    (w - free.min(w - 1)).min(w - x_shift)
-                }
-            };
-            Cost::new(
-                gate::CONST_COMPARE_BIT * bits as f64,
-                clog2(bits as u64) + 1,
-                format!("comparison with a constant, {bits} bits × 1.25"),
-            )
-        }
-        (None, None) => {
-            // Below the coarser operand's LSB it is zero there: those bits of the finer one
-            // compare with a constant; with both unsigned, the top (sign) bit is 0 on both sides.
-            let against_zero = sa.max(sb) - sa.min(sb);
-            let both_unsigned = u32::from(!c.a.signed && !c.b.signed);
-            let live = w - sa.max(sb) - both_unsigned;
-            let per_bit = if equality {
-                gate::EQUAL_BIT
-            } else {
-                gate::COMPARE_BIT
-            };
-            Cost::new(
-                per_bit * live as f64 + gate::CONST_COMPARE_BIT * against_zero as f64,
-                2 * clog2(live as u64) + 3,
-                format!(
-                    "comparator, {live} bits × {per_bit}{}",
-                    if against_zero > 0 {
-                        format!(" + {against_zero} bits against 0 × 1.25")
-                    } else {
-                        String::new()
-                    }
-                ),
-            )
-        }
-    }
-}
-
-/// The comparison with its operands swapped: `a op b` is `b mirror(op) a`.
-fn mirror(op: CmpOp) -> CmpOp {
-    match op {
-        CmpOp::Lt => CmpOp::Gt,
-        CmpOp::Gt => CmpOp::Lt,
-        CmpOp::Le => CmpOp::Ge,
-        CmpOp::Ge => CmpOp::Le,
-        other => other,
-    }
-}
-
 /// A node of a multiplexer tree after constant folding.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 enum Leaf {
@@ -292,12 +214,7 @@ enum Leaf {
 
 /// Area of a MUX2 tree over `data` (constant codes where known), with constants folded and
 /// equal subtrees shared, as synthesis does.
-pub(crate) fn mux_tree(
-    data: &[Option<u64>],
-    signals: Vec<SignalId>,
-    sel_bits: u32,
-    width: u32,
-) -> f64 {
+pub(crate) fn mux_tree(data: &[Option<u64>], signals: Vec<u32>, sel_bits: u32, width: u32) -> f64 {
     let leaves_per_bit = 1usize << sel_bits.min(16);
     let mut shared: HashMap<(u32, Leaf, Leaf), Leaf> = HashMap::new();
     let mut inverted = std::collections::HashSet::new();
@@ -488,100 +405,6 @@ impl Requantize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The cost of the one component `y` of a pipeline with these inputs and components.
-    fn cost_of(inputs: &[(&str, &str)], components: &str) -> Cost {
-        let dir = std::env::temp_dir().join(format!("glint-cost-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let inputs: Vec<String> = inputs
-            .iter()
-            .map(|(n, f)| format!("(name: \"{n}\", format: \"{f}\")"))
-            .collect();
-        let text = format!(
-            "Pipeline(name: \"t\", inputs: [{}], outputs: [], out_valid: \"in_valid\", components: [{components}])",
-            inputs.join(", ")
-        );
-        let file = dir.join(format!("t{}.ron", text.len()));
-        std::fs::write(&file, text).unwrap();
-        let net = crate::netlist::load(file.to_str().unwrap()).unwrap();
-        let n = net.nodes.iter().position(|n| n.name == "y").unwrap();
-        node_cost(&net, n)
-    }
-
-    #[test]
-    fn formulas_give_their_numbers() {
-        let u8s = [("a", "u8.0"), ("b", "u8.0")];
-        // Ripple carry: 7 full adders and a half adder; 2 levels per bit.
-        let add = cost_of(
-            &u8s,
-            r#"Add(name: "y", a: "a", b: "b", format: "u8.0", round: Truncate, overflow: Wrap)"#,
-        );
-        assert_eq!((add.gates, add.delay), (7.0 * 9.0 + 4.5, 16));
-        // 8×8 array: 64 partial products, 15 columns: 64 × 1.5 + (64 − 7.5) × 9.
-        let mul = cost_of(
-            &u8s,
-            r#"Mul(name: "y", a: "a", b: "b", format: "u16.0", round: Truncate, overflow: Wrap)"#,
-        );
-        assert_eq!((mul.gates, mul.delay), (604.5, 28));
-        // A signed factor adds a correction subtraction as wide as the other factor.
-        let mixed = cost_of(
-            &[("a", "u8.0"), ("b", "s8.0")],
-            r#"Mul(name: "y", a: "a", b: "b", format: "s17.0", round: Truncate, overflow: Wrap)"#,
-        );
-        assert_eq!(mixed.gates, 604.5 + 8.0 * 10.5);
-        let reg = cost_of(
-            &[("a", "u16.0")],
-            r#"Reg(name: "y", d: "a", en: "in_valid")"#,
-        );
-        assert_eq!(reg.gates, 16.0 * 7.0);
-        let plain = cost_of(&[("a", "u16.0")], r#"Reg(name: "y", d: "a")"#);
-        assert_eq!(plain.gates, 16.0 * 4.0);
-        let cmp = cost_of(
-            &[("a", "s16.0"), ("b", "s16.0")],
-            r#"Cmp(name: "y", op: Gt, a: "a", b: "b")"#,
-        );
-        assert_eq!(cmp.gates, 16.0 * 6.5);
-        // x > -0.5 is x >= -0.5 + 2^-12: every bit matters.
-        let k = cost_of(
-            &[("a", "s4.12")],
-            r#"Const(name: "k", format: "s4.12", value: -0.5), Cmp(name: "y", op: Gt, a: "a", b: "k")"#,
-        );
-        assert_eq!(k.gates, 16.0 * 1.25);
-        // x >= -4 is decided by the top 3 bits.
-        let k = cost_of(
-            &[("a", "s4.12")],
-            r#"Const(name: "k", format: "s4.12", value: -4.0), Cmp(name: "y", op: Ge, a: "a", b: "k")"#,
-        );
-        assert_eq!(k.gates, 2.0 * 1.25);
-        let pri = cost_of(
-            &[("r", "u5.0")],
-            r#"Slice(name: "r0", a: "r", hi: 0, lo: 0), Priority(name: "y", inputs: ["r0", "r0", "r0", "r0", "r0"])"#,
-        );
-        assert_eq!((pri.gates, pri.delay), (12.0, 5));
-        // Saturating s32 to s16: 17 high bits compared both ways, 16 bits clamped.
-        let sat = cost_of(
-            &[("a", "s32.0")],
-            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
-        );
-        assert_eq!(sat.gates, 2.0 * 1.5 * 17.0 + 1.5 * 16.0);
-        // A narrowing that cannot overflow is wiring.
-        let wide = cost_of(
-            &[("a", "s8.0")],
-            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
-        );
-        assert_eq!(wide.gates, 0.0);
-        let rom = cost_of(
-            &[("a", "u9.0")],
-            r#"Rom(name: "y", addr: "a", format: "s4.12", contents: Values([0.5, 0.25, 0.125]))"#,
-        );
-        // 3 words from 2 address bits (7 more gate every word line): 1.5 · (3 + 4 + 7) + 0.5 · 2.
-        assert_eq!((rom.gates, rom.rom_bits), (1.5 * 14.0 + 1.0, 48));
-        let barrel = cost_of(
-            &[("a", "u16.0"), ("k", "u3.0")],
-            r#"Shift(name: "y", a: "a", dir: Left, amount: "k", format: "u16.0")"#,
-        );
-        assert_eq!((barrel.gates, barrel.delay), (2.9 * 16.0 * 3.0, 4));
-    }
 
     #[test]
     fn mux_of_constants_folds() {

@@ -5,7 +5,7 @@ use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, P
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 
@@ -151,13 +151,12 @@ impl Component for Add {
         )
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
         let frac = self.exact_frac();
         let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
         let w = (cost::signed_width(self.a) + sa).max(cost::signed_width(self.b) + sb) + 1;
-        let (lo_a, hi_a) = cost::int_range(net, input(0));
-        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let (lo_a, hi_a) = ins[0].int_range();
+        let (lo_b, hi_b) = ins[1].int_range();
         let (lo_b, hi_b) = (lo_b << sb, hi_b << sb);
         let (lo_a, hi_a) = (lo_a << sa, hi_a << sa);
         let range = match self.op {
@@ -168,29 +167,28 @@ impl Component for Add {
         // Below the coarser operand's LSB one operand is zero: the sum bits are wires.
         let low = sa.max(sb);
         let bits = (rq.top + 1).saturating_sub(low);
-        let adder =
-            if cost::constant(net, input(0)).is_some() || cost::constant(net, input(1)).is_some() {
-                let cells = bits.saturating_sub(1);
-                cost::Cost::new(
-                    cells as f64 * cost::gate::HALF_ADDER,
-                    bits,
-                    format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
-                )
-            } else {
-                let cells = bits.saturating_sub(1);
-                cost::Cost::new(
-                    cells as f64 * cost::gate::FULL_ADDER
-                        + if bits > 0 {
-                            cost::gate::HALF_ADDER
-                        } else {
-                            0.0
-                        },
-                    2 * bits,
-                    format!(
-                        "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
-                    ),
-                )
-            };
+        let adder = if ins[0].constant.is_some() || ins[1].constant.is_some() {
+            let cells = bits.saturating_sub(1);
+            cost::Cost::new(
+                cells as f64 * cost::gate::HALF_ADDER,
+                bits,
+                format!("adder with a constant, {cells} half adders × 4.5 (the LSB is a wire)"),
+            )
+        } else {
+            let cells = bits.saturating_sub(1);
+            cost::Cost::new(
+                cells as f64 * cost::gate::FULL_ADDER
+                    + if bits > 0 {
+                        cost::gate::HALF_ADDER
+                    } else {
+                        0.0
+                    },
+                2 * bits,
+                format!(
+                    "ripple-carry adder, {cells} full adders × 9 + a half adder 4.5 at the LSB"
+                ),
+            )
+        };
         adder.then(rq.cost(true))
     }
 

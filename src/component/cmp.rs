@@ -4,7 +4,7 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -134,13 +134,8 @@ impl Component for Cmp {
         (false, Interval { lo: 0, hi: 1 })
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        cost::compare(
-            self,
-            cost::constant(net, input(0)),
-            cost::constant(net, input(1)),
-        )
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        compare(self, ins[0].constant, ins[1].constant)
     }
 
     fn summary(&self, inputs: &[Format]) -> String {
@@ -163,6 +158,81 @@ impl Component for Cmp {
             y,
             &format!("$signed({a}) {} $signed({b})", self.op.symbol()),
         );
+    }
+}
+
+/// The cost of comparator `c`, given the codes of the constants driving its operands.
+fn compare(c: &Cmp, ka: Option<u64>, kb: Option<u64>) -> cost::Cost {
+    let frac = c.a.frac.max(c.b.frac);
+    let (sa, sb) = ((frac - c.a.frac) as u32, (frac - c.b.frac) as u32);
+    let w = (cost::signed_width(c.a) + sa).max(cost::signed_width(c.b) + sb);
+    let equality = matches!(c.op, CmpOp::Eq | CmpOp::Ne);
+    match (ka, kb) {
+        (Some(_), Some(_)) => cost::Cost::wiring("comparison of constants: wiring"),
+        (Some(k), None) | (None, Some(k)) => {
+            // x op K, written as x >= T (or its negation): the bits of x below T's lowest one
+            // cannot change the answer, so the chain starts there.
+            let on_left = ka.is_some();
+            let (kf, k_shift, x_shift) = if on_left {
+                (c.a, sa, sb)
+            } else {
+                (c.b, sb, sa)
+            };
+            let op = if on_left { mirror(c.op) } else { c.op };
+            let k_int = kf.int_of(k) << k_shift;
+            let bits = match op {
+                CmpOp::Eq | CmpOp::Ne => w - x_shift,
+                CmpOp::Ge | CmpOp::Lt | CmpOp::Gt | CmpOp::Le => {
+                    let t = if matches!(op, CmpOp::Ge | CmpOp::Lt) {
+                        k_int
+                    } else {
+                        k_int + 1
+                    };
+                    let free = if t == 0 { w - 1 } else { t.trailing_zeros() };
+                    (w - free.min(w - 1)).min(w - x_shift)
+                }
+            };
+            cost::Cost::new(
+                cost::gate::CONST_COMPARE_BIT * bits as f64,
+                cost::clog2(bits as u64) + 1,
+                format!("comparison with a constant, {bits} bits × 1.25"),
+            )
+        }
+        (None, None) => {
+            // Below the coarser operand's LSB it is zero there: those bits of the finer one
+            // compare with a constant; with both unsigned, the top (sign) bit is 0 on both sides.
+            let against_zero = sa.max(sb) - sa.min(sb);
+            let both_unsigned = u32::from(!c.a.signed && !c.b.signed);
+            let live = w - sa.max(sb) - both_unsigned;
+            let per_bit = if equality {
+                cost::gate::EQUAL_BIT
+            } else {
+                cost::gate::COMPARE_BIT
+            };
+            cost::Cost::new(
+                per_bit * live as f64 + cost::gate::CONST_COMPARE_BIT * against_zero as f64,
+                2 * cost::clog2(live as u64) + 3,
+                format!(
+                    "comparator, {live} bits × {per_bit}{}",
+                    if against_zero > 0 {
+                        format!(" + {against_zero} bits against 0 × 1.25")
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        }
+    }
+}
+
+/// The comparison with its operands swapped: `a op b` is `b mirror(op) a`.
+fn mirror(op: CmpOp) -> CmpOp {
+    match op {
+        CmpOp::Lt => CmpOp::Gt,
+        CmpOp::Gt => CmpOp::Lt,
+        CmpOp::Le => CmpOp::Ge,
+        CmpOp::Ge => CmpOp::Le,
+        other => other,
     }
 }
 

@@ -4,7 +4,7 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -110,7 +110,7 @@ impl Component for Concat {
         (false, Interval::of(self.format))
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         cost::Cost::wiring("concatenation: wiring")
     }
 

@@ -7,7 +7,7 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use value::ConstValue;
@@ -90,7 +90,7 @@ impl Component for Const {
         (false, Interval::point(self.format.int_of(self.code)))
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         cost::Cost::wiring("constant: wiring")
     }
 

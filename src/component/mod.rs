@@ -20,10 +20,10 @@ pub mod sat;
 pub mod shift;
 pub mod slice;
 
-use crate::cost::Cost;
+use crate::cost::{Cost, Operand};
 use crate::format::{FitOutcome, Format, Overflow};
 use crate::hdl::Writer;
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::path::Path;
@@ -366,8 +366,8 @@ pub trait Component {
     /// Range transfer: from the integers each input can hold (in its format's scale), whether
     /// the output can misfit and what integers it can hold (over-approximated).
     fn range(&self, inputs: &[Interval]) -> (bool, Interval);
-    /// Area and delay in the cost model ([`crate::cost`]), as node `node` of `net`.
-    fn cost(&self, net: &Netlist, node: &Node) -> Cost;
+    /// Area and delay in the cost model ([`crate::cost`]), given what is known of its inputs.
+    fn cost(&self, ins: &[Operand]) -> Cost;
     /// The report's one-line summary of its formats, given its input formats.
     fn summary(&self, inputs: &[Format]) -> String;
     /// The Verilog comment above it: what it computes.

@@ -5,7 +5,7 @@ use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, P
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 use std::fmt::Write;
@@ -117,12 +117,11 @@ impl Component for Mul {
         range::into_format(exact, self.out, self.overflow)
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
         let (wa, wb) = (self.a.width, self.b.width);
         let w = cost::signed_width(self.a) + cost::signed_width(self.b);
-        let (lo_a, hi_a) = cost::int_range(net, input(0));
-        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let (lo_a, hi_a) = ins[0].int_range();
+        let (lo_b, hi_b) = ins[1].int_range();
         let corners = [lo_a * lo_b, lo_a * hi_b, hi_a * lo_b, hi_a * hi_b];
         let range = (
             *corners.iter().min().expect("four"),
@@ -137,7 +136,7 @@ impl Component for Mul {
             self.overflow,
         );
         let top = rq.top.min(wa + wb - 1);
-        let core = match (cost::constant(net, input(0)), cost::constant(net, input(1))) {
+        let core = match (ins[0].constant, ins[1].constant) {
             (Some(k), _) => cost::constant_multiplier(k, self.a, self.b, top),
             (_, Some(k)) => cost::constant_multiplier(k, self.b, self.a, top),
             _ => cost::array_multiplier(self.a, self.b, top),

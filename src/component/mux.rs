@@ -7,7 +7,7 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -133,17 +133,14 @@ impl Component for Mux {
         (can, out)
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        let format = |i: usize| net.signals[node.inputs[i] as usize].format;
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        let format = |i: usize| ins[i].format;
         let sel_bits = format(0).width;
-        let data: Vec<Option<u64>> = (1..node.inputs.len())
-            .map(|i| cost::constant(net, input(i)))
-            .collect();
+        let data: Vec<Option<u64>> = (1..ins.len()).map(|i| ins[i].constant).collect();
         let count = self.count as u64;
         let gates = cost::mux_tree(
             &data,
-            node.inputs[1..].to_vec(),
+            ins[1..].iter().map(|o| o.signal).collect(),
             sel_bits,
             self.format.width,
         );

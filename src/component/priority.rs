@@ -7,7 +7,7 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -108,7 +108,7 @@ impl Component for Priority {
         )
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         let n = self.count as f64;
         cost::Cost::new(
             (3.0 * (n - 1.0)).max(cost::gate::INV),

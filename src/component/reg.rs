@@ -7,7 +7,7 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -105,7 +105,7 @@ impl Component for Reg {
         unreachable!("registers are not combinational")
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         let w = self.format.width as f64;
         if self.has_enable {
             cost::Cost::new(

@@ -6,7 +6,7 @@ use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -279,7 +279,7 @@ impl Component for Rom {
         (can, out)
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         let e = self.words.len() as u64;
         // The address bits that select a word; any above them only gate every word line.
         let a = self.addr_width.min(cost::clog2(e).max(1));

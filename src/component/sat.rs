@@ -5,7 +5,7 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -148,9 +148,8 @@ impl Component for Sat {
         }
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        let (lo, hi) = cost::int_range(net, input(0));
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        let (lo, hi) = ins[0].int_range();
         let limit = Some((self.min, self.max));
         let rq = cost::Requantize::with_limit(
             cost::signed_width(self.a),

@@ -9,7 +9,7 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 
@@ -187,10 +187,9 @@ impl Component for Shift {
         }
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        let format = |i: usize| net.signals[node.inputs[i] as usize].format;
-        let (lo, hi) = cost::int_range(net, input(0));
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        let format = |i: usize| ins[i].format;
+        let (lo, hi) = ins[0].int_range();
         match self.by {
             Some(by) => {
                 let frac = match self.dir {

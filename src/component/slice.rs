@@ -5,7 +5,7 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::Writer;
-use crate::netlist::{Netlist, Node};
+use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -134,7 +134,7 @@ impl Component for Slice {
         }
     }
 
-    fn cost(&self, _net: &Netlist, _node: &Node) -> cost::Cost {
+    fn cost(&self, _ins: &[cost::Operand]) -> cost::Cost {
         cost::Cost::wiring("slice: wiring")
     }
 

@@ -86,7 +86,7 @@ impl Functional {
                 constants[node.output as usize] = Some(c.code);
             }
         }
-        let misfits = crate::range::can_misfit(net);
+        let misfits = crate::netlist::ranges::can_misfit(net);
         let formats: Vec<crate::format::Format> = net.signals.iter().map(|s| s.format).collect();
         let compile_all = |bits: u32| {
             let mut ops = Vec::new();

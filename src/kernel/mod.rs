@@ -223,7 +223,7 @@ pub struct Program {
 impl Program {
     /// Compiles a netlist.
     pub fn new(net: &Netlist) -> Program {
-        let misfits = crate::range::can_misfit(net);
+        let misfits = crate::netlist::ranges::can_misfit(net);
         let signals = net.signals.len();
         // Source groups: bit 0 the inputs; registers grouped by their enable (registers
         // without one each on their own).

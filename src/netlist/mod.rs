@@ -5,6 +5,7 @@
 pub mod describe;
 mod elaborate;
 pub mod locate;
+pub mod ranges;
 pub mod swap;
 
 use crate::component::Primitive;

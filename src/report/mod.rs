@@ -14,7 +14,7 @@ pub mod table2d;
 pub mod yosys;
 
 use crate::component::Primitive;
-use crate::cost::{self, Cost};
+use crate::cost::{self, Cost, Operand};
 use crate::format::Format;
 use crate::netlist::{Netlist, NodeId, SignalId};
 use std::collections::VecDeque;
@@ -155,11 +155,27 @@ fn register_distance(net: &Netlist, sources: &[SignalId]) -> Vec<Option<u32>> {
     dist
 }
 
+/// The cost of one node of `net`.
+pub fn node_cost(net: &Netlist, n: NodeId) -> Cost {
+    let node = &net.nodes[n];
+    let ins: Vec<Operand> = node
+        .inputs
+        .iter()
+        .map(|&signal| Operand {
+            signal,
+            format: net.signals[signal as usize].format,
+            constant: match net.driver_node(signal).map(|n| &n.kind) {
+                Some(Primitive::Const(c)) => Some(c.code),
+                _ => None,
+            },
+        })
+        .collect();
+    node.kind.component().cost(&ins)
+}
+
 /// The report of `net` with gates of `gate_delay_ps` picoseconds.
 pub fn report(net: &Netlist, gate_delay_ps: f64) -> Report {
-    let costs: Vec<Cost> = (0..net.nodes.len())
-        .map(|n| cost::node_cost(net, n))
-        .collect();
+    let costs: Vec<Cost> = (0..net.nodes.len()).map(|n| node_cost(net, n)).collect();
     // Arrival time of every signal; registers, inputs and constants start paths at 0.
     let mut arrival = vec![0u32; net.signals.len()];
     let mut from: Vec<Option<SignalId>> = vec![None; net.signals.len()];
@@ -313,5 +329,104 @@ pub fn report(net: &Netlist, gate_delay_ps: f64) -> Report {
         stages,
         critical,
         gate_delay_ps,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The cost of the one component `y` of a pipeline with these inputs and components.
+    fn cost_of(inputs: &[(&str, &str)], components: &str) -> Cost {
+        let dir = std::env::temp_dir().join(format!("glint-cost-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let inputs: Vec<String> = inputs
+            .iter()
+            .map(|(n, f)| format!("(name: \"{n}\", format: \"{f}\")"))
+            .collect();
+        let text = format!(
+            "Pipeline(name: \"t\", inputs: [{}], outputs: [], out_valid: \"in_valid\", components: [{components}])",
+            inputs.join(", ")
+        );
+        let file = dir.join(format!("t{}.ron", text.len()));
+        std::fs::write(&file, text).unwrap();
+        let net = crate::netlist::load(file.to_str().unwrap()).unwrap();
+        let n = net.nodes.iter().position(|n| n.name == "y").unwrap();
+        node_cost(&net, n)
+    }
+
+    #[test]
+    fn formulas_give_their_numbers() {
+        let u8s = [("a", "u8.0"), ("b", "u8.0")];
+        // Ripple carry: 7 full adders and a half adder; 2 levels per bit.
+        let add = cost_of(
+            &u8s,
+            r#"Add(name: "y", a: "a", b: "b", format: "u8.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!((add.gates, add.delay), (7.0 * 9.0 + 4.5, 16));
+        // 8×8 array: 64 partial products, 15 columns: 64 × 1.5 + (64 − 7.5) × 9.
+        let mul = cost_of(
+            &u8s,
+            r#"Mul(name: "y", a: "a", b: "b", format: "u16.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!((mul.gates, mul.delay), (604.5, 28));
+        // A signed factor adds a correction subtraction as wide as the other factor.
+        let mixed = cost_of(
+            &[("a", "u8.0"), ("b", "s8.0")],
+            r#"Mul(name: "y", a: "a", b: "b", format: "s17.0", round: Truncate, overflow: Wrap)"#,
+        );
+        assert_eq!(mixed.gates, 604.5 + 8.0 * 10.5);
+        let reg = cost_of(
+            &[("a", "u16.0")],
+            r#"Reg(name: "y", d: "a", en: "in_valid")"#,
+        );
+        assert_eq!(reg.gates, 16.0 * 7.0);
+        let plain = cost_of(&[("a", "u16.0")], r#"Reg(name: "y", d: "a")"#);
+        assert_eq!(plain.gates, 16.0 * 4.0);
+        let cmp = cost_of(
+            &[("a", "s16.0"), ("b", "s16.0")],
+            r#"Cmp(name: "y", op: Gt, a: "a", b: "b")"#,
+        );
+        assert_eq!(cmp.gates, 16.0 * 6.5);
+        // x > -0.5 is x >= -0.5 + 2^-12: every bit matters.
+        let k = cost_of(
+            &[("a", "s4.12")],
+            r#"Const(name: "k", format: "s4.12", value: -0.5), Cmp(name: "y", op: Gt, a: "a", b: "k")"#,
+        );
+        assert_eq!(k.gates, 16.0 * 1.25);
+        // x >= -4 is decided by the top 3 bits.
+        let k = cost_of(
+            &[("a", "s4.12")],
+            r#"Const(name: "k", format: "s4.12", value: -4.0), Cmp(name: "y", op: Ge, a: "a", b: "k")"#,
+        );
+        assert_eq!(k.gates, 2.0 * 1.25);
+        let pri = cost_of(
+            &[("r", "u5.0")],
+            r#"Slice(name: "r0", a: "r", hi: 0, lo: 0), Priority(name: "y", inputs: ["r0", "r0", "r0", "r0", "r0"])"#,
+        );
+        assert_eq!((pri.gates, pri.delay), (12.0, 5));
+        // Saturating s32 to s16: 17 high bits compared both ways, 16 bits clamped.
+        let sat = cost_of(
+            &[("a", "s32.0")],
+            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
+        );
+        assert_eq!(sat.gates, 2.0 * 1.5 * 17.0 + 1.5 * 16.0);
+        // A narrowing that cannot overflow is wiring.
+        let wide = cost_of(
+            &[("a", "s8.0")],
+            r#"Sat(name: "y", a: "a", format: "s16.0")"#,
+        );
+        assert_eq!(wide.gates, 0.0);
+        let rom = cost_of(
+            &[("a", "u9.0")],
+            r#"Rom(name: "y", addr: "a", format: "s4.12", contents: Values([0.5, 0.25, 0.125]))"#,
+        );
+        // 3 words from 2 address bits (7 more gate every word line): 1.5 · (3 + 4 + 7) + 0.5 · 2.
+        assert_eq!((rom.gates, rom.rom_bits), (1.5 * 14.0 + 1.0, 48));
+        let barrel = cost_of(
+            &[("a", "u16.0"), ("k", "u3.0")],
+            r#"Shift(name: "y", a: "a", dir: Left, amount: "k", format: "u16.0")"#,
+        );
+        assert_eq!((barrel.gates, barrel.delay), (2.9 * 16.0 * 3.0, 4));
     }
 }

@@ -8,8 +8,8 @@ use crate::component::{
     Slice,
 };
 use crate::format::{Format, Overflow, Round};
+use crate::netlist::ranges::signal_ranges;
 use crate::netlist::Netlist;
-use crate::range::signal_ranges;
 
 /// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
 /// the stimulus rounds them).
