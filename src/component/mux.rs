@@ -4,11 +4,11 @@ use super::{
     expect_format, expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
     MAX_FAN_IN,
 };
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::kernel::range::Interval;
-use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::hdl::{self, Writer};
+use crate::netlist::Node;
+use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -133,17 +133,14 @@ impl Component for Mux {
         (can, out)
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        let format = |i: usize| net.signals[node.inputs[i] as usize].format;
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        let format = |i: usize| ins[i].format;
         let sel_bits = format(0).width;
-        let data: Vec<Option<u64>> = (1..node.inputs.len())
-            .map(|i| cost::constant(net, input(i)))
-            .collect();
+        let data: Vec<Option<u64>> = (1..ins.len()).map(|i| ins[i].constant).collect();
         let count = self.count as u64;
         let gates = cost::mux_tree(
             &data,
-            node.inputs[1..].to_vec(),
+            ins[1..].iter().map(|o| o.signal).collect(),
             sel_bits,
             self.format.width,
         );
@@ -183,8 +180,8 @@ impl Component for Mux {
         let data_arg = hdl.names.claim(&format!("{y}__data"));
         let mut text = format!(
             "    function {}{f};\n        input {}{sel_arg};\n        input [{}:0] {data_arg};\n        begin\n            case ({sel_arg})\n",
-            verilog::range(w),
-            verilog::range(sw),
+            hdl::range(w),
+            hdl::range(sw),
             self.count as u32 * w - 1
         );
         for i in 0..self.count as u32 {
@@ -198,7 +195,7 @@ impl Component for Mux {
         let _ = writeln!(
             text,
             "                default: {f} = {};\n            endcase\n        end\n    endfunction",
-            verilog::lit(w, 0)
+            hdl::lit(w, 0)
         );
         hdl.body.push_str(&text);
         let data: Vec<Option<String>> = ins[1..]
@@ -206,7 +203,7 @@ impl Component for Mux {
             .rev()
             .map(|(id, _)| Some(hdl.all(id)))
             .collect();
-        hdl.assign(y, &format!("{f}({sel}, {})", verilog::concat(data)));
+        hdl.assign(y, &format!("{f}({sel}, {})", hdl::concat(data)));
     }
 }
 

@@ -9,8 +9,9 @@ use crate::component::{
 };
 use crate::component::{Cmp, Mux};
 use crate::format::{Format, Overflow, Round};
-use crate::kernel::range::{decide, signal_ranges_refined, Interval, Refinements};
+use crate::netlist::ranges::{decide, signal_ranges_refined, Refinements};
 use crate::netlist::{Driver, Netlist};
+use crate::range::Interval;
 
 /// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
 /// the stimulus rounds them).
