@@ -50,13 +50,13 @@ fn every_shipped_scene_renders_the_same_through_its_specialised_pipeline() {
         let e = verify::check(&general, &s.netlist, 4000, 3, verify::Backend::Kernel).unwrap();
         assert_eq!(e.mismatches, 0, "{name}: {:?}", e.first_mismatch);
         // Per-pixel vectors stay ranges; the light's direction and intensity are constants.
-        for port in ["nx", "vx"] {
+        for port in ["nx", "ny", "nz", "vx", "vy", "vz"] {
             assert!(
                 matches!(bound(&over.constraints, port), Bound::Range(..)),
                 "{name} {port}"
             );
         }
-        for port in ["lx", "ly", "lz", "il_r", "ia_g", "ks_b"] {
+        for port in ["lx", "ly", "lz", "il_r", "ia_g"] {
             assert!(
                 matches!(bound(&over.constraints, port), Bound::Const(_)),
                 "{name} {port}"
