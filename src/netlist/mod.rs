@@ -5,6 +5,7 @@
 pub mod describe;
 mod elaborate;
 pub mod locate;
+pub mod pure;
 pub mod swap;
 
 use crate::component::Primitive;
@@ -16,6 +17,7 @@ pub use elaborate::{
     load, load_edited, load_source, load_swapped, load_swapped_edited, valid_latency, Edit,
     PipelineSource,
 };
+pub use pure::pure_latency;
 pub use swap::InstanceSwap;
 
 /// Index of a signal in [`Netlist::signals`].
