@@ -70,7 +70,14 @@ const SHRINK: &[Shrink] = &[
     // 100 000 random rows → 2 000.
     shrink("sim", "--random", "2000", Mode::Cap),
     // 2 000 000 rows × 5 or 7 repetitions → 2 000 rows once.
-    shrink("bench", "--rows", "2000", Mode::CapOrAdd),
+    Shrink {
+        subcommand: "bench",
+        option: "--rows",
+        value: "2000",
+        mode: Mode::CapOrAdd,
+        // A scene's render has no random rows (`--rows` conflicts with `--scene`).
+        unless: &["--scene"],
+    },
     shrink("bench", "--reps", "1", Mode::CapOrAdd),
     // Every n of 0..=1000 → four of them (the claims sweep fig2_cosn in full, about 10 s of CPU).
     Shrink {

@@ -1,6 +1,8 @@
 //! `glint render`: the binding of pixels to ports, the kernel against the reference simulator,
 //! the exact image against an independent evaluation of the formula, render = sim on
-//! `--inputs`, the same PNG bytes on 1 and 2 threads, the summary's keys, the waveform window.
+//! `--inputs`, the same PNG bytes on 1 and 2 threads, the summary's keys, the waveform window;
+//! what a render skips: `--no-skip` gives the same PNG bytes on every shipped scene, the ops
+//! and cycles add up, identical rows are reused only without a waveform, `glint bench --scene`.
 
 use glint::kernel::Program;
 use glint::render::{self, Binding};
@@ -231,8 +233,12 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
         "width",
         "height",
         "covered_pixels",
-        "background_pixels",
+        "pixels_background",
+        "pixels_reused",
+        "reuse_refused",
         "cycles",
+        "ops_evaluated",
+        "ops_skipped",
         "psnr_db",
         "flip_mean",
         "max_channel_error",
@@ -247,7 +253,7 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
     assert_eq!(keys, want);
     assert_eq!(v["width"], 48);
     assert_eq!(
-        v["covered_pixels"].as_u64().unwrap() + v["background_pixels"].as_u64().unwrap(),
+        v["covered_pixels"].as_u64().unwrap() + v["pixels_background"].as_u64().unwrap(),
         48 * 36
     );
     for f in ["out.png", "ref.png", "flip.png"] {
@@ -314,5 +320,196 @@ fn the_window_waveform_has_x_and_y() {
     assert!(
         err.contains("--window 0,0,1,1 holds no covered pixel of the 48 × 36 image"),
         "{err}"
+    );
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, stdout, err) = glint(args);
+    assert!(ok, "{args:?}: {err}");
+    serde_json::from_str(&stdout).unwrap()
+}
+
+#[test]
+fn no_skip_gives_the_same_png_bytes_on_every_shipped_scene() {
+    for name in ["spheres", "torus", "teapot", "backlit"] {
+        let skip_png = temp(&format!("{name}_skip.png"));
+        let naive_png = temp(&format!("{name}_naive.png"));
+        let skip = json(&["render", name, "-o", skip_png.to_str().unwrap(), "--json"]);
+        let naive = json(&[
+            "render",
+            name,
+            "--no-skip",
+            "-o",
+            naive_png.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(
+            std::fs::read(&skip_png).unwrap() == std::fs::read(&naive_png).unwrap(),
+            "{name}: the PNGs differ"
+        );
+        let u = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap();
+        let pixels = u(&skip, "width") * u(&skip, "height");
+        let covered = u(&skip, "covered_pixels");
+        assert_eq!(covered + u(&skip, "pixels_background"), pixels, "{name}");
+        assert_eq!(
+            u(&naive, "pixels_background"),
+            u(&skip, "pixels_background")
+        );
+        // shade_blinn's latency is 13: the skipping run is handed the distinct covered rows.
+        assert_eq!(
+            u(&skip, "cycles"),
+            covered - u(&skip, "pixels_reused") + 13,
+            "{name}"
+        );
+        assert!(u(&naive, "cycles") >= pixels, "{name}");
+        assert_eq!(u(&naive, "pixels_reused"), 0);
+        assert_eq!(u(&naive, "ops_skipped"), 0);
+        assert_eq!(naive["reuse_refused"], "--no-skip");
+        // What --no-skip evaluates, computed without running it, is what it evaluates.
+        assert_eq!(
+            u(&skip, "ops_evaluated") + u(&skip, "ops_skipped"),
+            u(&naive, "ops_evaluated"),
+            "{name}"
+        );
+        assert!(u(&skip, "ops_skipped") > 0, "{name}");
+        assert!(
+            skip["reuse_refused"].is_null(),
+            "{name}: {}",
+            skip["reuse_refused"]
+        );
+    }
+}
+
+/// A square facing a far camera with a narrow view: one normal, and a view vector that changes
+/// by less than a code between neighbouring pixels, so that most rows repeat.
+fn flat_scene() -> PathBuf {
+    let obj = temp("square.obj");
+    std::fs::write(
+        &obj,
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n",
+    )
+    .unwrap();
+    let scene = temp("flat.ron");
+    let text = std::fs::read_to_string(SMALL)
+        .unwrap()
+        .replace("eye: (0.0, 0.0, 5.0)", "eye: (0.0, 0.0, 400.0)")
+        .replace("fov_y: 40.0", "fov_y: 0.2")
+        .replace(
+            r#"Sphere(center: (0.6, 0.3, 1.0), radius: 0.5, material: "red"),"#,
+            "",
+        )
+        .replace(
+            r#"Mesh(obj: "../../scenes/torus.obj", material: "gold", rotate: (60.0, 0.0, 0.0)),"#,
+            r#"Mesh(obj: "square.obj", material: "gold"),"#,
+        );
+    std::fs::write(&scene, text).unwrap();
+    scene
+}
+
+#[test]
+fn identical_rows_are_reused_only_without_a_waveform() {
+    let scene = flat_scene();
+    let scene = scene.to_str().unwrap();
+    let (a, b, c) = (
+        temp("flat.png"),
+        temp("flat_naive.png"),
+        temp("flat_vcd.png"),
+    );
+    let skip = json(&["render", scene, "-o", a.to_str().unwrap(), "--json"]);
+    let naive = json(&[
+        "render",
+        scene,
+        "--no-skip",
+        "-o",
+        b.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(skip["pixels_background"], 0);
+    let reused = skip["pixels_reused"].as_u64().unwrap();
+    let covered = skip["covered_pixels"].as_u64().unwrap();
+    assert!(reused * 2 > covered, "{reused} of {covered} reused");
+    assert_eq!(skip["cycles"].as_u64().unwrap(), covered - reused + 13);
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
+    assert_eq!(naive["pixels_reused"], 0);
+    // With a waveform every cycle is simulated.
+    let vcd = temp("flat.vcd");
+    let traced = json(&[
+        "render",
+        scene,
+        "-o",
+        c.to_str().unwrap(),
+        "--vcd",
+        vcd.to_str().unwrap(),
+        "--window",
+        "0,0,3,3",
+        "--json",
+    ]);
+    assert_eq!(traced["pixels_reused"], 0);
+    assert_eq!(traced["reuse_refused"], "--vcd: every cycle is simulated");
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&c).unwrap());
+    // A pipeline with feedback is not proven pure: no reuse, and the reason names it.
+    let acc = temp("acc_shade.ron");
+    std::fs::write(
+        &acc,
+        std::fs::read_to_string(FIXTURE)
+            .unwrap()
+            .replacen("components: [", "components: [\n        Reg(name: \"loop_a\", d: \"loop_b\", en: \"in_valid\"),\n        Reg(name: \"loop_b\", d: \"loop_a\", en: \"in_valid\"),", 1),
+    )
+    .unwrap();
+    let looped = json(&[
+        "render",
+        scene,
+        "--pipeline",
+        acc.to_str().unwrap(),
+        "-o",
+        c.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(looped["pixels_reused"], 0);
+    assert_eq!(
+        looped["reuse_refused"],
+        "not proven pure: register `loop_a` is on or behind a loop of registers (feedback)"
+    );
+}
+
+#[test]
+fn bench_scene_measures_every_way_against_no_skip() {
+    let v = json(&["bench", "--scene", SMALL, "--reps", "1", "--json"]);
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "covered_pixels",
+            "front_end_seconds",
+            "height",
+            "no_skip_simulate_seconds",
+            "pipeline",
+            "pixels_background",
+            "reps",
+            "reuse_refused",
+            "scene",
+            "simulate_seconds",
+            "speedup",
+            "threads",
+            "ways",
+            "width"
+        ]
+    );
+    let names: Vec<&str> = v["ways"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["skip", "skip_map", "skip_off", "no_skip"]);
+    assert_eq!(v["pipeline"], "shade_blinn");
+    assert_eq!(v["ways"][3]["cycles"].as_u64().unwrap() >= 48 * 36, true);
+    assert_eq!(
+        v["ways"][0]["simulate_seconds"]["reps"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
     );
 }

@@ -8,6 +8,7 @@
 //! on glint's exported Verilog is [`verilator`] (`glint bench --verilator`).
 
 pub mod plain;
+pub mod scene;
 pub mod verilator;
 
 use crate::error::Result;
@@ -44,7 +45,8 @@ pub struct Rate {
 }
 
 impl Rate {
-    fn of(mut reps: Vec<f64>) -> Rate {
+    /// The median of `reps` (which it keeps, sorted).
+    pub(crate) fn of(mut reps: Vec<f64>) -> Rate {
         reps.sort_by(f64::total_cmp);
         let n = reps.len();
         let median = if n % 2 == 1 {

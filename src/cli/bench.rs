@@ -14,9 +14,14 @@ use serde_json::json;
 /// Arguments of `glint bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Pipeline file, or the name of a built-in pipeline.
-    #[arg(default_value = builtin::DEFAULT)]
-    pub pipeline: String,
+    /// Pipeline file, or the name of a built-in pipeline (default: fig2_cosn; with --scene,
+    /// shade_blinn).
+    pub pipeline: Option<String>,
+    /// Measure a render of this scene (a file or a built-in scene) instead: the simulation
+    /// with every skip against `--no-skip` (and each cache of identical rows), `--reps` times
+    /// each, alternately.
+    #[arg(long, value_name = "SCENE", conflicts_with_all = ["rows", "verilator", "backend"])]
+    pub scene: Option<String>,
     /// Swap an instance's pipeline, e.g. `--instance cosn=fig2_onepct` (repeatable; nested
     /// instances by dotted name, `cosn.exp2=exp2_cubic`).
     #[arg(long = "instance", value_name = "NAME=PIPELINE")]
@@ -91,8 +96,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "--rows must be at least 10 and --reps at least 1",
         ));
     }
+    if let Some(scene) = &args.scene {
+        return run_scene(&args, scene);
+    }
     crate::stimulus::check_random_rows("--rows", args.rows)?;
-    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
+    let pipeline = args.pipeline.as_deref().unwrap_or(builtin::DEFAULT);
+    let net = netlist::load_swapped(pipeline, &args.instance)?;
     let plan = Plan {
         rows: args.rows,
         reps: args.reps,
@@ -127,6 +136,67 @@ pub fn run(args: BenchArgs) -> Result<()> {
     } else {
         print!("{}", text(&report));
     }
+    Ok(())
+}
+
+/// `glint bench --scene`.
+fn run_scene(args: &BenchArgs, scene: &str) -> Result<()> {
+    let pipeline = args
+        .pipeline
+        .as_deref()
+        .unwrap_or(super::render::DEFAULT_PIPELINE);
+    let net = netlist::load_swapped(pipeline, &args.instance)?;
+    let scene = crate::scene::load(scene)?;
+    let report = bench::scene::run(&net, &scene, args.reps)?;
+    if args.json {
+        print_json(&serde_json::to_value(&report).expect("a report serialises"));
+        return Ok(());
+    }
+    let rows: Vec<Vec<String>> = report
+        .ways
+        .iter()
+        .map(|w| {
+            vec![
+                w.name.to_string(),
+                format!("{:.4} s", w.simulate_seconds.median),
+                format!(
+                    "{:.2}×",
+                    report.no_skip_simulate_seconds / w.simulate_seconds.median.max(1e-12)
+                ),
+                w.cycles.to_string(),
+                w.ops_evaluated.to_string(),
+                w.pixels_reused.to_string(),
+            ]
+        })
+        .collect();
+    print!(
+        "glint bench --scene {}: {} ({} × {}, {} covered, {} background), median of {} runs, \
+         front end {:.4} s{}\n\n{}",
+        report.scene,
+        report.pipeline,
+        report.width,
+        report.height,
+        report.covered_pixels,
+        report.pixels_background,
+        report.reps,
+        report.front_end_seconds.median,
+        report
+            .reuse_refused
+            .as_ref()
+            .map(|why| format!("; no reuse: {why}"))
+            .unwrap_or_default(),
+        table(
+            &[
+                "way",
+                "simulation",
+                "vs no_skip",
+                "cycles",
+                "ops evaluated",
+                "reused"
+            ],
+            &rows
+        )
+    );
     Ok(())
 }
 

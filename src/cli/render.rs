@@ -7,6 +7,7 @@ use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
 use crate::output::{atomic, gtkw, vcd::VcdTrace};
+use crate::render::skip::{Cache, Mode};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
 use crate::stimulus::{Row, Stimulus};
@@ -57,6 +58,10 @@ pub struct RenderArgs {
     /// The waveform's pixels: columns X0..=X1 of rows Y0..=Y1.
     #[arg(long, value_name = "X0,Y0,X1,Y1", requires = "vcd")]
     pub window: Option<String>,
+    /// Simulate the scene as a naive raster scan: one cycle per pixel of the image, background
+    /// pixels as bubbles, every op evaluated every cycle, no reuse (the same image).
+    #[arg(long)]
+    pub no_skip: bool,
     /// Threads for the front end and the simulation (default: every core, or RAYON_NUM_THREADS).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -74,10 +79,19 @@ pub struct Summary {
     pub height: usize,
     /// Pixels whose centre hits a surface (each one a row through the pipeline).
     pub covered_pixels: usize,
-    /// Pixels that hit nothing.
-    pub background_pixels: usize,
-    /// Clock cycles one pipeline takes over the covered pixels.
+    /// Pixels that hit nothing: no cycle at all (bubbles with `--no-skip`).
+    pub pixels_background: usize,
+    /// Covered pixels given the result of an earlier pixel with the same input codes instead of
+    /// being simulated (0 with `--no-skip`, `--vcd`, or where reuse is not proven).
+    pub pixels_reused: usize,
+    /// Why no pixel could reuse another's result (null when reuse was on).
+    pub reuse_refused: Option<String>,
+    /// Clock cycles one pipeline takes over the rows it was handed.
     pub cycles: u64,
+    /// Ops the kernel evaluated, summed over its lockstep groups of 16 streams.
+    pub ops_evaluated: u64,
+    /// What `--no-skip` evaluates on this scene minus `ops_evaluated` (0 with `--no-skip`).
+    pub ops_skipped: u64,
     /// PSNR of the hardware image against the exact one over the covered pixels (null: equal).
     pub psnr_db: Option<f64>,
     /// Mean ꟻLIP over the whole image (LDR).
@@ -167,6 +181,23 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     let front_end_seconds = t.elapsed().as_secs_f64();
     let rows = render::quantise(&net, &binding, &scene, &frame)?;
 
+    let pure = netlist::pure_latency(&net);
+    let (mode, reuse_refused) = if args.no_skip {
+        (Mode::NoSkip, Some("--no-skip".to_string()))
+    } else if args.vcd.is_some() {
+        (
+            Mode::Skip(Cache::Off),
+            Some("--vcd: every cycle is simulated".to_string()),
+        )
+    } else {
+        (
+            Mode::Skip(render::REUSE),
+            pure.as_ref()
+                .err()
+                .map(|why| format!("not proven pure: {why}")),
+        )
+    };
+
     let t = Instant::now();
     let program = Program::new(&net);
     let bar = indicatif::ProgressBar::with_draw_target(
@@ -180,7 +211,7 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         .expect("valid template"),
     );
     let mut shown = false;
-    let sim = render::simulate(&program, &rows, &mut |done| {
+    let shaded = render::skip::shade(&program, &pure, &frame, &rows, mode, &mut |done| {
         if !shown && t.elapsed().as_secs_f64() > 1.0 {
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             shown = true;
@@ -189,8 +220,9 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let simulate_seconds = t.elapsed().as_secs_f64();
+    let sim = &shaded.sim;
 
-    let hardware = render::hardware_colors(&binding, &sim);
+    let hardware = render::hardware_colors(&binding, sim);
     let exact = render::reference(&scene, &frame, render::model_of(&net));
     let errors = image::errors(&hardware, &exact);
     let hw_image = image::Rgb::compose(&frame, scene.background, &hardware);
@@ -212,7 +244,7 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     }
     if let Some(p) = &args.inputs {
         let mut file = atomic::AtomicFile::create(p)?;
-        write_inputs(&mut file, &net, &frame, &rows, &sim).map_err(|e| Error::io(p, "write", e))?;
+        write_inputs(&mut file, &net, &frame, &rows, sim).map_err(|e| Error::io(p, "write", e))?;
         file.commit()?;
     }
     if let (Some(p), Some(w)) = (&args.vcd, window) {
@@ -223,8 +255,12 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         width: frame.width,
         height: frame.height,
         covered_pixels: frame.samples.len(),
-        background_pixels: frame.width * frame.height - frame.samples.len(),
+        pixels_background: frame.width * frame.height - frame.samples.len(),
+        pixels_reused: shaded.pixels_reused,
+        reuse_refused,
         cycles: sim.cycles,
+        ops_evaluated: sim.ops_evaluated,
+        ops_skipped: shaded.ops_skipped,
         psnr_db: errors.psnr_db,
         flip_mean,
         max_channel_error: errors.max_channel_error,
@@ -262,11 +298,18 @@ fn text(s: &Summary, scene: &str, file: &str, net: &Netlist, written: &[String])
     row(
         "pixels",
         format!(
-            "{} covered, {} background",
-            s.covered_pixels, s.background_pixels
+            "{} covered, {} background, {} reused",
+            s.covered_pixels, s.pixels_background, s.pixels_reused
         ),
     );
+    if let Some(why) = &s.reuse_refused {
+        row("no reuse", why.clone());
+    }
     row("cycles", s.cycles.to_string());
+    row(
+        "ops",
+        format!("{} evaluated, {} skipped", s.ops_evaluated, s.ops_skipped),
+    );
     row(
         "PSNR",
         match s.psnr_db {

@@ -25,16 +25,41 @@ enum Stage {
     At(u32),
 }
 
+/// Flags (each named by its root signal, see [`pure_latency`]) that must be 1 for a value to
+/// be the current row's: sorted, without repeats.
+type Guard = Vec<SignalId>;
+
+fn union(a: &[SignalId], b: &[SignalId]) -> Guard {
+    let mut u: Guard = a.iter().chain(b).copied().collect();
+    u.sort_unstable();
+    u.dedup();
+    u
+}
+
 /// The latency `k` when `net`'s outputs, while `out_valid` is 1, are a function of the input
 /// codes of `k` cycles before alone; otherwise why that is not proven (naming the component).
+///
+/// Gated registers are followed: an enable `Mux(sel: f, inputs: [0, e])`, with `e` a valid bit
+/// (itself possibly gated) and `f` a one-bit flag of the same stage, loads at least the rows
+/// whose flag is 1, so a value read from such a register is the current row's only *under the
+/// guard* `f`. A guard is carried through logic and registers (a register's copy of a flag is
+/// the same flag, its *root*), and discharged by a `Mux(sel: f', inputs: [a, b])`: `b` is taken
+/// only when `f'` is 1, and so when its root is 1 and every flag `f'` implies (a
+/// `Mux(sel: s, inputs: [0 or s, b])` is 1 only where `s` and `b` are). An output must be under
+/// no guard.
 pub fn pure_latency(net: &Netlist) -> Result<u32, String> {
     let latency = valid_chain(net)?;
-    let mut stage: Vec<Option<Stage>> = vec![None; net.signals.len()];
-    // The valid bit of each stage: `in_valid` delayed by plain registers (an instance keeps a
-    // chain of its own beside the pipeline's).
-    let mut valid_of: Vec<Option<u32>> = vec![None; net.signals.len()];
+    let n = net.signals.len();
+    let mut stage: Vec<Option<Stage>> = vec![None; n];
+    let mut guard: Vec<Guard> = vec![Vec::new(); n];
+    let mut root: Vec<SignalId> = (0..n as SignalId).collect();
+    // The flags (roots) that are 1 wherever a one-bit signal is 1.
+    let mut implies: Vec<Guard> = (0..n as SignalId).map(|s| vec![s]).collect();
+    // The valid bits: `(i, flags)` where a signal is 1 at least in every cycle a valid row is
+    // at stage `i` with those flags 1 (`in_valid` delayed, and-ed with flags).
+    let mut valid_of: Vec<Option<(u32, Guard)>> = vec![None; n];
     stage[net.in_valid as usize] = Some(Stage::At(0));
-    valid_of[net.in_valid as usize] = Some(0);
+    valid_of[net.in_valid as usize] = Some((0, Vec::new()));
     for p in &net.inputs {
         stage[p.signal as usize] = Some(Stage::At(0));
     }
@@ -42,23 +67,24 @@ pub fn pure_latency(net: &Netlist) -> Result<u32, String> {
     // that learns nothing ends it, and a register still unknown is on or behind a loop.
     loop {
         let mut learnt = false;
-        for &n in &net.comb_order {
-            let node = &net.nodes[n];
-            if stage[node.output as usize].is_some() {
+        for &node_id in &net.comb_order {
+            let node = &net.nodes[node_id];
+            let y = node.output as usize;
+            if stage[y].is_some() {
                 continue;
             }
             if let Primitive::Const(_) = node.kind {
-                stage[node.output as usize] = Some(Stage::Fixed);
+                stage[y] = Some(Stage::Fixed);
                 learnt = true;
                 continue;
             }
+            if node.inputs.iter().any(|&s| stage[s as usize].is_none()) {
+                continue;
+            }
             let mut at = Stage::Fixed;
-            let mut known = true;
             for &s in &node.inputs {
-                match stage[s as usize] {
-                    None => known = false,
-                    Some(Stage::Fixed) => {}
-                    Some(Stage::At(i)) => match at {
+                if let Some(Stage::At(i)) = stage[s as usize] {
+                    match at {
                         Stage::At(j) if j != i => {
                             return Err(format!(
                                 "`{}` reads values of stages {j} and {i} (the row that entered \
@@ -67,32 +93,57 @@ pub fn pure_latency(net: &Netlist) -> Result<u32, String> {
                             ))
                         }
                         _ => at = Stage::At(i),
-                    },
+                    }
                 }
             }
-            if known {
-                stage[node.output as usize] = Some(at);
-                learnt = true;
+            stage[y] = Some(at);
+            learnt = true;
+            let (mut g, ins) = (Vec::new(), &node.inputs);
+            if let (Primitive::Mux(_), &[sel, a, b]) = (&node.kind, &ins[..]) {
+                let zero_or_sel = fixed_code(net, a) == Some(0) || a == sel;
+                let (sel, a, b) = (sel as usize, a as usize, b as usize);
+                // `b` is taken only when the select is 1, and so every flag it implies.
+                let b_guard: Guard = guard[b]
+                    .iter()
+                    .copied()
+                    .filter(|f| !implies[sel].contains(f))
+                    .collect();
+                g = union(&union(&guard[sel], &guard[a]), &b_guard);
+                if zero_or_sel {
+                    implies[y] = union(&union(&implies[sel], &implies[b]), &[y as SignalId]);
+                }
+                if fixed_code(net, a as SignalId) == Some(0) {
+                    if let Some((i, on)) = &valid_of[b] {
+                        let on = union(&union(on, &guard[sel]), &[root[sel]]);
+                        valid_of[y] = Some((*i, on));
+                    }
+                }
+            } else {
+                for &s in ins {
+                    g = union(&g, &guard[s as usize]);
+                }
             }
+            guard[y] = g;
         }
         for &r in &net.registers {
             let node = &net.nodes[r];
-            if stage[node.output as usize].is_some() {
+            let (q, d) = (node.output as usize, node.inputs[0] as usize);
+            if stage[q].is_some() {
                 continue;
             }
-            let Some(d) = stage[node.inputs[0] as usize] else {
+            let Some(d_stage) = stage[d] else {
                 continue;
             };
             let Primitive::Reg(reg) = &node.kind else {
                 unreachable!("net.registers holds registers")
             };
-            // An enable's valid stage is known once its own stage is.
+            // An enable's valid bit is known once its own stage is.
             if reg.has_enable && stage[node.inputs[1] as usize].is_none() {
                 continue;
             }
-            let q = match d {
+            stage[q] = Some(match d_stage {
                 Stage::Fixed => {
-                    if fixed_code(net, node.inputs[0]) != Some(reg.reset) {
+                    if fixed_code(net, d as SignalId) != Some(reg.reset) {
                         return Err(format!(
                             "register `{}` loads a constant other than its power-on value",
                             node.name
@@ -102,22 +153,31 @@ pub fn pure_latency(net: &Netlist) -> Result<u32, String> {
                 }
                 Stage::At(i) => {
                     if !reg.has_enable {
-                        if valid_of[node.inputs[0] as usize] == Some(i) {
-                            valid_of[node.output as usize] = Some(i + 1);
+                        guard[q] = guard[d].clone();
+                        if let Some((j, on)) = &valid_of[d] {
+                            valid_of[q] = Some((j + 1, on.clone()));
                         }
-                    } else if valid_of[node.inputs[1] as usize] != Some(i) {
-                        return Err(format!(
-                            "register `{}` is enabled by `{}`, not by the valid bit of its \
-                             stage (`{}` delayed {i} cycles): it may hold a value of another row",
-                            node.name,
-                            net.signals[node.inputs[1] as usize].name,
-                            net.signals[net.in_valid as usize].name
-                        ));
+                    } else {
+                        let en = node.inputs[1];
+                        match &valid_of[en as usize] {
+                            Some((j, on)) if *j == i => guard[q] = union(&guard[d], on),
+                            _ => {
+                                return Err(format!(
+                                    "register `{}` is enabled by `{}`, not by the valid bit of \
+                                     its stage (`{}` delayed {i} cycles, or that and-ed with a \
+                                     flag by a multiplexer): it may hold a value of another row",
+                                    node.name,
+                                    net.signals[en as usize].name,
+                                    net.signals[net.in_valid as usize].name
+                                ))
+                            }
+                        }
                     }
                     Stage::At(i + 1)
                 }
-            };
-            stage[node.output as usize] = Some(q);
+            });
+            root[q] = root[d];
+            implies[q] = implies[d].clone();
             learnt = true;
         }
         if !learnt {
@@ -143,6 +203,12 @@ pub fn pure_latency(net: &Netlist) -> Result<u32, String> {
                 ))
             }
             _ => {}
+        }
+        if let Some(&flag) = guard[p.signal as usize].first() {
+            return Err(format!(
+                "output `{}` may show a value held from another row (where `{}` is 0)",
+                p.name, net.signals[flag as usize].name
+            ));
         }
     }
     Ok(latency)
@@ -177,10 +243,7 @@ fn valid_chain(net: &Netlist) -> Result<u32, String> {
                 }
             }
             Driver::Input(i) => {
-                return Err(format!(
-                    "`out_valid` is the input `{}`",
-                    net.inputs[i].name
-                ))
+                return Err(format!("`out_valid` is the input `{}`", net.inputs[i].name))
             }
         }
     }
@@ -213,7 +276,8 @@ mod tests {
         load_source(&text, &PipelineSource::Text("t.ron".into())).unwrap()
     }
 
-    const SUM: &str = r#"Add(name: "s", a: "x", b: "y", format: "s2.4", round: Truncate, overflow: Saturate),"#;
+    const SUM: &str =
+        r#"Add(name: "s", a: "x", b: "y", format: "s2.4", round: Truncate, overflow: Saturate),"#;
 
     #[test]
     fn a_valid_tagged_pipeline_is_pure_with_its_latency() {
@@ -253,17 +317,22 @@ mod tests {
         );
         assert_eq!(
             pure_latency(&net(&held, "r1", "v1")),
-            Err("register `r1` is enabled by `pos`, not by the valid bit of its stage \
-                 (`in_valid` delayed 0 cycles): it may hold a value of another row"
-                .into())
+            Err(
+                "register `r1` is enabled by `pos`, not by the valid bit of its stage \
+                 (`in_valid` delayed 0 cycles, or that and-ed with a flag by a multiplexer): it \
+                 may hold a value of another row"
+                    .into()
+            )
         );
         let mixed = r#"Reg(name: "r1", d: "x", en: "in_valid"),
             Add(name: "m", a: "r1", b: "y", format: "s2.4", round: Truncate, overflow: Saturate),
             Reg(name: "v1", d: "in_valid"),"#;
         assert_eq!(
             pure_latency(&net(mixed, "m", "v1")),
-            Err("`m` reads values of stages 1 and 0 (the row that entered 1 and 0 cycles before)"
-                .into())
+            Err(
+                "`m` reads values of stages 1 and 0 (the row that entered 1 and 0 cycles before)"
+                    .into()
+            )
         );
         let early = r#"Reg(name: "r1", d: "x", en: "in_valid"),
             Reg(name: "v1", d: "in_valid"),
@@ -281,5 +350,37 @@ mod tests {
                     .into()
             )
         );
+    }
+
+    #[test]
+    fn a_gated_register_is_followed_to_the_multiplexer_that_selects_it_away() {
+        let gated = || {
+            format!(
+                r#"{SUM}
+                Cmp(name: "pos", op: Gt, a: "x", b: "y"),
+                Const(name: "zero", format: "u1.0", value: 0.0),
+                Mux(name: "en", sel: "pos", inputs: ["zero", "in_valid"]),
+                Reg(name: "r1", d: "s", en: "en"),
+                Reg(name: "p1", d: "pos", en: "in_valid"),
+                Reg(name: "v1", d: "in_valid"),
+                Reg(name: "e1", d: "en"),
+                Mux(name: "en1", sel: "p1", inputs: ["zero", "v1"]),
+                Reg(name: "r2", d: "r1", en: "e1"),
+                Reg(name: "p2", d: "p1", en: "v1"),
+                Reg(name: "v2", d: "v1"),
+                Const(name: "z", format: "s2.4", value: 0.0),
+                Mux(name: "o", sel: "p2", inputs: ["z", "r2"]),
+                Mux(name: "wrong", sel: "p2", inputs: ["r2", "z"]),
+                Reg(name: "r2b", d: "r1", en: "en1"),
+                Mux(name: "ob", sel: "p2", inputs: ["z", "r2b"]),"#
+            )
+        };
+        assert_eq!(pure_latency(&net(&gated(), "o", "v2")), Ok(2));
+        assert_eq!(pure_latency(&net(&gated(), "ob", "v2")), Ok(2));
+        let held =
+            Err("output `o` may show a value held from another row (where `pos` is 0)".into());
+        assert_eq!(pure_latency(&net(&gated(), "r2", "v2")), held);
+        // Selected when the flag is 0: the held value shows.
+        assert_eq!(pure_latency(&net(&gated(), "wrong", "v2")), held);
     }
 }

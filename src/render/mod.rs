@@ -14,6 +14,7 @@
 
 pub mod image;
 mod shade;
+pub mod skip;
 
 pub use shade::{model_of, shade, Model};
 
@@ -21,6 +22,10 @@ use crate::error::{Error, Result};
 use crate::kernel::{Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::scene::{Frame, Sample, Scene};
+
+/// The cache `glint render` finds identical rows with (measured against the other on every
+/// shipped scene: docs/rendering.md).
+pub const REUSE: skip::Cache = skip::Cache::Runs;
 
 /// What feeds one input port.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -251,6 +256,9 @@ pub struct Simulated {
     pub width: usize,
     /// Cycles: every row entered one per clock, plus the pipeline's drain.
     pub cycles: u64,
+    /// Ops the kernel evaluated, summed over its lockstep groups of `LANES` streams (one
+    /// evaluation serves every lane of a group), power-on included.
+    pub ops_evaluated: u64,
 }
 
 /// Rows per stream handed to the kernel: enough streams to fill every core's lanes, as long as
@@ -260,46 +268,61 @@ fn stream_rows(rows: usize) -> usize {
     (rows / 256).clamp(256, 8192)
 }
 
-/// Simulates the rows on the compiled kernel, `LANES` streams per core; `tick(rows_done)` is
+/// Simulates every row on the compiled kernel, `LANES` streams per core; `tick(rows_done)` is
 /// called as batches complete.
 pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Result<Simulated> {
-    let n = rows.len();
-    let per = stream_rows(n);
-    let streams: Vec<Stream> = rows
-        .codes
-        .chunks(per * rows.inputs.max(1))
-        .map(|codes| Stream {
-            codes: codes.to_vec(),
-            valid: vec![true; codes.len() / rows.inputs.max(1)],
-        })
-        .collect();
+    let distinct = skip::Distinct::new(rows, skip::Cache::Off);
+    let streams = skip::streams_of(&distinct.codes, rows.inputs, rows.len());
+    simulate_streams(program, &streams, Options::default(), tick)
+}
+
+/// Simulates `streams` as one pipeline would take them one after another: the valid rows'
+/// outputs in order, the cycles of the concatenated stream (its drain at the end only) and the
+/// ops the kernel evaluated.
+fn simulate_streams(
+    program: &Program,
+    streams: &[Stream],
+    options: Options,
+    tick: &mut dyn FnMut(u64),
+) -> Result<Simulated> {
     let mut outputs = Vec::new();
-    let mut cycles = n as u64;
-    let mut drain = None;
+    let mut cycles = 0;
+    let mut ops_evaluated = 0;
+    let mut results = 0;
     let batch = 4 * crate::kernel::LANES * rayon::current_num_threads().max(1);
-    for group in streams.chunks(batch) {
-        for (stream, run) in group
+    for (g, group) in streams.chunks(batch).enumerate() {
+        // `run_batch` runs the streams `LANES` at a time in order; `batch` is a multiple of it.
+        for (i, (stream, run)) in group
             .iter()
-            .zip(program.run_batch(group, Options::default()))
+            .zip(program.run_batch(group, options))
+            .enumerate()
         {
             let run = run?;
-            drain.get_or_insert(run.cycles - stream.rows() as u64);
-            if run.out_cycles.len() != stream.rows() {
+            let valid = stream.valid.iter().filter(|&&v| v).count();
+            if run.out_cycles.len() != valid {
                 return Err(Error::new(format!(
-                    "the pipeline gave {} results for {} pixels",
+                    "the pipeline gave {} results for {valid} pixels",
                     run.out_cycles.len(),
-                    stream.rows()
                 )));
             }
+            if i % crate::kernel::LANES == 0 {
+                ops_evaluated += run.ops_evaluated;
+            }
+            cycles = if g * batch + i + 1 == streams.len() {
+                cycles + run.cycles
+            } else {
+                cycles + stream.rows() as u64
+            };
+            results += valid;
             outputs.extend(run.outputs);
-            tick(stream.rows() as u64);
+            tick(valid as u64);
         }
     }
-    cycles += drain.unwrap_or(0);
     Ok(Simulated {
-        width: outputs.len().checked_div(n).unwrap_or(0),
+        width: outputs.len().checked_div(results).unwrap_or(0),
         outputs,
         cycles,
+        ops_evaluated,
     })
 }
 
