@@ -655,6 +655,7 @@ mod tests {
             cycles: 0,
             stepped: 0,
             ops_evaluated: 0,
+            counts: Vec::new(),
             out_cycles,
             outputs,
             fits: Vec::new(),

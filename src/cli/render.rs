@@ -96,6 +96,9 @@ pub struct Summary {
     pub simulate_seconds: f64,
     /// Covered pixels simulated per second of simulation.
     pub pixels_per_s: f64,
+    /// Per gated path of the pipeline (its `hold_<path>` flag), the pixels in which the path was
+    /// held, counted in the simulation.
+    pub pixels_gated: std::collections::BTreeMap<String, u64>,
 }
 
 /// Runs `glint render`.
@@ -168,7 +171,7 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     let rows = render::quantise(&net, &binding, &scene, &frame)?;
 
     let t = Instant::now();
-    let program = Program::new(&net);
+    let program = render::program(&net);
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(rows.len() as u64),
         indicatif::ProgressDrawTarget::hidden(),
@@ -234,6 +237,11 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         front_end_seconds,
         simulate_seconds,
         pixels_per_s: frame.samples.len() as f64 / simulate_seconds.max(1e-9),
+        pixels_gated: render::gated_paths(&net)
+            .into_iter()
+            .map(|(path, _)| path)
+            .zip(sim.held.iter().copied())
+            .collect(),
     };
     if args.json {
         print_json(&serde_json::to_value(&summary).expect("a summary serialises"));
@@ -283,6 +291,14 @@ fn text(s: &Summary, scene: &str, file: &str, net: &Netlist, written: &[String])
         ),
     );
     row("pixels differing", s.pixels_differing.to_string());
+    if !s.pixels_gated.is_empty() {
+        let gated: Vec<String> = s
+            .pixels_gated
+            .iter()
+            .map(|(path, n)| format!("{path} {n}"))
+            .collect();
+        row("pixels gated", gated.join(", "));
+    }
     row(
         "time",
         format!(

@@ -38,6 +38,9 @@ pub struct Run {
     /// Ops evaluated over the run, power-on included (the rest were skipped as unchanged):
     /// at most `ops × (stepped + 1)`. Shared by the lanes of a lockstep group.
     pub ops_evaluated: u64,
+    /// Cycles in which each of the program's counted signals was non-zero
+    /// ([`super::Program::counting`]), in its order.
+    pub counts: Vec<u64>,
     /// Cycle each result came out.
     pub out_cycles: Vec<u64>,
     /// Output codes, `results × outputs`, row-major.
@@ -50,6 +53,7 @@ pub struct Run {
 struct Lane<'s> {
     stream: &'s Stream,
     idle_after_last: u64,
+    counts: Vec<u64>,
     out_cycles: Vec<u64>,
     outputs: Vec<u64>,
     end: Option<Result<(u64, u64, Vec<FitCounts>)>>,
@@ -368,6 +372,7 @@ fn run_body<E: Elem, const L: usize>(
         .map(|&stream| Lane {
             stream,
             idle_after_last: 0,
+            counts: vec![0; p.counted.len()],
             out_cycles: Vec::with_capacity(stream.rows()),
             outputs: Vec::with_capacity(stream.rows() * outputs),
             end: None,
@@ -380,7 +385,10 @@ fn run_body<E: Elem, const L: usize>(
     let mut all_running = !lanes.is_empty();
     let mut s = State::<E, L>::new(p, ops);
     let mut values_u64 = Vec::new();
-    let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
+    let skip_stretches = options.skip_stretches
+        && trace.is_none()
+        && p.bubble.is_some()
+        && p.counted.is_empty();
     // Nothing is known to be at rest before the first edge.
     let mut changed = u64::MAX;
     let mut cycle = 0u64;
@@ -470,6 +478,15 @@ fn run_body<E: Elem, const L: usize>(
         }
         stepped += 1;
         s.settle(p, changed, cycle + 1, options.skip_stages);
+        if !p.counted.is_empty() {
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.end.is_none() {
+                    for (count, &c) in lane.counts.iter_mut().zip(&p.counted) {
+                        *count += (s.values[c as usize][l] != E::ZERO) as u64;
+                    }
+                }
+            }
+        }
         if let Some(t) = trace.as_deref_mut() {
             if L == 1 {
                 values_u64.clear();
@@ -530,6 +547,7 @@ fn run_body<E: Elem, const L: usize>(
                 cycles,
                 stepped,
                 ops_evaluated: s.ops_evaluated,
+                counts: lane.counts,
                 out_cycles: lane.out_cycles,
                 outputs: lane.outputs,
                 fits,

@@ -38,6 +38,8 @@ use op::Op;
 
 /// Source group of the inputs and `in_valid`.
 const INPUT_GROUP: u64 = 1;
+/// Source group of the registers no logic reads (only registers and ports do).
+const UNREAD_GROUP: u64 = 2;
 /// Most source groups a program tells apart; the rest share the last bit.
 const MAX_GROUPS: usize = 64;
 
@@ -219,6 +221,10 @@ pub struct Program {
     /// on the inputs' side are counted; `None` when the registers' next state may depend on a
     /// data input while `in_valid` is low, so that no stretch may be skipped.
     bubble: Option<Vec<(usize, usize)>>,
+    /// Number of source groups told apart (the inputs' and the unread registers' included).
+    groups: usize,
+    /// Signals whose non-zero cycles each run counts ([`Program::counting`]).
+    counted: Vec<u32>,
 }
 
 impl Program {
@@ -226,8 +232,16 @@ impl Program {
     pub fn new(net: &Netlist) -> Program {
         let misfits = range::can_misfit(net);
         let signals = net.signals.len();
-        // Source groups: bit 0 the inputs; registers grouped by their enable (registers
-        // without one each on their own).
+        // Source groups: bit 0 the inputs; registers that logic reads grouped by their enable
+        // (registers without one each on their own), so that a gated path (its own enable) is
+        // its own segment. Registers only other registers (or the ports) read make no segment
+        // stale: they share bit 1, which still tells that a register changed.
+        let mut read_by_logic = vec![false; signals];
+        for &n in &net.comb_order {
+            for &s in &net.nodes[n].inputs {
+                read_by_logic[s as usize] = true;
+            }
+        }
         let mut group_of_signal = vec![0u64; signals];
         let mut keys: Vec<(bool, u32)> = Vec::new();
         for &r in &net.registers {
@@ -235,6 +249,10 @@ impl Program {
             let Primitive::Reg(reg) = &node.kind else {
                 unreachable!()
             };
+            if !read_by_logic[node.output as usize] {
+                group_of_signal[node.output as usize] = UNREAD_GROUP;
+                continue;
+            }
             let key = if reg.has_enable {
                 (true, node.inputs[1])
             } else {
@@ -244,7 +262,7 @@ impl Program {
                 keys.push(key);
                 keys.len() - 1
             });
-            group_of_signal[node.output as usize] = 1 << (1 + index).min(MAX_GROUPS - 1);
+            group_of_signal[node.output as usize] = 1 << (2 + index).min(MAX_GROUPS - 1);
         }
         group_of_signal[net.in_valid as usize] = INPUT_GROUP;
         for p in &net.inputs {
@@ -350,6 +368,8 @@ impl Program {
             counters,
             drain_limit: net.registers.len() as u64 + 1,
             bubble: None,
+            groups: (keys.len() + 2).min(MAX_GROUPS),
+            counted: Vec::new(),
         };
         program.counter_segment = vec![0; program.counters.len()];
         for (s, seg) in program.segments.iter().enumerate() {
@@ -442,6 +462,20 @@ impl Program {
     /// loop).
     pub fn two_phase(&self) -> bool {
         self.two_phase
+    }
+
+    /// Number of source groups the segments are told apart by (at most 64: beyond that,
+    /// registers of different enables share the last group and their logic is evaluated together).
+    pub fn source_groups(&self) -> usize {
+        self.groups
+    }
+
+    /// The program counting, in every run, the cycles in which each of `signals` is non-zero
+    /// ([`Run::counts`], in this order): e.g. a flag that is 1 while a valid pixel holds a gated
+    /// path. Stretches of bubbles are then stepped, not skipped; no result changes.
+    pub fn counting(mut self, signals: Vec<u32>) -> Program {
+        self.counted = signals;
+        self
     }
 
     /// Number of segments the ops are grouped in.

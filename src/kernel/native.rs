@@ -757,7 +757,11 @@ pub fn run(
     // Results handed to the feed so far.
     let mut delivered = 0u64;
     let mut s = State::new(p, n);
-    let skip_stretches = options.skip_stretches && trace.is_none() && p.bubble.is_some();
+    let skip_stretches = options.skip_stretches
+        && trace.is_none()
+        && p.bubble.is_some()
+        && p.counted.is_empty();
+    let mut counts = vec![0u64; p.counted.len()];
     let mut pending = 0u64;
     let mut idle_after_last = 0u64;
     let mut changed = u64::MAX;
@@ -842,6 +846,9 @@ pub fn run(
         }
         stepped += 1;
         s.settle(changed, cycle + 1, !options.skip_stages);
+        for (count, &c) in counts.iter_mut().zip(&p.counted) {
+            *count += (s.v[c as usize] != 0) as u64;
+        }
         if let Some(t) = trace.as_deref_mut() {
             t.cycle(cycle, &s.v[..p.signals])?;
         }
@@ -880,6 +887,7 @@ pub fn run(
         cycles,
         stepped,
         ops_evaluated: s.ops_evaluated(),
+        counts,
         out_cycles,
         outputs: out_codes,
         fits,

@@ -8,7 +8,9 @@
 //! - [`quantise`]: each covered pixel, in raster order, rounded to nearest into the input
 //!   formats, as a hardware interpolator hands them over.
 //! - [`simulate`]: the rows split into streams and run in lanes on every core
-//!   ([`Program::run_batch`]); the results are the reference simulator's (tested).
+//!   ([`Program::run_batch`]); the results are the reference simulator's (tested). The program
+//!   from [`program`] also counts, per gated path of the pipeline ([`gated_paths`]), the pixels
+//!   that held it.
 //! - [`reference`]: the formula in `f64` on the front end's unrounded vectors, `powf` for
 //!   cos^n, the same clamp and the same 8-bit rounding.
 
@@ -241,6 +243,35 @@ pub fn quantise(net: &Netlist, binding: &Binding, scene: &Scene, frame: &Frame) 
     Ok(out)
 }
 
+/// The gated paths of a pipeline: each 1-bit signal named `hold_<path>` (in an instance,
+/// `<instance>.hold_<path>`), which is 1 while a valid pixel holds that path, as
+/// (`<path>` or `<instance>.<path>`, signal), in signal order.
+pub fn gated_paths(net: &Netlist) -> Vec<(String, u32)> {
+    net.signals
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.format.width == 1)
+        .filter_map(|(i, s)| {
+            let (prefix, last) = match s.name.rsplit_once('.') {
+                Some((prefix, last)) => (Some(prefix), last),
+                None => (None, s.name.as_str()),
+            };
+            let path = last.strip_prefix("hold_")?;
+            let name = match prefix {
+                Some(prefix) => format!("{prefix}.{path}"),
+                None => path.to_string(),
+            };
+            Some((name, i as u32))
+        })
+        .collect()
+}
+
+/// `net` compiled for rendering: the kernel's program, counting the cycles each gated path's
+/// flag ([`gated_paths`]) is 1, i.e. the pixels that held it ([`Simulated::held`]).
+pub fn program(net: &Netlist) -> Program {
+    Program::new(net).counting(gated_paths(net).into_iter().map(|(_, s)| s).collect())
+}
+
 /// The hardware's results: each covered pixel's output codes and the clock cycles one pipeline
 /// takes over the whole stream.
 #[derive(Clone, Debug, PartialEq)]
@@ -251,6 +282,9 @@ pub struct Simulated {
     pub width: usize,
     /// Cycles: every row entered one per clock, plus the pipeline's drain.
     pub cycles: u64,
+    /// Per signal the program counts ([`program`]: each gated path), the cycles it was 1 in:
+    /// the pixels that held the path.
+    pub held: Vec<u64>,
 }
 
 /// Rows per stream handed to the kernel: enough streams to fill every core's lanes, as long as
@@ -274,6 +308,7 @@ pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Re
         })
         .collect();
     let mut outputs = Vec::new();
+    let mut held = Vec::new();
     let mut cycles = n as u64;
     let mut drain = None;
     let batch = 4 * crate::kernel::LANES * rayon::current_num_threads().max(1);
@@ -292,6 +327,10 @@ pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Re
                 )));
             }
             outputs.extend(run.outputs);
+            held.resize(run.counts.len(), 0);
+            for (total, count) in held.iter_mut().zip(&run.counts) {
+                *total += count;
+            }
             tick(stream.rows() as u64);
         }
     }
@@ -300,6 +339,7 @@ pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Re
         width: outputs.len().checked_div(n).unwrap_or(0),
         outputs,
         cycles,
+        held,
     })
 }
 
