@@ -32,8 +32,13 @@ const COS_N: [&str; 6] = [
 fn untie(_: &str, desc: &mut glint::netlist::describe::PipelineDesc) {
     for c in &mut desc.components {
         if c.name().starts_with("live_") {
-            let text = format!("Const(name: \"{}\", format: \"u1.0\", value: 1.0)", c.name());
-            *c = ron::from_str::<ComponentDesc>(&text).unwrap();
+            let text = format!(
+                "Const(name: \"{}\", format: \"u1.0\", value: 1.0)",
+                c.name()
+            );
+            let options = ron::Options::default()
+                .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+            *c = options.from_str::<ComponentDesc>(&text).unwrap();
         }
     }
 }
@@ -140,7 +145,9 @@ fn gated_cos_n_gives_the_ungated_outputs_on_every_cosine_code() {
     let mut codes = Vec::new();
     // every cosine code at the exponents where the 2^x gate opens and closes, and every n on
     // every 32nd cosine code
-    for n in [0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 16, 20, 36, 50, 100, 200, 500, 999, 1000] {
+    for n in [
+        0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 16, 20, 36, 50, 100, 200, 500, 999, 1000,
+    ] {
         for cos in 0..=32768u64 {
             codes.extend([cos, n]);
         }
@@ -195,7 +202,10 @@ fn every_shipped_scene_renders_the_same_gated_and_ungated() {
             let (g, u) = (gated(name, &[]), ungated(name, &[]));
             let binding = Binding::new(&g).unwrap();
             let rows = render::quantise(&g, &binding, &scene, &frame).unwrap();
-            assert_eq!(rows, render::quantise(&u, &binding, &scene, &frame).unwrap());
+            assert_eq!(
+                rows,
+                render::quantise(&u, &binding, &scene, &frame).unwrap()
+            );
             let want = render::simulate(&render::program(&u), &rows, &mut |_| {}).unwrap();
             let got = render::simulate(&render::program(&g), &rows, &mut |_| {}).unwrap();
             assert_eq!(got.outputs, want.outputs, "{file}, {name}");
@@ -217,11 +227,18 @@ fn scene_stimulus(net: &Netlist, file: &str, pixels: usize) -> glint::stimulus::
     let rows = render::quantise(net, &binding, &scene, &frame).unwrap();
     let mut stimulus = glint::stimulus::from_codes(
         net,
-        rows.codes.chunks(rows.inputs).take(pixels).map(<[u64]>::to_vec),
+        rows.codes
+            .chunks(rows.inputs)
+            .take(pixels)
+            .map(<[u64]>::to_vec),
     );
     let mut with_bubbles = Vec::new();
     for (i, row) in stimulus.rows.drain(..).enumerate() {
-        let bubbles = if i % 500 == 499 { 40 } else { (i % 7 == 6) as usize };
+        let bubbles = if i % 500 == 499 {
+            40
+        } else {
+            (i % 7 == 6) as usize
+        };
         for _ in 0..bubbles {
             with_bubbles.push(glint::stimulus::Row {
                 valid: false,
@@ -247,11 +264,19 @@ fn the_kernel_gives_the_reference_signals_in_every_cycle_of_the_gated_pipelines(
             let flags: Vec<u32> = render::gated_paths(&net).iter().map(|p| p.1).collect();
             let from_reference: Vec<u64> = flags
                 .iter()
-                .map(|&s| want.cycles.iter().filter(|(_, v)| v[s as usize] != 0).count() as u64)
+                .map(|&s| {
+                    want.cycles
+                        .iter()
+                        .filter(|(_, v)| v[s as usize] != 0)
+                        .count() as u64
+                })
                 .collect();
             assert!(from_reference.iter().any(|&c| c > 0), "{name} {file}");
             let program = render::program(&net);
-            for backend in [glint::kernel::Backend::Native, glint::kernel::Backend::Lanes] {
+            for backend in [
+                glint::kernel::Backend::Native,
+                glint::kernel::Backend::Lanes,
+            ] {
                 let options = Options {
                     backend,
                     ..Options::default()
@@ -287,33 +312,89 @@ fn the_kernel_gives_the_reference_signals_in_every_cycle_of_the_gated_pipelines(
 fn each_enable_is_its_own_source_group_and_gating_saves_ops() {
     for b in glint::builtin::BUILTINS {
         let program = Program::new(&netlist::load(b.name).unwrap());
-        assert!(program.source_groups() < 64, "{}: {}", b.name, program.source_groups());
+        assert!(
+            program.source_groups() < 64,
+            "{}: {}",
+            b.name,
+            program.source_groups()
+        );
     }
-    // ops evaluated on one stream of every covered pixel, gated against ungated
+    // Ops evaluated on one stream of every covered pixel, gated against ungated: on the scenes
+    // as shipped (printed: docs/shading.md), and with their specular light off (ks·Il = 0: the
+    // ungated pipeline's normaliser of H and cos^n block toggle on every pixel for nothing), where
+    // the gated pipeline must skip them.
     for name in SHADING {
         for file in ["scenes/backlit.ron", "scenes/spheres.ron"] {
             let (g, u) = (gated(name, &[]), ungated(name, &[]));
             let scene = scene::load(file).unwrap();
             let frame = scene::front_end(&scene);
-            let rows =
-                render::quantise(&g, &Binding::new(&g).unwrap(), &scene, &frame).unwrap();
-            let stream = Stream {
-                codes: rows.codes.clone(),
-                valid: vec![true; rows.len()],
-            };
-            let ops = |net: &Netlist| {
+            let rows = render::quantise(&g, &Binding::new(&g).unwrap(), &scene, &frame).unwrap();
+            let ks: Vec<usize> = ["ks_r", "ks_g", "ks_b"]
+                .iter()
+                .map(|k| g.inputs.iter().position(|p| p.name == *k).unwrap())
+                .collect();
+            let mut dark = rows.codes.clone();
+            for row in dark.chunks_mut(rows.inputs) {
+                for &k in &ks {
+                    row[k] = 0;
+                }
+            }
+            let ops = |net: &Netlist, codes: &[u64]| {
+                let stream = Stream {
+                    codes: codes.to_vec(),
+                    valid: vec![true; rows.len()],
+                };
                 Program::new(net)
                     .run_stream(&stream, Options::default())
                     .unwrap()
                     .ops_evaluated
             };
-            let (before, after) = (ops(&u), ops(&g));
+            let (before, after) = (ops(&u, &rows.codes), ops(&g, &rows.codes));
+            let (dark_before, dark_after) = (ops(&u, &dark), ops(&g, &dark));
             println!(
-                "{name} {file}: {} pixels, ops evaluated ungated {before}, gated {after} ({:.3}×)",
+                "{name} {file}: {} pixels, ops evaluated ungated {before}, gated {after} \
+                 ({:.3}×); ks = 0: ungated {dark_before}, gated {dark_after} ({:.3}×)",
                 rows.len(),
-                after as f64 / before as f64
+                after as f64 / before as f64,
+                dark_after as f64 / dark_before as f64
             );
-            assert!(after < before, "{name} {file}: {after} >= {before}");
+            assert!(
+                (dark_after as f64) < 0.95 * dark_before as f64,
+                "{name} {file}: {dark_after} against {dark_before}"
+            );
         }
     }
+}
+
+#[test]
+fn render_json_counts_the_held_pixels_per_path() {
+    let scene = "tests/render/small.ron";
+    let out = std::env::temp_dir().join(format!("glint_gating_{}.png", std::process::id()));
+    let run = |pipeline: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
+            .args(["render", scene, "--pipeline", pipeline, "--json", "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let v = run("shade_blinn");
+    let gated = v["pixels_gated"].as_object().unwrap();
+    let keys: Vec<&str> = gated.keys().map(String::as_str).collect();
+    assert_eq!(keys, ["cosn", "cosn.exp2", "diffuse", "normaliser_h"]);
+    // The same counts as the simulation in the library, each at most the covered pixels.
+    let net = gated("shade_blinn", &[]);
+    let s = scene::load(scene).unwrap();
+    let frame = scene::front_end(&s);
+    let rows = render::quantise(&net, &Binding::new(&net).unwrap(), &s, &frame).unwrap();
+    let sim = render::simulate(&render::program(&net), &rows, &mut |_| {}).unwrap();
+    for ((path, _), held) in render::gated_paths(&net).iter().zip(&sim.held) {
+        assert_eq!(gated[path].as_u64(), Some(*held), "{path}");
+        assert!(*held <= v["covered_pixels"].as_u64().unwrap());
+    }
+    assert!(gated["diffuse"].as_u64().unwrap() > 0);
+    let plain = run("tests/render/shade_fixture.ron");
+    assert_eq!(plain["pixels_gated"], serde_json::json!({}));
+    let _ = std::fs::remove_file(&out);
 }

@@ -238,6 +238,7 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
         "max_channel_error",
         "mean_channel_error",
         "pixels_differing",
+        "pixels_gated",
         "seconds",
         "front_end_seconds",
         "simulate_seconds",

@@ -385,10 +385,8 @@ fn run_body<E: Elem, const L: usize>(
     let mut all_running = !lanes.is_empty();
     let mut s = State::<E, L>::new(p, ops);
     let mut values_u64 = Vec::new();
-    let skip_stretches = options.skip_stretches
-        && trace.is_none()
-        && p.bubble.is_some()
-        && p.counted.is_empty();
+    let skip_stretches =
+        options.skip_stretches && trace.is_none() && p.bubble.is_some() && p.counted.is_empty();
     // Nothing is known to be at rest before the first edge.
     let mut changed = u64::MAX;
     let mut cycle = 0u64;

@@ -757,10 +757,8 @@ pub fn run(
     // Results handed to the feed so far.
     let mut delivered = 0u64;
     let mut s = State::new(p, n);
-    let skip_stretches = options.skip_stretches
-        && trace.is_none()
-        && p.bubble.is_some()
-        && p.counted.is_empty();
+    let skip_stretches =
+        options.skip_stretches && trace.is_none() && p.bubble.is_some() && p.counted.is_empty();
     let mut counts = vec![0u64; p.counted.len()];
     let mut pending = 0u64;
     let mut idle_after_last = 0u64;
