@@ -380,8 +380,8 @@ fn render_json_counts_the_held_pixels_per_path() {
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
     };
     let v = run("shade_blinn");
-    let gated = v["pixels_gated"].as_object().unwrap();
-    let keys: Vec<&str> = gated.keys().map(String::as_str).collect();
+    let counts = v["pixels_gated"].as_object().unwrap();
+    let keys: Vec<&str> = counts.keys().map(String::as_str).collect();
     assert_eq!(keys, ["cosn", "cosn.exp2", "diffuse", "normaliser_h"]);
     // The same counts as the simulation in the library, each at most the covered pixels.
     let net = gated("shade_blinn", &[]);
@@ -390,10 +390,10 @@ fn render_json_counts_the_held_pixels_per_path() {
     let rows = render::quantise(&net, &Binding::new(&net).unwrap(), &s, &frame).unwrap();
     let sim = render::simulate(&render::program(&net), &rows, &mut |_| {}).unwrap();
     for ((path, _), held) in render::gated_paths(&net).iter().zip(&sim.held) {
-        assert_eq!(gated[path].as_u64(), Some(*held), "{path}");
+        assert_eq!(counts[path].as_u64(), Some(*held), "{path}");
         assert!(*held <= v["covered_pixels"].as_u64().unwrap());
     }
-    assert!(gated["diffuse"].as_u64().unwrap() > 0);
+    assert!(counts["diffuse"].as_u64().unwrap() > 0);
     let plain = run("tests/render/shade_fixture.ron");
     assert_eq!(plain["pixels_gated"], serde_json::json!({}));
     let _ = std::fs::remove_file(&out);
