@@ -141,6 +141,7 @@ pub fn shade(
                     width,
                     cycles: once.cycles,
                     ops_evaluated: once.ops_evaluated,
+                    held: once.held,
                 },
             })
         }
