@@ -14,11 +14,12 @@ use crate::error::Result;
 use crate::kernel::functional::Functional;
 use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
+use crate::output::fst::FstTrace;
 use crate::output::vcd::{VcdOptions, VcdTrace};
 use crate::sim::{self, NoTrace};
 use crate::stimulus;
 use plain::Plain;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::time::Instant;
 
 /// How much to measure.
@@ -103,6 +104,10 @@ pub struct Report {
     pub vcd_registers_cycles_per_s: Rate,
     /// Bytes of that VCD per cycle.
     pub vcd_registers_bytes_per_cycle: f64,
+    /// Kernel, one lane, writing an FST of every signal: cycles per second.
+    pub fst_cycles_per_s: Rate,
+    /// Bytes of FST per cycle.
+    pub fst_bytes_per_cycle: f64,
     /// Functional evaluator (registers as wires), one thread: results per second.
     pub functional_results_per_s_one_thread: Option<Rate>,
     /// Functional evaluator, every thread: results per second.
@@ -128,6 +133,36 @@ impl Write for Counter {
     }
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
+    }
+}
+
+/// Keeps the length of what is written to it, and no byte: FST encoding (which seeks back to
+/// fill in lengths) measured without the disk.
+#[derive(Default)]
+struct SeekCounter {
+    position: u64,
+    len: u64,
+}
+
+impl Write for SeekCounter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.position += buf.len() as u64;
+        self.len = self.len.max(self.position);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for SeekCounter {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        self.position = match to {
+            SeekFrom::Start(p) => p,
+            SeekFrom::End(d) => self.len.saturating_add_signed(d),
+            SeekFrom::Current(d) => self.position.saturating_add_signed(d),
+        };
+        Ok(self.position)
     }
 }
 
@@ -269,6 +304,18 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         register_vcd_bytes = sink.0;
     });
 
+    // One lane writing an FST of every signal, on the same rows as the VCD.
+    let mut fst_bytes = 0;
+    let fst_cycles_per_s = time(plan.reps, small_cycles, || {
+        let mut sink = SeekCounter::default();
+        let mut trace = FstTrace::new(&mut sink, net, "bench").expect("header");
+        program
+            .trace_stream(&small_stream, &mut trace, options)
+            .expect("runs");
+        drop(trace);
+        fst_bytes = sink.len;
+    });
+
     // The functional evaluator and the hand-written function.
     let functional = Functional::new(net);
     let chunk = 1 << 14;
@@ -319,6 +366,8 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         vcd_bytes_per_cycle: vcd_bytes as f64 / small_cycles,
         vcd_registers_cycles_per_s,
         vcd_registers_bytes_per_cycle: register_vcd_bytes as f64 / small_cycles,
+        fst_cycles_per_s,
+        fst_bytes_per_cycle: fst_bytes as f64 / small_cycles,
         functional_results_per_s_one_thread: functional_one,
         functional_results_per_s: functional_all,
         plain_results_per_s_one_thread: plain_one,

@@ -157,6 +157,25 @@ fn to_json(r: &Report) -> serde_json::Value {
     let opt = |r: &Option<Rate>| r.as_ref().map(|r| r.median);
     let v = r.verilator.as_ref();
     let ceiling = ceiling(r);
+    let ratios = json!({
+        "single_lane_vs_reference": r.cycles_per_s.median / reference(r).median,
+        "end_to_end_vs_single_lane": r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
+        "lanes_vs_single_lane": r.lane_results_per_s.median / r.cycles_per_s.median,
+        "vcd_vs_no_vcd": r.vcd_cycles_per_s.median / r.cycles_per_s.median,
+        "fst_vs_vcd": r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median,
+        "fst_bytes_vs_vcd": r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
+        "lanes_vs_ceiling": ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
+        "lanes_vs_ceiling_one_thread": ceiling.map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
+        "ceiling": ceiling.map(|c| c.0),
+        "single_lane_vs_verilator": v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
+        "lanes_vs_verilator": v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
+        "lanes_one_thread_vs_verilator": v.map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
+        "vcd_vs_verilator_vcd": v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
+        "vcd_bytes_vs_verilator": v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
+        "vcd_registers_vs_verilator_vcd": v.map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
+        "vcd_registers_bytes_vs_verilator": v.map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
+
+    });
     json!({
         "pipeline": r.pipeline,
         "rows": r.rows,
@@ -174,6 +193,8 @@ fn to_json(r: &Report) -> serde_json::Value {
         "vcd_bytes_per_cycle": r.vcd_bytes_per_cycle,
         "vcd_registers_cycles_per_s": r.vcd_registers_cycles_per_s.median,
         "vcd_registers_bytes_per_cycle": r.vcd_registers_bytes_per_cycle,
+        "fst_cycles_per_s": r.fst_cycles_per_s.median,
+        "fst_bytes_per_cycle": r.fst_bytes_per_cycle,
         "functional_results_per_s": opt(&r.functional_results_per_s),
         "functional_results_per_s_one_thread": opt(&r.functional_results_per_s_one_thread),
         "plain_results_per_s": opt(&r.plain_results_per_s),
@@ -192,22 +213,7 @@ fn to_json(r: &Report) -> serde_json::Value {
             "vcd_bytes_per_cycle": v.vcd_bytes_per_cycle,
         })),
         "baselines": r.baselines.iter().map(|b| json!({"name": b.name, "cycles_per_s": rate_json(&b.cycles_per_s)})).collect::<Vec<_>>(),
-        "ratios": {
-            "single_lane_vs_reference": r.cycles_per_s.median / reference(r).median,
-            "end_to_end_vs_single_lane": r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
-            "lanes_vs_single_lane": r.lane_results_per_s.median / r.cycles_per_s.median,
-            "vcd_vs_no_vcd": r.vcd_cycles_per_s.median / r.cycles_per_s.median,
-            "lanes_vs_ceiling": ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
-            "lanes_vs_ceiling_one_thread": ceiling.map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
-            "ceiling": ceiling.map(|c| c.0),
-            "single_lane_vs_verilator": v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
-            "lanes_vs_verilator": v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
-            "lanes_one_thread_vs_verilator": v.map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
-            "vcd_vs_verilator_vcd": v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
-            "vcd_bytes_vs_verilator": v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
-            "vcd_registers_vs_verilator_vcd": v.map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
-            "vcd_registers_bytes_vs_verilator": v.map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
-        },
+        "ratios": ratios,
         "measurements": {
             "cycles_per_s": rate_json(&r.cycles_per_s),
             "end_to_end_rows_per_s": rate_json(&r.end_to_end_rows_per_s),
@@ -216,6 +222,7 @@ fn to_json(r: &Report) -> serde_json::Value {
             "lane_results_per_s_one_thread": rate_json(&r.lane_results_per_s_one_thread),
             "vcd_cycles_per_s": rate_json(&r.vcd_cycles_per_s),
             "vcd_registers_cycles_per_s": rate_json(&r.vcd_registers_cycles_per_s),
+            "fst_cycles_per_s": rate_json(&r.fst_cycles_per_s),
             "functional_results_per_s": r.functional_results_per_s.as_ref().map(rate_json),
             "plain_results_per_s": r.plain_results_per_s.as_ref().map(rate_json),
         },
@@ -317,6 +324,16 @@ fn text(r: &Report) -> String {
             "{:.0} bytes/cycle, {:.2} of VCD off",
             r.vcd_registers_bytes_per_cycle,
             r.vcd_registers_cycles_per_s.median / r.cycles_per_s.median
+        ),
+    );
+    row(
+        "kernel, one lane, FST of every signal".into(),
+        format!("{}cycles/s", si(r.fst_cycles_per_s.median)),
+        format!(
+            "{:.1} bytes/cycle ({:.3} of the VCD's), {:.2}× the VCD's speed",
+            r.fst_bytes_per_cycle,
+            r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
+            r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median
         ),
     );
     if let Some(v) = &r.verilator {

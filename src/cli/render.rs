@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
-use crate::output::{atomic, gtkw, vcd::VcdTrace};
+use crate::output::{atomic, gtkw, wave::WaveFormat};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
 use crate::stimulus::{Row, Stimulus};
@@ -51,8 +51,9 @@ pub struct RenderArgs {
     #[arg(long, value_name = "FILE.csv")]
     pub inputs: Option<PathBuf>,
     /// Also write the waveform of the pixels in --window (with x and y as signals) and its
-    /// GTKWave save file.
-    #[arg(long, value_name = "FILE.vcd", requires = "window")]
+    /// GTKWave save file; the extension chooses the format, `.vcd` (text) or `.fst` (GTKWave's
+    /// compressed format).
+    #[arg(long, value_name = "FILE.vcd|FILE.fst", requires = "window")]
     pub vcd: Option<PathBuf>,
     /// The waveform's pixels: columns X0..=X1 of rows Y0..=Y1.
     #[arg(long, value_name = "X0,Y0,X1,Y1", requires = "vcd")]
@@ -143,6 +144,7 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     let binding = Binding::new(&net)?;
     let scene = scene::load(&args.scene)?;
     let window = args.window.as_deref().map(parse_window).transpose()?;
+    let wave_format = args.vcd.as_deref().map(WaveFormat::of_path).transpose()?;
     let out = args
         .out
         .clone()
@@ -215,8 +217,8 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         write_inputs(&mut file, &net, &frame, &rows, &sim).map_err(|e| Error::io(p, "write", e))?;
         file.commit()?;
     }
-    if let (Some(p), Some(w)) = (&args.vcd, window) {
-        write_window(p, &net, &frame, &rows, w)?;
+    if let (Some(p), Some(w), Some(f)) = (&args.vcd, window, wave_format) {
+        write_window(p, f, &net, &frame, &rows, w)?;
     }
     let seconds = start.elapsed().as_secs_f64();
     let summary = Summary {
@@ -360,8 +362,15 @@ fn with_coordinates(net: &Netlist) -> Netlist {
     net
 }
 
-/// The waveform of the window's pixels, and its GTKWave save file.
-fn write_window(path: &Path, net: &Netlist, frame: &Frame, rows: &Rows, w: [u32; 4]) -> Result<()> {
+/// The waveform of the window's pixels (in `format`), and its GTKWave save file.
+fn write_window(
+    path: &Path,
+    format: WaveFormat,
+    net: &Netlist,
+    frame: &Frame,
+    rows: &Rows,
+    w: [u32; 4],
+) -> Result<()> {
     let [x0, y0, x1, y1] = w;
     let net = with_coordinates(net);
     let k = rows.inputs;
@@ -388,8 +397,8 @@ fn write_window(path: &Path, net: &Netlist, frame: &Frame, rows: &Rows, w: [u32;
     let mut file = atomic::AtomicFile::create(path)?;
     {
         let name = path.display().to_string();
-        let mut trace = VcdTrace::new(&mut file, &net, &name)?;
-        Program::new(&net).run(&stimulus, Some(&mut trace), None, Options::default())?;
+        let mut trace = format.trace(&mut file, &net, &name, &Default::default())?;
+        Program::new(&net).run(&stimulus, Some(&mut *trace), None, Options::default())?;
     }
     file.commit()?;
     let mut view = Vec::new();

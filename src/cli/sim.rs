@@ -7,10 +7,7 @@ use crate::kernel::{self, Options, Program};
 use crate::metrics::{NamedValues, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::{self, AtomicFile};
-use crate::output::{
-    csv, gtkw,
-    vcd::{VcdOptions, VcdTrace},
-};
+use crate::output::{csv, gtkw, vcd::VcdOptions, wave::WaveFormat};
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus::{self, Stimulus};
 use crate::streaming::{self, CsvRows, RandomRows, Totals};
@@ -54,8 +51,9 @@ pub struct SimArgs {
     /// Write the results table here (CSV).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
-    /// Write the waveform here (default: vcd_out/<pipeline>.vcd).
-    #[arg(long, value_name = "FILE.vcd", conflicts_with = "no_vcd")]
+    /// Write the waveform here (default: vcd_out/<pipeline>.vcd); the extension chooses the
+    /// format: `.vcd` (text) or `.fst` (GTKWave's compressed format).
+    #[arg(long, value_name = "FILE.vcd|FILE.fst", conflicts_with = "no_vcd")]
     pub vcd: Option<PathBuf>,
     /// Write no waveform.
     #[arg(long)]
@@ -122,19 +120,20 @@ pub fn run(args: SimArgs) -> Result<()> {
     };
     // Open every output before simulating, so a bad path fails fast and nothing is half-written.
     let vcd_path = vcd_path(&args, &net)?;
+    let wave_format = vcd_path.as_deref().map(WaveFormat::of_path).transpose()?;
     let mut vcd_file = vcd_path.as_deref().map(AtomicFile::create).transpose()?;
     let mut csv_file = args.out.as_deref().map(AtomicFile::create).transpose()?;
-    let mut trace = match vcd_file.as_mut() {
-        Some(file) => {
+    let mut wave = match vcd_file.as_mut().zip(wave_format) {
+        Some((file, format)) => {
             let name = file.path().display().to_string();
             let options = VcdOptions {
                 signals: args.vcd_signals.clone(),
             };
-            Some(VcdTrace::with_options(&mut *file, &net, &name, &options)?)
+            Some(format.trace(&mut *file, &net, &name, &options)?)
         }
         None => None,
     };
-    let trace = trace.as_mut().map(|t| t as &mut dyn Trace);
+    let trace = wave.as_deref_mut().map(|t| t as &mut dyn Trace);
     let totals = match args.backend {
         Backend::Kernel | Backend::Lanes => {
             // Streamed: rows in chunks, results written as they come out.
@@ -210,6 +209,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     if let Some(file) = csv_file.take() {
         file.commit()?;
     }
+    drop(wave);
     if let Some(file) = vcd_file.take() {
         file.commit()?;
         if args.vcd_signals.is_none() {
