@@ -111,6 +111,7 @@ enum Other {
 /// Every program other than glint the docs may show, by its first words.
 const OTHER_PROGRAMS: &[(&str, Other)] = &[
     ("vcd2fst", Other::Tool),
+    ("fst2vcd", Other::Tool),
     ("verilator", Other::Tool),
     ("iverilog", Other::Tool),
     ("yosys", Other::Tool),

@@ -109,9 +109,14 @@ fn write_both(net: &Netlist, stim: &Stimulus, vcd: &Path, fst: &Path) -> u64 {
 #[test]
 fn fst_holds_every_value_of_the_vcd() {
     let dir = temp_dir("fst-values");
-    for name in ["fig2_cosn", "fig5_exp2", "shade_blinn"] {
+    // fig2_cosn long enough for several sections of value changes.
+    for (name, rows) in [
+        ("fig2_cosn", 40_000),
+        ("fig5_exp2", 400),
+        ("shade_blinn", 400),
+    ] {
         let net = netlist::load(name).unwrap();
-        let stim = stimulus_for(&net, 400);
+        let stim = stimulus_for(&net, rows);
         let (vcd, fst) = (
             dir.join(format!("{name}.vcd")),
             dir.join(format!("{name}.fst")),

@@ -27,8 +27,12 @@ use fst_writer::{
 };
 use std::io::{Seek, SeekFrom, Write};
 
-/// Value-change bytes gathered before they are compressed and written as one section.
-pub const SECTION_BYTES: usize = 16 << 20;
+/// Value-change bytes gathered before they are compressed and written as one section. The
+/// writer keeps each signal's changes as a list linked backwards through one buffer and walks
+/// every list twice to write a section: a buffer that stays in the cache walks fast (16 MiB
+/// sections spent a sixth of the time there, 1 MiB ones a tenth), and sections of 1 MiB take
+/// 6 % more bytes.
+pub const SECTION_BYTES: usize = 1 << 20;
 
 /// Bytes [`Positioned`] holds before handing them to the output.
 const BUFFER: usize = 1 << 20;
