@@ -8,6 +8,8 @@
 //! Columns naming no input (`x`, `y` and the `<port>_raw` codes `glint render --inputs` writes
 //! beside the values) are ignored, as long as every input has its column.
 
+pub mod showcase;
+
 use crate::error::{printable, Error, Pos, Result};
 use crate::netlist::Netlist;
 

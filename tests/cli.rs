@@ -29,7 +29,10 @@ fn the_default_run_simulates_fig2_and_writes_its_waveform() {
         "{text}"
     );
     assert!(
-        text.contains("1000 rows, 1000 valid (random, seed 1)"),
+        text.contains(
+            "272 rows, 256 valid (built-in: cos swept from cos^n = 1 to 0.03125 for n = 1, 10, \
+             100, 1000)"
+        ),
         "{text}"
     );
     assert!(

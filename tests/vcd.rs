@@ -313,6 +313,7 @@ fn gtkwave_opens_the_saved_view_and_shows_real_values() {
                 _ => net.nodes.iter().find(|n| n.name == name).map(|n| n.output),
             })
     };
+    let filters = glint::output::filter::select_filters(&net);
     let mut shown = 0;
     for line in text.lines().filter_map(|l| l.strip_prefix("T ")) {
         let (label, value) = line.split_once(" = ").unwrap();
@@ -321,15 +322,22 @@ fn gtkwave_opens_the_saved_view_and_shows_real_values() {
         }
         let s = signal_of(label)
             .unwrap_or_else(|| panic!("GTKWave shows `{label}`, which glint did not save"));
+        shown += 1;
+        // A multiplexer select reads as what its value means, through its translate filter.
+        if let Some(f) = filters.iter().find(|f| f.signal == s) {
+            let name = &f.names[values[s as usize] as usize].1;
+            assert_eq!(value, name, "{label}");
+            continue;
+        }
         let format = net.signals[s as usize].format;
         let want = format.real_of(values[s as usize]);
         assert_eq!(value.parse::<f64>().unwrap(), want, "{label}");
-        shown += 1;
     }
+    // Two selects are combinational (the ROM's segment and the 2^x block's), one a register.
     assert_eq!(
         shown,
-        3 + net.registers.len() + 2,
-        "ports, valid bits and every register: {text}"
+        3 + net.registers.len() + 2 + 2,
+        "ports, valid bits, selects and every register: {text}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
-use crate::output::{atomic, gtkw, vcd::VcdTrace};
+use crate::output::{atomic, gtkw, vcd::VcdTrace, window::Window};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
 use crate::stimulus::{Row, Stimulus};
@@ -386,13 +386,13 @@ fn write_window(path: &Path, net: &Netlist, frame: &Frame, rows: &Rows, w: [u32;
         )));
     }
     let mut file = atomic::AtomicFile::create(path)?;
-    {
+    let span = {
         let name = path.display().to_string();
         let mut trace = VcdTrace::new(&mut file, &net, &name)?;
-        Program::new(&net).run(&stimulus, Some(&mut trace), None, Options::default())?;
-    }
+        let mut window = Window::new(&mut trace, &net, 0, None);
+        Program::new(&net).run(&stimulus, Some(&mut window), None, Options::default())?;
+        window.span()
+    };
     file.commit()?;
-    let mut view = Vec::new();
-    gtkw::write_view(&mut view, &net, &path.display().to_string()).expect("writing to memory");
-    atomic::write(&path.with_extension("gtkw"), &view)
+    gtkw::write_files(&net, path, &span)
 }

@@ -6,20 +6,21 @@ use crate::error::{Error, Result};
 use crate::kernel::{self, Options, Program};
 use crate::metrics::{NamedValues, Worst};
 use crate::netlist::{self, Netlist};
-use crate::output::atomic::{self, AtomicFile};
+use crate::output::atomic::AtomicFile;
+use crate::output::window::Window;
 use crate::output::{
     csv, gtkw,
     vcd::{VcdOptions, VcdTrace},
 };
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus::{self, Stimulus};
-use crate::streaming::{self, CsvRows, RandomRows, Totals};
+use crate::streaming::{self, CsvRows, RandomRows, StimulusRows, Totals};
 use clap::Args;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Rows simulated when no stimulus is given.
+/// Random rows simulated when no stimulus is given and the pipeline has no built-in sweep.
 const DEFAULT_RANDOM_ROWS: usize = 1000;
 /// Folder for waveforms when `--vcd` does not name a file.
 const VCD_DIR: &str = "vcd_out";
@@ -37,7 +38,9 @@ pub struct SimArgs {
     /// Stimulus CSV: a header naming the input ports (and optionally `valid`), one row per clock.
     #[arg(long, value_name = "FILE.csv", conflicts_with = "random")]
     pub stimulus: Option<PathBuf>,
-    /// Drive N random rows, each input uniform over its range (the default, with N = 1000).
+    /// Drive N random rows, each input uniform over its range. With neither this nor
+    /// --stimulus, a built-in sweep (for cos^n: the cosine across the highlight and fall-off
+    /// for n = 1, 10, 100, 1000, with bubbles).
     #[arg(long, value_name = "N")]
     pub random: Option<usize>,
     /// Seed of the random stimulus.
@@ -65,6 +68,12 @@ pub struct SimArgs {
     /// all its ports. No GTKWave save file is written for a filtered waveform.
     #[arg(long, value_name = "PATTERN", conflicts_with = "no_vcd")]
     pub vcd_signals: Option<String>,
+    /// Dump the waveform from this cycle on (every cycle is still simulated).
+    #[arg(long, value_name = "A", conflicts_with = "no_vcd")]
+    pub from_cycle: Option<u64>,
+    /// Dump the waveform up to this cycle, inclusive.
+    #[arg(long, value_name = "B", conflicts_with = "no_vcd")]
+    pub to_cycle: Option<u64>,
     /// Simulator: the compiled kernel (native code), the kernel's lane engine on one lane, or
     /// the reference simulator both are tested against.
     #[arg(long, value_enum, default_value_t = Backend::Kernel)]
@@ -110,15 +119,30 @@ impl Backend {
 /// Runs `glint sim`.
 pub fn run(args: SimArgs) -> Result<()> {
     let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
-    let stimulus_label = match &args.stimulus {
-        Some(path) => path.display().to_string(),
-        None => format!("random, seed {}", args.seed),
+    if let (Some(a), Some(b)) = (args.from_cycle, args.to_cycle) {
+        if a > b {
+            return Err(Error::new(format!(
+                "--from-cycle {a} is after --to-cycle {b}: the window would be empty"
+            )));
+        }
+    }
+    // With no stimulus flag, the pipeline's built-in sweep (random rows if it has none).
+    let showcase = match (&args.stimulus, args.random) {
+        (None, None) => stimulus::showcase::showcase(&net),
+        _ => None,
     };
+    let stimulus_label = match (&args.stimulus, &showcase) {
+        (Some(path), _) => path.display().to_string(),
+        (None, Some((_, label))) => label.clone(),
+        (None, None) => format!("random, seed {}", args.seed),
+    };
+    let showcase = showcase.map(|(s, _)| s);
     let rows = args.random.unwrap_or(DEFAULT_RANDOM_ROWS);
     // The reference simulator needs the whole stimulus: read (and checked) before any output.
-    let in_memory = match args.backend {
-        Backend::Reference => Some(load_stimulus(&args, &net, rows)?),
-        Backend::Kernel | Backend::Lanes => None,
+    let in_memory = match (args.backend, showcase) {
+        (Backend::Reference, Some(s)) => Some(s),
+        (Backend::Reference, None) => Some(load_stimulus(&args, &net, rows)?),
+        (Backend::Kernel | Backend::Lanes, s) => s,
     };
     // Open every output before simulating, so a bad path fails fast and nothing is half-written.
     let vcd_path = vcd_path(&args, &net)?;
@@ -134,13 +158,17 @@ pub fn run(args: SimArgs) -> Result<()> {
         }
         None => None,
     };
-    let trace = trace.as_mut().map(|t| t as &mut dyn Trace);
+    let mut window = trace
+        .as_mut()
+        .map(|t| Window::new(t, &net, args.from_cycle.unwrap_or(0), args.to_cycle));
+    let trace = window.as_mut().map(|t| t as &mut dyn Trace);
     let totals = match args.backend {
         Backend::Kernel | Backend::Lanes => {
             // Streamed: rows in chunks, results written as they come out.
-            let bar = progress_bar(match &args.stimulus {
-                Some(_) => None,
-                None => Some(rows as u64),
+            let bar = progress_bar(match (&args.stimulus, &in_memory) {
+                (_, Some(s)) => Some(s.rows.len() as u64),
+                (Some(_), None) => None,
+                (None, None) => Some(rows as u64),
             });
             let program = Program::new(&net);
             let csv_path = csv_file.as_ref().map(|f| f.path().to_path_buf());
@@ -148,8 +176,20 @@ pub fn run(args: SimArgs) -> Result<()> {
                 .as_mut()
                 .zip(csv_path.as_deref())
                 .map(|(f, p)| (f as &mut dyn Write, p));
-            let totals = match &args.stimulus {
-                Some(path) => {
+            let totals = match (&args.stimulus, &in_memory) {
+                (_, Some(stimulus)) => {
+                    let mut source = StimulusRows::new(stimulus);
+                    streaming::run(
+                        &program,
+                        &net,
+                        &mut source,
+                        csv_arg,
+                        trace,
+                        bar.as_ref(),
+                        args.backend.kernel_options(),
+                    )?
+                }
+                (Some(path), None) => {
                     let file = std::fs::File::open(path)
                         .map_err(|e| Error::io(path, "read the stimulus", e))?;
                     let reader = std::io::BufReader::with_capacity(1 << 16, file);
@@ -169,7 +209,7 @@ pub fn run(args: SimArgs) -> Result<()> {
                         args.backend.kernel_options(),
                     )?
                 }
-                None => {
+                (None, None) => {
                     let mut source = RandomRows::new(&net, rows, args.seed);
                     streaming::run(
                         &program,
@@ -210,14 +250,12 @@ pub fn run(args: SimArgs) -> Result<()> {
     if let Some(file) = csv_file.take() {
         file.commit()?;
     }
+    let span = window.map(|w| w.span());
     if let Some(file) = vcd_file.take() {
         file.commit()?;
         if args.vcd_signals.is_none() {
             let vcd = vcd_path.as_deref().expect("a waveform path");
-            let mut view = Vec::new();
-            gtkw::write_view(&mut view, &net, &vcd.display().to_string())
-                .expect("writing to memory");
-            atomic::write(&view_path(vcd), &view)?;
+            gtkw::write_files(&net, vcd, &span.expect("a traced run"))?;
         }
     }
     let summary = Summary {
@@ -283,11 +321,6 @@ fn vcd_path(args: &SimArgs, net: &Netlist) -> Result<Option<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create the folder", e))?;
     }
     Ok(Some(dir.join(format!("{}.vcd", net.name))))
-}
-
-/// The GTKWave save file written beside a waveform.
-fn view_path(vcd: &Path) -> PathBuf {
-    vcd.with_extension("gtkw")
 }
 
 /// A progress bar for long runs (of `rows` rows, or a spinner when the count is unknown).

@@ -2,5 +2,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod filter;
 pub mod gtkw;
 pub mod vcd;
+pub mod window;

@@ -11,7 +11,7 @@
 
 pub mod csd;
 pub mod draft;
-mod passes;
+pub(crate) mod passes;
 pub mod verify;
 
 use crate::error::{Error, Result};
