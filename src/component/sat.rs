@@ -2,11 +2,11 @@
 //! optionally clamps it further to a real range [min, max].
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Round};
-use crate::kernel::range::Interval;
-use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::hdl::{self, Writer};
+use crate::netlist::Node;
+use crate::range::Interval;
 use serde::Deserialize;
 
 fn truncate() -> Round {
@@ -148,9 +148,8 @@ impl Component for Sat {
         }
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
-        let (lo, hi) = cost::int_range(net, input(0));
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
+        let (lo, hi) = ins[0].int_range();
         let limit = Some((self.min, self.max));
         let rq = cost::Requantize::with_limit(
             cost::signed_width(self.a),
@@ -180,7 +179,7 @@ impl Component for Sat {
 
     fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
         let src = hdl.int_vector(y, &ins[0].0, self.a);
-        let limit = verilog::Limit::Clamp {
+        let limit = hdl::Limit::Clamp {
             min: self.min,
             max: self.max,
         };

@@ -8,7 +8,7 @@ use crate::component::{
     Slice,
 };
 use crate::format::{Format, Overflow, Round};
-use crate::kernel::range::signal_ranges;
+use crate::netlist::ranges::signal_ranges;
 use crate::netlist::Netlist;
 
 /// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
