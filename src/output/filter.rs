@@ -4,7 +4,7 @@
 
 use crate::component::cmp::CmpOp;
 use crate::component::Primitive;
-use crate::kernel::range::signal_ranges;
+use crate::netlist::ranges::signal_ranges;
 use crate::netlist::{Netlist, SignalId};
 use crate::specialize::passes::port_ranges;
 
