@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
-use crate::output::{atomic, gtkw, wave::WaveFormat};
+use crate::output::{atomic, gtkw, wave::WaveFormat, window::Window};
 use crate::render::skip::{Cache, Mode};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
@@ -454,13 +454,13 @@ fn write_window(
         )));
     }
     let mut file = atomic::AtomicFile::create(path)?;
-    {
+    let span = {
         let name = path.display().to_string();
         let mut trace = format.trace(&mut file, &net, &name, &Default::default())?;
-        Program::new(&net).run(&stimulus, Some(&mut *trace), None, Options::default())?;
-    }
+        let mut window = Window::new(&mut *trace, &net, 0, None);
+        Program::new(&net).run(&stimulus, Some(&mut window), None, Options::default())?;
+        window.span()
+    };
     file.commit()?;
-    let mut view = Vec::new();
-    gtkw::write_view(&mut view, &net, &path.display().to_string()).expect("writing to memory");
-    atomic::write(&path.with_extension("gtkw"), &view)
+    gtkw::write_files(&net, path, &span)
 }

@@ -2,7 +2,9 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod filter;
 pub mod fst;
 pub mod gtkw;
 pub mod vcd;
 pub mod wave;
+pub mod window;
