@@ -7,6 +7,7 @@ use crate::kernel::{Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::sim::observe::{Observed, Observer};
 use crate::sim::Simulator;
+use std::sync::{Arc, Mutex};
 
 /// Evaluates a pipeline on rows of input codes, bit-exactly.
 pub trait Backend: Sync {
@@ -101,8 +102,9 @@ fn simulate(netlist: &Netlist, codes: &[u64], mut seen: Option<&mut Observed>) -
 }
 
 /// The compiled kernel ([`crate::kernel`]) on one lane: the rows enter one per clock with
-/// `in_valid`, as in [`SimBackend`], and the results are the same codes. The netlist is
-/// compiled on each call (a small cost beside simulating a batch of rows).
+/// `in_valid`, as in [`SimBackend`], and the results are the same codes. Each netlist is
+/// compiled once (its program and native code kept in [`program_of`]'s cache), however many
+/// slices a sweep asks for.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct KernelBackend;
 
@@ -113,9 +115,31 @@ impl Backend for KernelBackend {
             codes: codes.to_vec(),
             valid: vec![true; rows],
         };
-        let run = Program::new(netlist).run_stream(&stream, Options::default())?;
+        let run = program_of(netlist).run_stream(&stream, Options::default())?;
         Ok(run.outputs)
     }
+}
+
+/// Netlists whose compiled programs are kept.
+const CACHED_PROGRAMS: usize = 8;
+
+/// The program of `netlist`, compiled on its first use and kept for the next calls (the last
+/// [`CACHED_PROGRAMS`] netlists, told apart by value, not by address).
+fn program_of(netlist: &Netlist) -> Arc<Program> {
+    static CACHE: Mutex<Vec<(Netlist, Arc<Program>)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(at) = cache.iter().position(|(n, _)| n == netlist) {
+        let entry = cache.remove(at);
+        let program = Arc::clone(&entry.1);
+        cache.push(entry);
+        return program;
+    }
+    let program = Arc::new(Program::new(netlist));
+    if cache.len() == CACHED_PROGRAMS {
+        cache.remove(0);
+    }
+    cache.push((netlist.clone(), Arc::clone(&program)));
+    program
 }
 
 /// The kernel's lane engine on one lane (`--backend lanes`): [`KernelBackend`] without

@@ -1,12 +1,14 @@
 //! Native code for one stream: the program's ops ([`super::op::Op`], the one lowering of the
-//! netlist that the lane engine also runs) compiled at run time by Cranelift into two machine
-//! functions, `settle` (every stale segment, straight-line code per segment) and `clock` (the
-//! clock edge), over one array of `u64` words.
+//! netlist that the lane engine also runs) compiled at run time by Cranelift into one machine
+//! function over one array of `u64` words, with three entries: settle (every stale segment,
+//! straight-line code per segment), the clock edge, and a loop over a run of valid rows that
+//! does both with the row applied before and its result taken after, one cycle per row, with
+//! no call per cycle (see [`StepFn`]).
 //!
 //! The words are laid out as the signals, a spare word, each misfit counter's held flag, each
 //! counter's total, each segment's last evaluation time, the count of ops evaluated and a
-//! scratch word (see [`Layout`]). The cycle loop around the two functions (inputs, `out_valid`,
-//! tracing, the bubble fast-forward) follows [`super::engine`] step for step: the same
+//! scratch word (see [`Layout`]). The cycle loop around the function (bubbles, the drain,
+//! tracing, the bubble fast-forward, errors) follows [`super::engine`] step for step: the same
 //! skipping, the same misfit credits, the same errors at the same cycles; the tests hold both
 //! to the reference simulator on every signal of every cycle.
 //!
@@ -65,11 +67,62 @@ impl Layout {
     }
 }
 
-/// `settle(values, changed, time, all)`: evaluates every segment whose sources meet `changed`,
-/// or every segment when `all` is nonzero.
-type SettleFn = unsafe extern "C" fn(*mut u64, u64, u64, u64);
-/// `clock(values) -> changed`: the clock edge, returning the source groups that changed.
-type ClockFn = unsafe extern "C" fn(*mut u64) -> u64;
+/// `step(values, ctl, mode) -> changed`: one machine function with three entries (so each
+/// op is compiled once). [`MODE_SETTLE`] evaluates every segment whose sources meet
+/// `ctl.changed` (every segment when `ctl.all` is nonzero) at time `ctl.time`;
+/// [`MODE_CLOCK`] is the clock edge, returning the source groups that changed; [`MODE_RUN`]
+/// steps valid rows `ctl.at..ctl.rows` one cycle each (apply the row, settle, take the result
+/// where `out_valid` shows one, clock), stops at the first bubble row and hands `ctl` back.
+type StepFn = unsafe extern "C" fn(*mut u64, *mut Ctl, u64) -> u64;
+
+/// [`StepFn`]'s settle entry.
+const MODE_SETTLE: u64 = 0;
+/// [`StepFn`]'s clock entry.
+const MODE_CLOCK: u64 = 1;
+/// [`StepFn`]'s loop over valid rows.
+const MODE_RUN: u64 = 2;
+
+/// What [`StepFn`] reads and (in [`MODE_RUN`]) writes back, word by word.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default)]
+struct Ctl {
+    /// The rows' codes, `rows × inputs` (read in [`MODE_RUN`]).
+    codes: u64,
+    /// The rows' valid bits, one byte each.
+    valid: u64,
+    /// Rows in `codes`.
+    rows: u64,
+    /// The next row.
+    at: u64,
+    /// The next settle's time: the cycle's number plus one.
+    time: u64,
+    /// Source groups changed since the last settle.
+    changed: u64,
+    /// Valid rows whose results have not come out.
+    pending: u64,
+    /// Evaluate every segment.
+    all: u64,
+    /// Where result `k`'s cycle is written.
+    out_cycles: u64,
+    /// Where result `k`'s output codes are written.
+    out_codes: u64,
+    /// Results written.
+    produced: u64,
+}
+
+impl Ctl {
+    const CODES: usize = 0;
+    const VALID: usize = 1;
+    const ROWS: usize = 2;
+    const AT: usize = 3;
+    const TIME: usize = 4;
+    const CHANGED: usize = 5;
+    const PENDING: usize = 6;
+    const ALL: usize = 7;
+    const OUT_CYCLES: usize = 8;
+    const OUT_CODES: usize = 9;
+    const PRODUCED: usize = 10;
+}
 
 /// The wide ops' helper: the component's own function on one or two codes, its misfit flag
 /// written to `misfit`.
@@ -96,8 +149,7 @@ impl Drop for Code {
 
 /// A program compiled to native code.
 pub struct Native {
-    settle: SettleFn,
-    clock: ClockFn,
+    step: StepFn,
     layout: Layout,
     /// Compile time, milliseconds.
     compile_ms: f64,
@@ -530,23 +582,114 @@ impl Native {
         let mut fctx = FunctionBuilderContext::new();
         let mut owned = Owned::default();
 
-        // settle(values, changed, time, all)
+        // step(values, ctl, mode) -> changed
         let mut sig = module.make_signature();
-        sig.params.extend([AbiParam::new(I64); 4]);
-        let settle_id = module
-            .declare_function("settle", Linkage::Local, &sig)
-            .ok()?;
+        sig.params.extend([AbiParam::new(I64); 3]);
+        sig.returns.push(AbiParam::new(I64));
+        let step_id = module.declare_function("step", Linkage::Local, &sig).ok()?;
         ctx.func.signature = sig;
-        ctx.func.name = UserFuncName::user(0, settle_id.as_u32());
+        ctx.func.name = UserFuncName::user(0, step_id.as_u32());
         {
             let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
             let entry = b.create_block();
             b.append_block_params_for_function_params(entry);
             b.switch_to_block(entry);
-            let (v, changed, time, all) = {
+            let (v, ctl, mode) = {
                 let ps = b.block_params(entry);
-                (ps[0], ps[1], ps[2], ps[3])
+                (ps[0], ps[1], ps[2])
             };
+            let field = |b: &mut FunctionBuilder, f: usize| {
+                b.ins()
+                    .load(I64, MemFlagsData::trusted(), ctl, (8 * f) as i32)
+            };
+            let vars = [(); 6].map(|()| b.declare_var(I64));
+            let [changed_var, time_var, at_var, pending_var, produced_var, all_var] = vars;
+            for (var, f) in [
+                (changed_var, Ctl::CHANGED),
+                (time_var, Ctl::TIME),
+                (at_var, Ctl::AT),
+                (pending_var, Ctl::PENDING),
+                (produced_var, Ctl::PRODUCED),
+                (all_var, Ctl::ALL),
+            ] {
+                let x = field(&mut b, f);
+                b.def_var(var, x);
+            }
+            let (codes, valid, rows) = (
+                field(&mut b, Ctl::CODES),
+                field(&mut b, Ctl::VALID),
+                field(&mut b, Ctl::ROWS),
+            );
+            let (out_cycles, out_codes) = (
+                field(&mut b, Ctl::OUT_CYCLES),
+                field(&mut b, Ctl::OUT_CODES),
+            );
+            let (not_clock, clock_blk) = (b.create_block(), b.create_block());
+            let (loop_head, settle_blk) = (b.create_block(), b.create_block());
+            let exit_blk = b.create_block();
+            let is_clock = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_CLOCK as i64);
+            b.ins().brif(is_clock, clock_blk, &[], not_clock, &[]);
+            b.switch_to_block(not_clock);
+            let is_settle = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_SETTLE as i64);
+            b.ins().brif(is_settle, settle_blk, &[], loop_head, &[]);
+
+            // The loop over valid rows: apply the row, settle, take the result, clock.
+            b.switch_to_block(loop_head);
+            let apply = b.create_block();
+            let at = b.use_var(at_var);
+            let done = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, at, rows);
+            let check_valid = b.create_block();
+            b.ins().brif(done, exit_blk, &[], check_valid, &[]);
+            b.switch_to_block(check_valid);
+            let vat = b.ins().iadd(valid, at);
+            let vbyte = b.ins().uload8(I64, MemFlagsData::trusted(), vat, 0);
+            b.ins().brif(vbyte, apply, &[], exit_blk, &[]);
+            b.switch_to_block(apply);
+            {
+                let width = p.inputs.len() as i64;
+                let row = b.ins().imul_imm_s(at, 8 * width);
+                let row = b.ins().iadd(codes, row);
+                let mut diff = b.ins().iconst(I64, 0);
+                let mut e = Emitter {
+                    b: &mut b,
+                    v,
+                    known: HashMap::new(),
+                    call_conv,
+                };
+                let inputs = p.inputs.iter().map(|&(s, m)| (s, Some(m)));
+                for (port, (signal, mask)) in inputs.chain([(p.in_valid, None)]).enumerate() {
+                    let code = match mask {
+                        Some(mask) => {
+                            let c =
+                                e.b.ins()
+                                    .load(I64, Emitter::flags(), row, (8 * port) as i32);
+                            e.b.ins().band_imm_s(c, mask as i64)
+                        }
+                        None => e.konst(1),
+                    };
+                    let old = e.word(signal as usize);
+                    let d = e.b.ins().bxor(old, code);
+                    diff = e.b.ins().bor(diff, d);
+                    e.set_word(signal as usize, code);
+                }
+                let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
+                let moved = e.b.ins().uextend(I64, moved);
+                let changed = e.b.use_var(changed_var);
+                let changed = e.b.ins().bor(changed, moved);
+                e.b.def_var(changed_var, changed);
+                let pending = e.b.use_var(pending_var);
+                let pending = e.b.ins().iadd_imm_s(pending, 1);
+                e.b.def_var(pending_var, pending);
+            }
+            b.ins().jump(settle_blk, &[]);
+
+            // Settle: every stale segment.
+            b.switch_to_block(settle_blk);
+            let (changed, time, all) = (
+                b.use_var(changed_var),
+                b.use_var(time_var),
+                b.use_var(all_var),
+            );
             let mut count = b.ins().iconst(I64, 0);
             for (s, seg) in p.segments.iter().enumerate() {
                 let body = b.create_block();
@@ -587,29 +730,52 @@ impl Native {
             let total = e.word(layout.ops_evaluated);
             let total = e.b.ins().iadd(total, count);
             e.set_word(layout.ops_evaluated, total);
-            b.ins().return_(&[]);
-            b.seal_all_blocks();
-            b.finalize(module.target_config());
-        }
-        module.define_function(settle_id, &mut ctx).ok()?;
-        module.clear_context(&mut ctx);
+            let (settled, take) = (b.create_block(), b.create_block());
+            let is_settle = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_SETTLE as i64);
+            b.ins().brif(is_settle, settled, &[], take, &[]);
+            b.switch_to_block(settled);
+            let zero = b.ins().iconst(I64, 0);
+            b.ins().return_(&[zero]);
 
-        // clock(values) -> changed: every next state first, then every store, so the order of
-        // the registers does not matter (nor whether they read one another in a loop).
-        let mut sig = module.make_signature();
-        sig.params.push(AbiParam::new(I64));
-        sig.returns.push(AbiParam::new(I64));
-        let clock_id = module
-            .declare_function("clock", Linkage::Local, &sig)
-            .ok()?;
-        ctx.func.signature = sig;
-        ctx.func.name = UserFuncName::user(0, clock_id.as_u32());
-        {
-            let mut b = FunctionBuilder::new(&mut ctx.func, &mut fctx);
-            let entry = b.create_block();
-            b.append_block_params_for_function_params(entry);
-            b.switch_to_block(entry);
-            let v = b.block_params(entry)[0];
+            // The row's result, where `out_valid` shows one (a valid row was applied this
+            // cycle, so one is pending).
+            b.switch_to_block(take);
+            let record = b.create_block();
+            let ov = b.ins().load(
+                I64,
+                MemFlagsData::trusted(),
+                v,
+                (8 * p.out_valid as usize) as i32,
+            );
+            b.ins().brif(ov, record, &[], clock_blk, &[]);
+            b.switch_to_block(record);
+            {
+                let pending = b.use_var(pending_var);
+                let pending = b.ins().iadd_imm_s(pending, -1);
+                b.def_var(pending_var, pending);
+                let produced = b.use_var(produced_var);
+                let at_cycle = b.ins().ishl_imm_s(produced, 3);
+                let at_cycle = b.ins().iadd(out_cycles, at_cycle);
+                let cycle = b.use_var(time_var);
+                let cycle = b.ins().iadd_imm_s(cycle, -1);
+                b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
+                let at_codes = b.ins().imul_imm_s(produced, 8 * p.outputs.len() as i64);
+                let at_codes = b.ins().iadd(out_codes, at_codes);
+                for (j, &o) in p.outputs.iter().enumerate() {
+                    let x = b
+                        .ins()
+                        .load(I64, MemFlagsData::trusted(), v, (8 * o as usize) as i32);
+                    b.ins()
+                        .store(MemFlagsData::trusted(), x, at_codes, (8 * j) as i32);
+                }
+                let produced = b.ins().iadd_imm_s(produced, 1);
+                b.def_var(produced_var, produced);
+            }
+            b.ins().jump(clock_blk, &[]);
+
+            // The clock edge: every next state first, then every store, so the order of the
+            // registers does not matter (nor whether they read one another in a loop).
+            b.switch_to_block(clock_blk);
             let mut e = Emitter {
                 b: &mut b,
                 v,
@@ -647,25 +813,48 @@ impl Native {
             for (r, n) in p.regs.iter().zip(next) {
                 e.set_word(r.q as usize, n);
             }
+            let (clocked, again) = (b.create_block(), b.create_block());
+            let is_clock = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_CLOCK as i64);
+            b.ins().brif(is_clock, clocked, &[], again, &[]);
+            b.switch_to_block(clocked);
             b.ins().return_(&[changed]);
+            b.switch_to_block(again);
+            b.def_var(changed_var, changed);
+            let at = b.use_var(at_var);
+            let at = b.ins().iadd_imm_s(at, 1);
+            b.def_var(at_var, at);
+            let time = b.use_var(time_var);
+            let time = b.ins().iadd_imm_s(time, 1);
+            b.def_var(time_var, time);
+            b.ins().jump(loop_head, &[]);
+
+            // Out of the loop: hand the state back.
+            b.switch_to_block(exit_blk);
+            for (var, f) in [
+                (changed_var, Ctl::CHANGED),
+                (time_var, Ctl::TIME),
+                (at_var, Ctl::AT),
+                (pending_var, Ctl::PENDING),
+                (produced_var, Ctl::PRODUCED),
+            ] {
+                let x = b.use_var(var);
+                b.ins()
+                    .store(MemFlagsData::trusted(), x, ctl, (8 * f) as i32);
+            }
+            let zero = b.ins().iconst(I64, 0);
+            b.ins().return_(&[zero]);
             b.seal_all_blocks();
             b.finalize(module.target_config());
         }
-        module.define_function(clock_id, &mut ctx).ok()?;
+        module.define_function(step_id, &mut ctx).ok()?;
         module.clear_context(&mut ctx);
         module.finalize_definitions().ok()?;
-        // SAFETY: the functions were compiled with these signatures.
-        let (settle, clock) = unsafe {
-            (
-                std::mem::transmute::<*const u8, SettleFn>(
-                    module.get_finalized_function(settle_id),
-                ),
-                std::mem::transmute::<*const u8, ClockFn>(module.get_finalized_function(clock_id)),
-            )
+        // SAFETY: the function was compiled with this signature.
+        let step = unsafe {
+            std::mem::transmute::<*const u8, StepFn>(module.get_finalized_function(step_id))
         };
         Some(Native {
-            settle,
-            clock,
+            step,
             layout,
             compile_ms: start.elapsed().as_secs_f64() * 1e3,
             _tables: owned.tables,
@@ -703,15 +892,23 @@ impl State<'_> {
     /// `time`.
     #[inline(always)]
     fn settle(&mut self, changed: u64, time: u64, all: bool) {
-        // SAFETY: the array has the layout the code was compiled for.
-        unsafe { (self.n.settle)(self.v.as_mut_ptr(), changed, time, all as u64) }
+        let mut ctl = Ctl {
+            changed,
+            time,
+            all: all as u64,
+            ..Ctl::default()
+        };
+        // SAFETY: the array has the layout the code was compiled for; this entry reads only
+        // `changed`, `time` and `all`.
+        unsafe { (self.n.step)(self.v.as_mut_ptr(), &mut ctl, MODE_SETTLE) };
     }
 
     /// The clock edge; returns the source groups whose registers changed.
     #[inline(always)]
     fn clock(&mut self) -> u64 {
-        // SAFETY: as above.
-        unsafe { (self.n.clock)(self.v.as_mut_ptr()) }
+        let mut ctl = Ctl::default();
+        // SAFETY: as above; this entry reads nothing of `ctl`.
+        unsafe { (self.n.step)(self.v.as_mut_ptr(), &mut ctl, MODE_CLOCK) }
     }
 
     fn seg_last(&self, seg: usize) -> u64 {
@@ -731,6 +928,9 @@ impl State<'_> {
         }))
     }
 }
+
+/// Cycles between checks for an interrupt.
+const CHECK_EVERY: u64 = 1 << 16;
 
 /// Runs one stream natively, optionally traced; the same run as the lane engine's.
 pub fn run(
@@ -764,6 +964,8 @@ pub fn run(
     let mut cycle = 0u64;
     let mut stepped = 0u64;
     let (in_valid, out_valid) = (p.in_valid as usize, p.out_valid as usize);
+    // Untraced, runs of valid rows are stepped inside the native code.
+    let fast = trace.is_none();
     let end = loop {
         let row = cycle as usize;
         if more && row >= base + chunk.rows() {
@@ -805,6 +1007,48 @@ pub fn run(
                 changed |= INPUT_GROUP;
                 continue;
             }
+        }
+        if fast && at < chunk.rows() && chunk.valid[at] {
+            // A run of valid rows, stepped inside the native code (up to the next interrupt
+            // check): no bubble row, so no stretch to skip, and a result always has its row.
+            let end = (at as u64 + CHECK_EVERY - cycle % CHECK_EVERY).min(chunk.rows() as u64);
+            let room = (end - at as u64) as usize;
+            out_cycles.reserve(room);
+            out_codes.reserve(room * outputs);
+            let mut ctl = Ctl {
+                codes: chunk.codes.as_ptr() as u64,
+                valid: chunk.valid.as_ptr() as u64,
+                rows: end,
+                at: at as u64,
+                time: cycle + 1,
+                changed,
+                pending,
+                all: !options.skip_stages as u64,
+                out_cycles: out_cycles.as_mut_ptr() as u64,
+                out_codes: out_codes.as_mut_ptr() as u64,
+                produced: 0,
+            };
+            // SAFETY: the array has the layout the code was compiled for; `codes` and `valid`
+            // hold `end` rows (`bool` is one byte, 0 or 1); each result takes one word of
+            // `out_cycles` and `outputs` of `out_codes`, at most one per row, reserved above.
+            unsafe {
+                (n.step)(s.v.as_mut_ptr(), &mut ctl, MODE_RUN);
+                out_cycles.set_len(out_cycles.len() + ctl.produced as usize);
+                out_codes.set_len(out_codes.len() + ctl.produced as usize * outputs);
+            }
+            let k = ctl.at - at as u64;
+            // The rows end before the next multiple of `CHECK_EVERY`: at most the first is one.
+            let first = cycle;
+            (changed, pending) = (ctl.changed, ctl.pending);
+            stepped += k;
+            cycle += k;
+            if first.is_multiple_of(CHECK_EVERY) {
+                crate::interrupt::check()?;
+                if let Some(bar) = progress {
+                    bar.set_position(first);
+                }
+            }
+            continue;
         }
         if at < chunk.rows() {
             let mut diff = 0;
@@ -859,7 +1103,7 @@ pub fn run(
             }
         }
         changed = s.clock();
-        if cycle.is_multiple_of(1 << 16) {
+        if cycle.is_multiple_of(CHECK_EVERY) {
             crate::interrupt::check()?;
             if let Some(bar) = progress {
                 bar.set_position(cycle);
