@@ -44,6 +44,29 @@ fn streams_run_natively_where_cranelift_can_compile() {
     }
 }
 
+/// A stream longer than one run of rows the native loop steps between interrupt checks
+/// (2^16), with bubbles here and there: its results, cycles and misfits are the lane engine's.
+#[test]
+fn long_streams_with_bubbles_match_the_lane_engine() {
+    let net = netlist::load("fig2_cosn").unwrap();
+    let program = Program::new(&net);
+    let mut stream = Stream::from_stimulus(&random_stimulus(&net, 150_000, 3));
+    for (i, valid) in stream.valid.iter_mut().enumerate() {
+        *valid = i % 7_919 > 40;
+    }
+    let lanes = Options {
+        backend: Backend::Lanes,
+        ..Options::default()
+    };
+    let want = program.run_stream(&stream, lanes).unwrap();
+    let got = program.run_stream(&stream, Options::default()).unwrap();
+    assert_eq!(got, want);
+    assert_eq!(
+        want.out_cycles.len(),
+        stream.valid.iter().filter(|&&v| v).count()
+    );
+}
+
 /// Native and lane engine give the same compact run (cycles, stepped cycles, ops evaluated,
 /// results, misfits) on a stimulus; and the native trace is the reference's.
 fn check(seed: u64, rows: usize, stimulus_seed: u64) {

@@ -1024,8 +1024,8 @@ pub fn run(
                 changed,
                 pending,
                 all: !options.skip_stages as u64,
-                out_cycles: out_cycles.as_mut_ptr() as u64,
-                out_codes: out_codes.as_mut_ptr() as u64,
+                out_cycles: out_cycles.spare_capacity_mut().as_mut_ptr() as u64,
+                out_codes: out_codes.spare_capacity_mut().as_mut_ptr() as u64,
                 produced: 0,
             };
             // SAFETY: the array has the layout the code was compiled for; `codes` and `valid`
