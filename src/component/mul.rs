@@ -2,11 +2,11 @@
 //! format.
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
-use crate::export::verilog::{self, Writer};
+use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
-use crate::kernel::range::{self, Interval};
-use crate::netlist::{Netlist, Node};
-use crate::report::cost;
+use crate::hdl::{self, Writer};
+use crate::netlist::Node;
+use crate::range::{self, Interval};
 use serde::Deserialize;
 use std::fmt::Write;
 
@@ -117,12 +117,11 @@ impl Component for Mul {
         range::into_format(exact, self.out, self.overflow)
     }
 
-    fn cost(&self, net: &Netlist, node: &Node) -> cost::Cost {
-        let input = |i: usize| node.inputs[i];
+    fn cost(&self, ins: &[cost::Operand]) -> cost::Cost {
         let (wa, wb) = (self.a.width, self.b.width);
         let w = cost::signed_width(self.a) + cost::signed_width(self.b);
-        let (lo_a, hi_a) = cost::int_range(net, input(0));
-        let (lo_b, hi_b) = cost::int_range(net, input(1));
+        let (lo_a, hi_a) = ins[0].int_range();
+        let (lo_b, hi_b) = ins[1].int_range();
         let corners = [lo_a * lo_b, lo_a * hi_b, hi_a * lo_b, hi_a * hi_b];
         let range = (
             *corners.iter().min().expect("four"),
@@ -137,7 +136,7 @@ impl Component for Mul {
             self.overflow,
         );
         let top = rq.top.min(wa + wb - 1);
-        let core = match (cost::constant(net, input(0)), cost::constant(net, input(1))) {
+        let core = match (ins[0].constant, ins[1].constant) {
             (Some(k), _) => cost::constant_multiplier(k, self.a, self.b, top),
             (_, Some(k)) => cost::constant_multiplier(k, self.b, self.a, top),
             _ => cost::array_multiplier(self.a, self.b, top),
@@ -167,7 +166,7 @@ impl Component for Mul {
         // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
         // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.
         let (wa, wb) = (self.a.width, self.b.width);
-        let w = verilog::signed_width(self.a) + verilog::signed_width(self.b);
+        let w = hdl::signed_width(self.a) + hdl::signed_width(self.b);
         let product = hdl.helper(y, "exact", w, false);
         let (a, b) = (&ins[0].0, &ins[1].0);
         let a_zext = hdl.int_of(a, Format::uint(wa), w);
@@ -180,10 +179,10 @@ impl Component for Mul {
                 let mask = hdl.sign_copies(sign_of, w).expect("w > 0");
                 let other_w = hdl.width(other);
                 let whole = hdl.all(other);
-                let shifted = verilog::concat([
-                    verilog::zeros(w - other_w - shift),
+                let shifted = hdl::concat([
+                    hdl::zeros(w - other_w - shift),
                     Some(whole),
-                    verilog::zeros(shift),
+                    hdl::zeros(shift),
                 ]);
                 let _ = write!(expr, " - ({mask} & {shifted})");
             }
@@ -195,7 +194,7 @@ impl Component for Mul {
             self.a.frac + self.b.frac,
             self.out,
             self.round,
-            verilog::Limit::of(self.overflow, self.out),
+            hdl::Limit::of(self.overflow, self.out),
         );
     }
 }
