@@ -21,6 +21,7 @@ pub mod reference;
 pub mod render;
 pub mod report;
 pub mod scene;
+pub mod shard;
 pub mod sim;
 pub mod specialize;
 pub mod stimulus;

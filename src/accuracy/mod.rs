@@ -20,7 +20,8 @@ use crate::metrics::{HIGHLIGHT, VISIBLE};
 use crate::netlist::Netlist;
 use crate::reference::Function;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
 
 /// Most pipeline evaluations an exhaustive sweep may take; above it, a strided grid.
 pub const EXHAUSTIVE_LIMIT: u64 = 1 << 27;
@@ -55,7 +56,7 @@ pub struct Options {
 }
 
 /// The worst case of one error measure.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Worst {
     /// The error.
     pub error: f64,
@@ -87,7 +88,7 @@ impl Worst {
 }
 
 /// Error statistics over a set of points.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     /// Points measured.
     pub count: u64,
@@ -160,7 +161,7 @@ impl std::ops::Deref for Inputs {
 }
 
 /// Two neighbouring inputs whose outputs move against the exact function.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Violation {
     /// The input port along which the output should not have moved this way.
     pub along: String,
@@ -175,7 +176,7 @@ pub struct Violation {
 }
 
 /// The worst highlight error of one slice (one n).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SliceWorst {
     /// The outer value (n), or 0 for a sweep with one slice.
     pub outer: f64,
@@ -188,7 +189,7 @@ pub struct SliceWorst {
 }
 
 /// One kept slice: the inner reals at each code and the pipeline's output there.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KeptSlice {
     /// The outer value (n), or 0 for a sweep with one slice.
     pub outer: f64,
@@ -335,8 +336,12 @@ impl Axis {
 }
 
 /// What one chunk of slices found.
-#[derive(Default)]
+#[derive(Debug, Default, Serialize, Deserialize)]
 struct ChunkResult {
+    /// The chunk's first slice.
+    start: usize,
+    /// Whether the check along the outer axis against the slice before the chunk is done.
+    linked: bool,
     at_codes: Stats,
     over_reals: Stats,
     violations: u64,
@@ -348,7 +353,10 @@ struct ChunkResult {
     first_outputs: Vec<f64>,
     last_outputs: Vec<f64>,
     slices: Vec<SliceWorst>,
+    /// Heat map rows and kept slices are for plots, which a sharded run does not draw.
+    #[serde(skip)]
     heat: Vec<HeatRow>,
+    #[serde(skip)]
     kept: Vec<KeptSlice>,
 }
 
@@ -400,6 +408,36 @@ pub fn measure_visiting<V: SliceVisitor>(
     progress: Option<&indicatif::ProgressBar>,
     visitor: &V,
 ) -> Result<(Report, Vec<V::Found>)> {
+    let planned = plan(net, options)?;
+    let (partial, found) = planned.run(backend, 0..planned.units(), progress, visitor)?;
+    Ok((planned.report(vec![partial]), found))
+}
+
+/// A sweep laid out (axes, plan, chunks of slices) but not yet run: [`Planned::run`] measures
+/// any range of its chunks, [`Planned::report`] folds the partial results of consecutive ranges
+/// into the report of the whole sweep, the same as one run over every chunk.
+pub struct Planned<'a> {
+    net: &'a Netlist,
+    function: Function,
+    out_port: usize,
+    inner: Axis,
+    outer: Option<Axis>,
+    outer_ints: Vec<Option<i128>>,
+    chunks: Vec<(usize, usize)>,
+    keep: Vec<f64>,
+    plan: String,
+    exhaustive: bool,
+}
+
+/// What a run of consecutive chunks found, chunk by chunk (floating-point sums are folded in
+/// the sweep's order only when the whole sweep's report is made).
+#[derive(Debug, Default, Serialize, Deserialize)]
+pub struct Partial {
+    chunks: Vec<ChunkResult>,
+}
+
+/// Lays out the sweep of `net` that `options` ask for.
+pub fn plan<'a>(net: &'a Netlist, options: &Options) -> Result<Planned<'a>> {
     let err = |m: String| Error::new(m).in_file(net.file.clone());
     let reference = net.reference.as_ref().ok_or_else(|| {
         err("the pipeline names no exact function (`reference`) to measure against".into())
@@ -482,9 +520,6 @@ pub fn measure_visiting<V: SliceVisitor>(
                 .unwrap_or_default()
         )
     };
-    let function = reference.function;
-    let out_port = reference.out;
-    let out_format = net.outputs[out_port].format;
     let outer_ints: Vec<Option<i128>> = match &outer {
         Some(o) => o.ints.iter().map(|&i| Some(i)).collect(),
         None => vec![None],
@@ -493,77 +528,135 @@ pub fn measure_visiting<V: SliceVisitor>(
         .step_by(CHUNK)
         .map(|a| (a, (a + CHUNK).min(outer_ints.len())))
         .collect();
-    let keep: Vec<f64> = options.keep.clone();
-    let sweep = Sweep {
+    Ok(Planned {
         net,
-        backend,
-        function,
-        inner: &inner,
-        outer: outer.as_ref(),
-        out_port,
-        out_format,
-    };
-    let results: Vec<Result<(ChunkResult, V::Found)>> = chunks
-        .par_iter()
-        .map(|&(a, b)| {
-            let r = sweep.chunk(&outer_ints, a, b, &keep, visitor);
-            if let Some(bar) = progress {
-                bar.inc(((b - a) * inner.ints.len()) as u64);
-            }
-            r
-        })
-        .collect();
-    let mut report = Report {
-        pipeline: net.name.clone(),
-        file: net.file.clone(),
-        function: function.label().to_string(),
-        input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
+        function: reference.function,
+        out_port: reference.out,
+        inner,
+        outer,
+        outer_ints,
+        chunks,
+        keep: options.keep.clone(),
         plan,
         exhaustive,
-        evaluations: 0,
-        at_codes: Stats::default(),
-        over_reals: Stats::default(),
-        monotonic_violations: 0,
-        violations: Vec::new(),
-        slices: Vec::new(),
-        heat: Vec::new(),
-        kept: Vec::new(),
-        inner_ints: inner.ints.clone(),
-        outer_ints: outer.as_ref().map(|o| o.ints.clone()),
-    };
-    let mut found = Vec::with_capacity(results.len());
-    let mut previous: Option<(usize, Vec<f64>)> = None;
-    for result in results {
-        let (mut r, f) = result?;
-        found.push(f);
-        if let Some((s, prev)) = previous.take() {
-            let boundary = sweep.outer_violations(&outer_ints, s, &prev, &r.first_outputs);
-            r.violations += r
-                .first_outputs
-                .iter()
-                .zip(&prev)
-                .filter(|(y, p)| y > p)
-                .count() as u64;
-            let tail = r
-                .kept_violations
-                .split_off(r.boundary_at.min(r.kept_violations.len()));
-            r.kept_violations.extend(boundary);
-            r.kept_violations.extend(tail);
-        }
-        report.at_codes.merge(&r.at_codes);
-        report.over_reals.merge(&r.over_reals);
-        report.monotonic_violations += r.violations;
-        let room = VIOLATIONS_KEPT - report.violations.len();
-        report
-            .violations
-            .extend(r.kept_violations.into_iter().take(room));
-        report.slices.extend(r.slices);
-        report.heat.extend(r.heat);
-        report.kept.extend(r.kept);
-        previous = Some((report.slices.len(), r.last_outputs));
+    })
+}
+
+impl Planned<'_> {
+    /// The number of chunks of slices, the units a shard takes a range of.
+    pub fn units(&self) -> usize {
+        self.chunks.len()
     }
-    report.evaluations = report.at_codes.count;
-    Ok((report, found))
+
+    /// Pipeline evaluations in chunks `units`.
+    pub fn evaluations(&self, units: Range<usize>) -> u64 {
+        self.chunks[units]
+            .iter()
+            .map(|&(a, b)| ((b - a) * self.inner.ints.len()) as u64)
+            .sum()
+    }
+
+    fn sweep<'b>(&'b self, backend: &'b dyn Backend) -> Sweep<'b> {
+        Sweep {
+            net: self.net,
+            backend,
+            function: self.function,
+            inner: &self.inner,
+            outer: self.outer.as_ref(),
+            out_port: self.out_port,
+            out_format: self.net.outputs[self.out_port].format,
+        }
+    }
+
+    /// Measures chunks `units` through `backend` in parallel.
+    pub fn measure(
+        &self,
+        backend: &dyn Backend,
+        units: Range<usize>,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> Result<Partial> {
+        Ok(self.run(backend, units, progress, &NoVisitor)?.0)
+    }
+
+    /// Measures chunks `units` through `backend` in parallel, showing every slice to `visitor`;
+    /// its findings come back one per chunk, in sweep order.
+    pub fn run<V: SliceVisitor>(
+        &self,
+        backend: &dyn Backend,
+        units: Range<usize>,
+        progress: Option<&indicatif::ProgressBar>,
+        visitor: &V,
+    ) -> Result<(Partial, Vec<V::Found>)> {
+        let sweep = self.sweep(backend);
+        let results: Vec<Result<(ChunkResult, V::Found)>> = self.chunks[units]
+            .par_iter()
+            .map(|&(a, b)| {
+                let r = sweep.chunk(&self.outer_ints, a, b, &self.keep, visitor);
+                if let Some(bar) = progress {
+                    bar.inc(((b - a) * self.inner.ints.len()) as u64);
+                }
+                r
+            })
+            .collect();
+        let mut partial = Partial::default();
+        let mut found = Vec::with_capacity(results.len());
+        for result in results {
+            let (mut r, f) = result?;
+            found.push(f);
+            if let Some(prev) = partial.chunks.last_mut() {
+                let last = std::mem::take(&mut prev.last_outputs);
+                sweep.link(&self.outer_ints, &last, &mut r);
+            }
+            partial.chunks.push(r);
+        }
+        Ok((partial, found))
+    }
+
+    /// The report of the whole sweep from the partial results of consecutive ranges of chunks
+    /// that cover it, first range first.
+    pub fn report(&self, partials: Vec<Partial>) -> Report {
+        let sweep = self.sweep(&SimBackend);
+        let net = self.net;
+        let mut report = Report {
+            pipeline: net.name.clone(),
+            file: net.file.clone(),
+            function: self.function.label().to_string(),
+            input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
+            plan: self.plan.clone(),
+            exhaustive: self.exhaustive,
+            evaluations: 0,
+            at_codes: Stats::default(),
+            over_reals: Stats::default(),
+            monotonic_violations: 0,
+            violations: Vec::new(),
+            slices: Vec::new(),
+            heat: Vec::new(),
+            kept: Vec::new(),
+            inner_ints: self.inner.ints.clone(),
+            outer_ints: self.outer.as_ref().map(|o| o.ints.clone()),
+        };
+        let mut previous: Option<Vec<f64>> = None;
+        for mut r in partials.into_iter().flat_map(|p| p.chunks) {
+            if !r.linked {
+                if let Some(prev) = previous.take() {
+                    sweep.link(&self.outer_ints, &prev, &mut r);
+                }
+            }
+            report.at_codes.merge(&r.at_codes);
+            report.over_reals.merge(&r.over_reals);
+            report.monotonic_violations += r.violations;
+            let room = VIOLATIONS_KEPT - report.violations.len();
+            report
+                .violations
+                .extend(r.kept_violations.into_iter().take(room));
+            report.slices.extend(r.slices);
+            report.heat.extend(r.heat);
+            report.kept.extend(r.kept);
+            previous = Some(r.last_outputs);
+        }
+        report.evaluations = report.at_codes.count;
+        report
+    }
 }
 
 /// The fixed parts of one sweep, shared by every chunk.
@@ -603,6 +696,25 @@ impl Sweep<'_> {
             .chunks(self.net.outputs.len())
             .map(|o| self.out_format.real_of(o[self.out_port]))
             .collect()
+    }
+
+    /// The check along the outer axis between chunk `r`'s first slice and the slice before it
+    /// (outputs `prev`), the found violations put after those of `r`'s first slice.
+    fn link(&self, outer_ints: &[Option<i128>], prev: &[f64], r: &mut ChunkResult) {
+        let boundary = self.outer_violations(outer_ints, r.start, prev, &r.first_outputs);
+        r.violations += r
+            .first_outputs
+            .iter()
+            .zip(prev)
+            .filter(|(y, p)| y > p)
+            .count() as u64;
+        let tail = r
+            .kept_violations
+            .split_off(r.boundary_at.min(r.kept_violations.len()));
+        r.kept_violations.extend(boundary);
+        r.kept_violations.extend(tail);
+        r.linked = true;
+        r.first_outputs = Vec::new();
     }
 
     /// Violations along the outer axis between slice `s − 1` (outputs `prev`) and slice `s`.
@@ -665,7 +777,10 @@ impl Sweep<'_> {
         visitor: &V,
     ) -> Result<(ChunkResult, V::Found)> {
         crate::interrupt::check()?;
-        let mut r = ChunkResult::default();
+        let mut r = ChunkResult {
+            start: a,
+            ..ChunkResult::default()
+        };
         let mut found = visitor.start();
         let outer_real = |i: Option<i128>| self.outer.zip(i).map(|(axis, int)| axis.real(int));
         let mut previous: Option<Vec<f64>> = None;

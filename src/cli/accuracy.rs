@@ -11,6 +11,7 @@ use crate::builtin;
 use crate::error::Result;
 use crate::metrics::NamedValues;
 use crate::netlist;
+use crate::shard::{Parts, Shard};
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -45,6 +46,10 @@ pub struct AccuracyArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Measure only the K-th of N parts of the sweep and print its part file (one JSON object)
+    /// for `glint merge` (docs/sharding.md).
+    #[arg(long, value_name = "K/N", conflicts_with_all = ["claims", "plot"])]
+    pub shard: Option<Shard>,
 }
 
 /// The rows-to-codes backend of a simulator.
@@ -72,44 +77,85 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         return Ok(());
     }
     let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
-    if matches!(
-        net.reference.as_ref().map(|r| r.function),
-        Some(crate::reference::Function::Shade(_))
-    ) {
+    if is_shading(&net) {
+        if args.shard.is_some() {
+            return Err(shading_unsharded(&net));
+        }
         return run_shade(&net, &args);
     }
     if let Some(dir) = &args.plot {
         plot::prepare_dir(dir)?;
     }
-    let options = Options {
-        outer: args.n.clone(),
-        keep: plot::PROFILE_N.to_vec(),
-        limit: None,
-        sample_seed: None,
+    let options = sweep_options(&args);
+    let planned = accuracy::plan(&net, &options)?;
+    let units = match args.shard {
+        Some(shard) => shard.range(planned.units()),
+        None => 0..planned.units(),
     };
-    let total: u64 = net
-        .inputs
-        .iter()
-        .map(|p| {
-            let n = ((p.max - p.min) / p.format.lsb()).floor() as u64 + 1;
-            n.max(1)
-        })
-        .product();
-    let bar = progress_bar(total, &format!("measuring {}", net.name));
-    let report = accuracy::measure(&net, rows_backend(args.backend), &options, bar.as_ref())?;
+    let bar = progress_bar(
+        planned.evaluations(units.clone()),
+        &format!("measuring {}", net.name),
+    );
+    let partial = planned.measure(rows_backend(args.backend), units, bar.as_ref())?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    if let Some(shard) = args.shard {
+        crate::shard::print_part("accuracy", shard, planned.units(), partial);
+        return Ok(());
+    }
+    let report = planned.report(vec![partial]);
     let written = match &args.plot {
         Some(dir) => plot::write_all(dir, &net, &report)?,
         None => Vec::new(),
     };
-    if args.json {
-        print_json(&report_json(&net, &report, &written));
-    } else {
-        print!("{}", report_text(&net, &report, &written));
-    }
+    emit(&net, &args, &report, &written);
     Ok(())
+}
+
+/// What `glint accuracy` sweeps.
+fn sweep_options(args: &AccuracyArgs) -> Options {
+    Options {
+        outer: args.n.clone(),
+        keep: plot::PROFILE_N.to_vec(),
+        limit: None,
+        sample_seed: None,
+    }
+}
+
+/// Prints the report as a table or as JSON.
+fn emit(net: &netlist::Netlist, args: &AccuracyArgs, report: &Report, written: &[PathBuf]) {
+    if args.json {
+        print_json(&report_json(net, report, written));
+    } else {
+        print!("{}", report_text(net, report, written));
+    }
+}
+
+/// `glint merge` of `glint accuracy --shard` parts: prints what the unsharded run prints.
+pub fn merge(args: AccuracyArgs, parts: &Parts) -> Result<()> {
+    let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
+    if is_shading(&net) {
+        return Err(shading_unsharded(&net));
+    }
+    let planned = accuracy::plan(&net, &sweep_options(&args))?;
+    let report = planned.report(parts.data(planned.units())?);
+    emit(&net, &args, &report, &[]);
+    Ok(())
+}
+
+fn is_shading(net: &netlist::Netlist) -> bool {
+    matches!(
+        net.reference.as_ref().map(|r| r.function),
+        Some(crate::reference::Function::Shade(_))
+    )
+}
+
+fn shading_unsharded(net: &netlist::Netlist) -> crate::error::Error {
+    crate::error::Error::new(
+        "--shard applies to cos^n and 2^x pipelines; a shading pipeline's grid is measured in one run",
+    )
+    .in_file(net.file.clone())
 }
 
 fn progress_bar(len: u64, what: &str) -> Option<indicatif::ProgressBar> {

@@ -6,6 +6,7 @@ mod accuracy;
 mod bench;
 mod check;
 mod export;
+mod merge;
 mod render;
 mod report;
 mod sim;
@@ -52,6 +53,8 @@ pub enum Command {
     /// Write the pipeline that constant inputs and narrower input ranges need: folded, pruned,
     /// checked against the general one.
     Specialize(specialize::SpecializeArgs),
+    /// Combine the part files of a sharded run (`--shard K/N`) into the unsharded output.
+    Merge(merge::MergeArgs),
 }
 
 /// Runs a parsed command line.
@@ -68,6 +71,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sweep(args) => sweep::run(args),
         Command::Render(args) => render::run(args),
         Command::Specialize(args) => specialize::run(args),
+        Command::Merge(args) => merge::run(args),
     }
 }
 
