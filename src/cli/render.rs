@@ -9,6 +9,7 @@ use crate::netlist::{self, Driver, Netlist, Port, Signal};
 use crate::output::{atomic, gtkw, vcd::VcdTrace};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
+use crate::shard::{Parts, Shard};
 use crate::stimulus::{Row, Stimulus};
 use clap::Args;
 use std::io::Write;
@@ -63,6 +64,17 @@ pub struct RenderArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Simulate only the K-th of N parts of the pixel stream and print its part file (one JSON
+    /// object) for `glint merge`, which writes the images (docs/sharding.md).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+}
+
+/// A part of `glint render --shard`: its streams' results and its simulation time.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RenderPart {
+    sim: render::SimulatedPart,
+    simulate_seconds: f64,
 }
 
 /// The summary of a render, as text or JSON.
@@ -105,9 +117,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .num_threads(n.max(1))
             .build()
             .map_err(|e| Error::new(format!("--threads {n}: {e}")))?
-            .install(|| render_command(&args)),
-        None => render_command(&args),
+            .install(|| render_command(&args, None)),
+        None => render_command(&args, None),
     }
+}
+
+/// `glint merge` of `glint render --shard` parts: writes and prints what the unsharded run
+/// does (the timings are the merge's own, the simulation's the sum of the parts').
+pub fn merge(args: RenderArgs, parts: &Parts) -> Result<()> {
+    render_command(&args, Some(parts))
 }
 
 /// The window `X0,Y0,X1,Y1`, inclusive.
@@ -137,7 +155,7 @@ fn ensure_parent(path: &Path) -> Result<()> {
     }
 }
 
-fn render_command(args: &RenderArgs) -> Result<()> {
+fn render_command(args: &RenderArgs, merging: Option<&Parts>) -> Result<()> {
     let start = Instant::now();
     let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let binding = Binding::new(&net)?;
@@ -154,12 +172,14 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         .chain(args.inputs.as_deref())
         .chain(args.vcd.as_deref())
         .collect();
-    for p in &paths {
-        ensure_parent(p)?;
-    }
-    // Fail on an unwritable path before the work.
-    for p in &paths {
-        drop(atomic::AtomicFile::create(p)?);
+    if args.shard.is_none() {
+        for p in &paths {
+            ensure_parent(p)?;
+        }
+        // Fail on an unwritable path before the work.
+        for p in &paths {
+            drop(atomic::AtomicFile::create(p)?);
+        }
     }
 
     let t = Instant::now();
@@ -167,28 +187,30 @@ fn render_command(args: &RenderArgs) -> Result<()> {
     let front_end_seconds = t.elapsed().as_secs_f64();
     let rows = render::quantise(&net, &binding, &scene, &frame)?;
 
-    let t = Instant::now();
-    let program = Program::new(&net);
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(rows.len() as u64),
-        indicatif::ProgressDrawTarget::hidden(),
-    );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} rendering {bar:40} {pos}/{len} pixels {eta}",
-        )
-        .expect("valid template"),
-    );
-    let mut shown = false;
-    let sim = render::simulate(&program, &rows, &mut |done| {
-        if !shown && t.elapsed().as_secs_f64() > 1.0 {
-            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            shown = true;
+    let units = render::stream_count(rows.len());
+    let (sim, simulate_seconds) = match merging {
+        Some(parts) => {
+            let parts: Vec<RenderPart> = parts.data(units)?;
+            let seconds = parts.iter().map(|p| p.simulate_seconds).sum();
+            let sim = parts.into_iter().map(|p| p.sim).collect();
+            (render::SimulatedPart::join(sim, rows.len()), seconds)
         }
-        bar.inc(done);
-    })?;
-    bar.finish_and_clear();
-    let simulate_seconds = t.elapsed().as_secs_f64();
+        None => {
+            let streams = args.shard.map_or(0..units, |s| s.range(units));
+            let t = Instant::now();
+            let sim = simulate(&net, &rows, streams)?;
+            let seconds = t.elapsed().as_secs_f64();
+            if let Some(shard) = args.shard {
+                let part = RenderPart {
+                    sim,
+                    simulate_seconds: seconds,
+                };
+                crate::shard::print_part("render", shard, units, part);
+                return Ok(());
+            }
+            (render::SimulatedPart::join(vec![sim], rows.len()), seconds)
+        }
+    };
 
     let hardware = render::hardware_colors(&binding, &sim);
     let exact = render::reference(&scene, &frame, render::model_of(&net));
@@ -249,6 +271,36 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Simulates streams `streams` of the rows, with a progress bar after a second.
+fn simulate(
+    net: &Netlist,
+    rows: &render::Rows,
+    streams: std::ops::Range<usize>,
+) -> Result<render::SimulatedPart> {
+    let t = Instant::now();
+    let program = Program::new(net);
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(rows.len() as u64),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} rendering {bar:40} {pos}/{len} pixels {eta}",
+        )
+        .expect("valid template"),
+    );
+    let mut shown = false;
+    let sim = render::simulate_streams(&program, rows, streams, &mut |done| {
+        if !shown && t.elapsed().as_secs_f64() > 1.0 {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.inc(done);
+    })?;
+    bar.finish_and_clear();
+    Ok(sim)
 }
 
 fn text(s: &Summary, scene: &str, file: &str, net: &Netlist, written: &[String]) -> String {

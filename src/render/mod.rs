@@ -260,21 +260,62 @@ fn stream_rows(rows: usize) -> usize {
     (rows / 256).clamp(256, 8192)
 }
 
+/// The number of streams `rows` rows are simulated in, the units a shard takes a range of.
+pub fn stream_count(rows: usize) -> usize {
+    rows.div_ceil(stream_rows(rows))
+}
+
+/// The outputs of a range of streams, and the pipeline's drain (cycles after the last row
+/// enters) if the range holds any.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulatedPart {
+    /// Output codes, row-major, the streams' rows in order.
+    pub outputs: Vec<u64>,
+    /// Cycles from the last row's entry to its result, from the range's first stream.
+    pub drain: Option<u64>,
+}
+
+impl SimulatedPart {
+    /// The results of every row from the parts of consecutive ranges of streams covering all
+    /// `rows` rows, first range first.
+    pub fn join(parts: Vec<SimulatedPart>, rows: usize) -> Simulated {
+        let drain = parts.iter().find_map(|p| p.drain);
+        let outputs: Vec<u64> = parts.into_iter().flat_map(|p| p.outputs).collect();
+        Simulated {
+            width: outputs.len().checked_div(rows).unwrap_or(0),
+            outputs,
+            cycles: rows as u64 + drain.unwrap_or(0),
+        }
+    }
+}
+
 /// Simulates the rows on the compiled kernel, `LANES` streams per core; `tick(rows_done)` is
 /// called as batches complete.
 pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Result<Simulated> {
+    let part = simulate_streams(program, rows, 0..stream_count(rows.len()), tick)?;
+    Ok(SimulatedPart::join(vec![part], rows.len()))
+}
+
+/// Simulates streams `units` of the rows (see [`stream_count`]).
+pub fn simulate_streams(
+    program: &Program,
+    rows: &Rows,
+    units: std::ops::Range<usize>,
+    tick: &mut dyn FnMut(u64),
+) -> Result<SimulatedPart> {
     let n = rows.len();
     let per = stream_rows(n);
     let streams: Vec<Stream> = rows
         .codes
         .chunks(per * rows.inputs.max(1))
+        .skip(units.start)
+        .take(units.len())
         .map(|codes| Stream {
             codes: codes.to_vec(),
             valid: vec![true; codes.len() / rows.inputs.max(1)],
         })
         .collect();
     let mut outputs = Vec::new();
-    let mut cycles = n as u64;
     let mut drain = None;
     let batch = 4 * crate::kernel::LANES * rayon::current_num_threads().max(1);
     for group in streams.chunks(batch) {
@@ -295,12 +336,7 @@ pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Re
             tick(stream.rows() as u64);
         }
     }
-    cycles += drain.unwrap_or(0);
-    Ok(Simulated {
-        width: outputs.len().checked_div(n).unwrap_or(0),
-        outputs,
-        cycles,
-    })
+    Ok(SimulatedPart { outputs, drain })
 }
 
 /// The 8-bit colour of each covered pixel from the pipeline's outputs.
