@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Version of the part file layout.
 pub const PART_FORMAT: u32 = 1;
@@ -77,22 +77,30 @@ pub struct Part<T> {
     pub data: T,
 }
 
-/// The arguments of this process after the subcommand, without `--shard K/N`.
+/// The arguments of this process after the subcommand, without `--shard K/N` and
+/// `--part FILE`.
 pub fn invocation() -> Vec<String> {
     let mut out = Vec::new();
     let mut args = std::env::args().skip(2);
     while let Some(a) = args.next() {
-        if a == "--shard" {
+        if a == "--shard" || a == "--part" {
             args.next();
-        } else if !a.starts_with("--shard=") {
+        } else if !(a.starts_with("--shard=") || a.starts_with("--part=")) {
             out.push(a);
         }
     }
     out
 }
 
-/// Prints the part of `command` for `shard` on stdout, as one JSON object.
-pub fn print_part<T: Serialize>(command: &str, shard: Shard, units: usize, data: T) {
+/// Writes the part of `command` for `shard`, one JSON object, to `file` (whole or not at all)
+/// or else on stdout.
+pub fn write_part<T: Serialize>(
+    command: &str,
+    shard: Shard,
+    units: usize,
+    data: T,
+    file: Option<&Path>,
+) -> Result<()> {
     let part = Part {
         glint_part: PART_FORMAT,
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -102,10 +110,15 @@ pub fn print_part<T: Serialize>(command: &str, shard: Shard, units: usize, data:
         units,
         data,
     };
-    println!(
-        "{}",
-        serde_json::to_string(&part).expect("part files serialise")
-    );
+    let mut text = serde_json::to_string(&part).expect("part files serialise");
+    text.push('\n');
+    match file {
+        Some(path) => crate::output::atomic::write(path, text.as_bytes()),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
 }
 
 /// Every part of one sharded run, checked to belong together, in shard order.

@@ -114,6 +114,7 @@ const OTHER_PROGRAMS: &[(&str, Other)] = &[
     ("verilator", Other::Tool),
     ("iverilog", Other::Tool),
     ("yosys", Other::Tool),
+    ("parallel", Other::Tool),
     (
         "gtkwave",
         Other::NotRun(
@@ -338,6 +339,11 @@ fn run(shown: &Shown, dir: &Path) -> Result<Option<String>, String> {
                 };
                 let mut command = Command::new(path);
                 command.args(&shown.words[1..]);
+                // A `glint` that the tool runs (`parallel glint …`) is this build's.
+                let bin = Path::new(env!("CARGO_BIN_EXE_glint")).parent().unwrap();
+                let paths = std::env::var_os("PATH").unwrap_or_default();
+                let paths = std::iter::once(bin.to_path_buf()).chain(std::env::split_paths(&paths));
+                command.env("PATH", std::env::join_paths(paths).unwrap());
                 (command, shown.words.join(" "))
             }
         }

@@ -46,10 +46,13 @@ pub struct AccuracyArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Measure only the K-th of N parts of the sweep and print its part file (one JSON object)
-    /// for `glint merge` (docs/sharding.md).
+    /// Measure only the K-th of N parts of the sweep and write its part file (one JSON object,
+    /// on stdout or to --part) for `glint merge` (docs/sharding.md).
     #[arg(long, value_name = "K/N", conflicts_with_all = ["claims", "plot"])]
     pub shard: Option<Shard>,
+    /// With --shard: write the part file here instead of on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "shard")]
+    pub part: Option<PathBuf>,
 }
 
 /// The rows-to-codes backend of a simulator.
@@ -101,7 +104,13 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     if let Some(shard) = args.shard {
-        crate::shard::print_part("accuracy", shard, planned.units(), partial);
+        crate::shard::write_part(
+            "accuracy",
+            shard,
+            planned.units(),
+            partial,
+            args.part.as_deref(),
+        )?;
         return Ok(());
     }
     let report = planned.report(vec![partial]);

@@ -64,10 +64,14 @@ pub struct RenderArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Simulate only the K-th of N parts of the pixel stream and print its part file (one JSON
-    /// object) for `glint merge`, which writes the images (docs/sharding.md).
+    /// Simulate only the K-th of N parts of the pixel stream and write its part file (one JSON
+    /// object, on stdout or to --part) for `glint merge`, which writes the images
+    /// (docs/sharding.md).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// With --shard: write the part file here instead of on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "shard")]
+    pub part: Option<PathBuf>,
 }
 
 /// A part of `glint render --shard`: its streams' results and its simulation time.
@@ -205,7 +209,7 @@ fn render_command(args: &RenderArgs, merging: Option<&Parts>) -> Result<()> {
                     sim,
                     simulate_seconds: seconds,
                 };
-                crate::shard::print_part("render", shard, units, part);
+                crate::shard::write_part("render", shard, units, part, args.part.as_deref())?;
                 return Ok(());
             }
             (render::SimulatedPart::join(vec![sim], rows.len()), seconds)
