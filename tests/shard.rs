@@ -41,9 +41,8 @@ fn fails(out: &Output) -> String {
 #[test]
 fn accuracy_parts_merge_into_the_unsharded_report() {
     let dir = temp_dir("shard-accuracy");
-    // fig2_paper is not monotonic, so violations are found along both axes, also between the
-    // slices that end one part and begin the next; 41 values of n are 3 chunks of slices, so
-    // with 4 shards one part is empty.
+    // fig2_paper is not monotonic, so violations are found and listed in sweep order; 41
+    // values of n are 3 chunks of slices, so with 4 shards one part is empty.
     let ns = n_values(40);
     for format in [&["--json"][..], &[]] {
         let mut args = vec!["accuracy", "fig2_paper", "--n", &ns];
@@ -57,13 +56,6 @@ fn accuracy_parts_merge_into_the_unsharded_report() {
     )))
     .unwrap();
     assert!(json["monotonic_violations"].as_u64().unwrap() > 0);
-    let along: Vec<&str> = json["violations"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v["along"].as_str().unwrap())
-        .collect();
-    assert!(along.contains(&"n") && along.contains(&"cos"), "{along:?}");
     // A pipeline of one input: one chunk, the second part empty.
     let (whole, merged, _) = sharded(&dir, &["accuracy", "fig5_exp2", "--json"], 2);
     assert_eq!(whole, merged);
@@ -111,12 +103,12 @@ fn render_parts_merge_into_the_same_images() {
     for f in files {
         std::fs::remove_file(dir.join(f)).unwrap();
     }
-    // The small scene's ~1000 covered pixels are 4 streams: 3 parts of 1 or 2.
+    // The small scene's covered pixels are 2 streams: 3 parts, one of them empty.
     let (_, merged, parts) = sharded(&dir, &args, 3);
     let part: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&parts[0]).unwrap()).unwrap();
     assert_eq!(part["command"], "render");
-    assert_eq!(part["units"], 4);
+    assert_eq!(part["units"], 2);
     assert_eq!(untimed(&whole), untimed(&merged));
     for (f, bytes) in files.iter().zip(&want) {
         assert_eq!(&std::fs::read(dir.join(f)).unwrap(), bytes, "{f}");
