@@ -10,6 +10,7 @@ use crate::output::{atomic, gtkw, wave::WaveFormat, window::Window};
 use crate::render::skip::{Cache, Mode};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
+use crate::shard::{Parts, Shard};
 use crate::stimulus::{Row, Stimulus};
 use clap::Args;
 use std::io::Write;
@@ -69,6 +70,21 @@ pub struct RenderArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Simulate only the K-th of N parts of the pixel stream and write its part file (one JSON
+    /// object, on stdout or to --part) for `glint merge`, which writes the images
+    /// (docs/sharding.md).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// With --shard: write the part file here instead of on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "shard")]
+    pub part: Option<PathBuf>,
+}
+
+/// A part of `glint render --shard`: its streams' results and its simulation time.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RenderPart {
+    part: render::skip::Part,
+    simulate_seconds: f64,
 }
 
 /// The summary of a render, as text or JSON.
@@ -123,9 +139,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .num_threads(n.max(1))
             .build()
             .map_err(|e| Error::new(format!("--threads {n}: {e}")))?
-            .install(|| render_command(&args)),
-        None => render_command(&args),
+            .install(|| render_command(&args, None)),
+        None => render_command(&args, None),
     }
+}
+
+/// `glint merge` of `glint render --shard` parts: writes and prints what the unsharded run
+/// does (the timings are the merge's own, the simulation's the sum of the parts').
+pub fn merge(args: RenderArgs, parts: &Parts) -> Result<()> {
+    render_command(&args, Some(parts))
 }
 
 /// The window `X0,Y0,X1,Y1`, inclusive.
@@ -155,7 +177,7 @@ fn ensure_parent(path: &Path) -> Result<()> {
     }
 }
 
-fn render_command(args: &RenderArgs) -> Result<()> {
+fn render_command(args: &RenderArgs, merging: Option<&Parts>) -> Result<()> {
     let start = Instant::now();
     let net = netlist::load_swapped(&args.pipeline, &args.instance)?;
     let binding = Binding::new(&net)?;
@@ -173,12 +195,14 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         .chain(args.inputs.as_deref())
         .chain(args.vcd.as_deref())
         .collect();
-    for p in &paths {
-        ensure_parent(p)?;
-    }
-    // Fail on an unwritable path before the work.
-    for p in &paths {
-        drop(atomic::AtomicFile::create(p)?);
+    if args.shard.is_none() {
+        for p in &paths {
+            ensure_parent(p)?;
+        }
+        // Fail on an unwritable path before the work.
+        for p in &paths {
+            drop(atomic::AtomicFile::create(p)?);
+        }
     }
 
     let t = Instant::now();
@@ -216,15 +240,37 @@ fn render_command(args: &RenderArgs) -> Result<()> {
         .expect("valid template"),
     );
     let mut shown = false;
-    let shaded = render::skip::shade(&program, &pure, &frame, &rows, mode, &mut |done| {
-        if !shown && t.elapsed().as_secs_f64() > 1.0 {
-            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            shown = true;
+    let plan = render::skip::Plan::new(&pure, &frame, &rows, mode);
+    let units = plan.units();
+    let (parts, simulate_seconds) = match merging {
+        Some(parts) => {
+            let parts: Vec<RenderPart> = parts.data(units)?;
+            let seconds = parts.iter().map(|p| p.simulate_seconds).sum();
+            (parts.into_iter().map(|p| p.part).collect(), seconds)
         }
-        bar.inc(done);
-    })?;
-    bar.finish_and_clear();
-    let simulate_seconds = t.elapsed().as_secs_f64();
+        None => {
+            let range = args.shard.map_or(0..units, |s| s.range(units));
+            let part = plan.simulate(&program, range, &mut |done| {
+                if !shown && t.elapsed().as_secs_f64() > 1.0 {
+                    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                    shown = true;
+                }
+                bar.inc(done);
+            })?;
+            bar.finish_and_clear();
+            let simulate_seconds = t.elapsed().as_secs_f64();
+            if let Some(shard) = args.shard {
+                let part = RenderPart {
+                    part,
+                    simulate_seconds,
+                };
+                crate::shard::write_part("render", shard, units, part, args.part.as_deref())?;
+                return Ok(());
+            }
+            (vec![part], simulate_seconds)
+        }
+    };
+    let shaded = plan.finish(&program, &frame, &rows, parts);
     let sim = &shaded.sim;
 
     let hardware = render::hardware_colors(&binding, sim);

@@ -285,7 +285,7 @@ pub fn program(net: &Netlist) -> Program {
 
 /// The hardware's results: each covered pixel's output codes and the clock cycles one pipeline
 /// takes over the whole stream.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Simulated {
     /// Output codes, `rows × outputs`, row-major.
     pub outputs: Vec<u64>,

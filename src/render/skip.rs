@@ -112,38 +112,126 @@ pub fn shade(
     mode: Mode,
     tick: &mut dyn FnMut(u64),
 ) -> Result<Shaded> {
-    match mode {
-        Mode::NoSkip => Ok(Shaded {
-            sim: raster(program, frame, rows, tick)?,
-            pixels_reused: 0,
-            ops_skipped: 0,
-        }),
-        Mode::Skip(cache) => {
-            let cache = if pure.is_ok() { cache } else { Cache::Off };
-            let distinct = Distinct::new(rows, cache);
-            let n = distinct.len(rows.inputs);
-            let streams = streams_of(&distinct.codes, rows.inputs, n);
-            let once = simulate_streams(program, &streams, Options::default(), tick)?;
-            let width = once.width;
-            let mut outputs = Vec::with_capacity(rows.len() * width);
-            for &d in &distinct.of_row {
-                let d = d as usize;
-                outputs.extend_from_slice(&once.outputs[d * width..(d + 1) * width]);
-            }
-            // The pipeline's latency shows as the drain of a stream of valid rows.
-            let latency = once.cycles - n as u64;
-            let naive = naive_ops(program, frame, latency);
-            Ok(Shaded {
-                pixels_reused: rows.len() - n,
-                ops_skipped: naive.saturating_sub(once.ops_evaluated),
-                sim: Simulated {
-                    outputs,
-                    width,
-                    cycles: once.cycles,
-                    ops_evaluated: once.ops_evaluated,
-                    held: once.held,
+    let plan = Plan::new(pure, frame, rows, mode);
+    let part = plan.simulate(program, 0..plan.units(), tick)?;
+    Ok(plan.finish(program, frame, rows, vec![part]))
+}
+
+/// The streams a render in one [`Mode`] hands the kernel, cut into units of `LANES` streams
+/// (a lockstep group of the lane engine) that a shard (`--shard K/N`) takes a range of.
+pub struct Plan {
+    streams: Vec<Stream>,
+    options: Options,
+    /// The distinct rows behind the streams (`None`: the raster scan of [`Mode::NoSkip`]).
+    distinct: Option<Distinct>,
+}
+
+/// The results of a range of a [`Plan`]'s units.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Part {
+    /// The range's valid rows' outputs, the ops it evaluated and the cycles its signals held.
+    pub sim: Simulated,
+    /// Cycles after the range's last row entered until its last result (`None`: no stream).
+    pub drain: Option<u64>,
+}
+
+impl Plan {
+    /// The streams `mode` simulates.
+    pub fn new(
+        pure: &std::result::Result<u32, String>,
+        frame: &Frame,
+        rows: &Rows,
+        mode: Mode,
+    ) -> Plan {
+        match mode {
+            Mode::NoSkip => Plan {
+                streams: raster(frame, rows),
+                options: Options {
+                    skip_stages: false,
+                    skip_stretches: false,
+                    ..Options::default()
                 },
-            })
+                distinct: None,
+            },
+            Mode::Skip(cache) => {
+                let cache = if pure.is_ok() { cache } else { Cache::Off };
+                let distinct = Distinct::new(rows, cache);
+                let n = distinct.len(rows.inputs);
+                Plan {
+                    streams: streams_of(&distinct.codes, rows.inputs, n),
+                    options: Options::default(),
+                    distinct: Some(distinct),
+                }
+            }
+        }
+    }
+
+    /// Number of units.
+    pub fn units(&self) -> usize {
+        self.streams.len().div_ceil(LANES)
+    }
+
+    /// Simulates the streams of `units`.
+    pub fn simulate(
+        &self,
+        program: &Program,
+        units: std::ops::Range<usize>,
+        tick: &mut dyn FnMut(u64),
+    ) -> Result<Part> {
+        let from = (units.start * LANES).min(self.streams.len());
+        let to = (units.end * LANES).min(self.streams.len());
+        let streams = &self.streams[from..to];
+        let sim = simulate_streams(program, streams, self.options, tick)?;
+        let rows: u64 = streams.iter().map(|s| s.rows() as u64).sum();
+        let drain = (!streams.is_empty()).then(|| sim.cycles - rows);
+        Ok(Part { sim, drain })
+    }
+
+    /// Every covered pixel's results from the parts of consecutive ranges covering every unit,
+    /// first range first.
+    pub fn finish(
+        &self,
+        program: &Program,
+        frame: &Frame,
+        rows: &Rows,
+        parts: Vec<Part>,
+    ) -> Shaded {
+        let drain = parts.iter().rev().find_map(|p| p.drain).unwrap_or(0);
+        let entered: u64 = self.streams.iter().map(|s| s.rows() as u64).sum();
+        let mut once = Simulated {
+            cycles: entered + drain,
+            ..Simulated::default()
+        };
+        for part in parts {
+            once.width = once.width.max(part.sim.width);
+            once.outputs.extend(part.sim.outputs);
+            once.ops_evaluated += part.sim.ops_evaluated;
+            once.held
+                .resize(once.held.len().max(part.sim.held.len()), 0);
+            for (total, count) in once.held.iter_mut().zip(&part.sim.held) {
+                *total += count;
+            }
+        }
+        let Some(distinct) = &self.distinct else {
+            return Shaded {
+                sim: once,
+                pixels_reused: 0,
+                ops_skipped: 0,
+            };
+        };
+        let n = distinct.len(rows.inputs);
+        let width = once.width;
+        let mut outputs = Vec::with_capacity(rows.len() * width);
+        for &d in &distinct.of_row {
+            let d = d as usize;
+            outputs.extend_from_slice(&once.outputs[d * width..(d + 1) * width]);
+        }
+        // The pipeline's latency shows as the drain of a stream of valid rows.
+        let naive = naive_ops(program, frame, drain);
+        Shaded {
+            pixels_reused: rows.len() - n,
+            ops_skipped: naive.saturating_sub(once.ops_evaluated),
+            sim: Simulated { outputs, ..once },
         }
     }
 }
@@ -167,17 +255,12 @@ fn raster_streams(frame: &Frame) -> impl Iterator<Item = std::ops::Range<usize>>
     (0..pixels.div_ceil(per)).map(move |s| s * per..((s + 1) * per).min(pixels))
 }
 
-/// The naive raster scan: every pixel of the image a row, background as bubbles with codes 0,
-/// no kernel skipping.
-fn raster(
-    program: &Program,
-    frame: &Frame,
-    rows: &Rows,
-    tick: &mut dyn FnMut(u64),
-) -> Result<Simulated> {
+/// The naive raster scan's streams: every pixel of the image a row, background as bubbles
+/// with codes 0.
+fn raster(frame: &Frame, rows: &Rows) -> Vec<Stream> {
     let k = rows.inputs;
     let mut covered = frame.samples.iter().enumerate().peekable();
-    let streams: Vec<Stream> = raster_streams(frame)
+    raster_streams(frame)
         .map(|range| {
             let mut stream = Stream {
                 codes: vec![0; range.len() * k],
@@ -192,13 +275,7 @@ fn raster(
             }
             stream
         })
-        .collect();
-    let naive = Options {
-        skip_stages: false,
-        skip_stretches: false,
-        ..Options::default()
-    };
-    simulate_streams(program, &streams, naive, tick)
+        .collect()
 }
 
 /// The ops [`Mode::NoSkip`] evaluates on `frame`, given the pipeline's latency: per lockstep
