@@ -72,6 +72,18 @@ pub const BUILTINS: &[Builtin] = &[
         name: "shade_phong",
         text: include_str!("../pipelines/shade_phong.ron"),
     },
+    Builtin {
+        name: "fig2_cosn_gated",
+        text: include_str!("../pipelines/fig2_cosn_gated.ron"),
+    },
+    Builtin {
+        name: "shade_blinn_gated",
+        text: include_str!("../pipelines/shade_blinn_gated.ron"),
+    },
+    Builtin {
+        name: "shade_phong_gated",
+        text: include_str!("../pipelines/shade_phong_gated.ron"),
+    },
 ];
 
 /// The pipeline `glint` runs when none is named: the paper's Fig. 2 cos^n block.

@@ -18,7 +18,7 @@ use glint::scene;
 use kernel_support::Recorder;
 
 /// The pipelines that gate, and the cos^n blocks a shading pipeline may instance.
-const SHADING: [&str; 2] = ["shade_blinn", "shade_phong"];
+const SHADING: [&str; 2] = ["shade_blinn_gated", "shade_phong_gated"];
 const COS_N: [&str; 6] = [
     "fig2_cosn",
     "fig2_onepct",
@@ -28,27 +28,13 @@ const COS_N: [&str; 6] = [
     "fig2_rangered",
 ];
 
-/// Ties every `live_*` component of every file of the hierarchy to 1.
-fn untie(_: &str, desc: &mut glint::netlist::describe::PipelineDesc) {
-    for c in &mut desc.components {
-        if c.name().starts_with("live_") {
-            let text = format!(
-                "Const(name: \"{}\", format: \"u1.0\", value: 1.0)",
-                c.name()
-            );
-            let options = ron::Options::default()
-                .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
-            *c = options.from_str::<ComponentDesc>(&text).unwrap();
-        }
-    }
-}
-
 fn gated(name: &str, swaps: &[InstanceSwap]) -> Netlist {
     netlist::load_swapped(name, swaps).unwrap()
 }
 
 fn ungated(name: &str, swaps: &[InstanceSwap]) -> Netlist {
-    let net = netlist::load_swapped_edited(name, swaps, &mut untie).unwrap();
+    let net =
+        netlist::load_swapped_edited(name, swaps, &mut glint::specialize::tie_gates_open).unwrap();
     assert!(
         net.signals
             .iter()
@@ -61,7 +47,7 @@ fn ungated(name: &str, swaps: &[InstanceSwap]) -> Netlist {
 }
 
 fn swaps(block: &str) -> Vec<InstanceSwap> {
-    if block == "fig2_cosn" {
+    if block == "fig2_cosn_gated" {
         Vec::new()
     } else {
         vec![format!("cosn={block}").parse().unwrap()]
@@ -108,7 +94,7 @@ fn dense_rows() -> Vec<[f64; 25]> {
 fn gated_shading_gives_the_ungated_outputs_on_dense_grids() {
     let rows = dense_rows();
     for name in SHADING {
-        for block in ["fig2_cosn", "fig2_onepct", "cosn_visual"] {
+        for block in ["fig2_cosn_gated", "fig2_onepct", "cosn_visual"] {
             let (g, u) = (gated(name, &swaps(block)), ungated(name, &swaps(block)));
             let codes = codes_of(&g, &rows);
             let want = KernelBackend.eval(&u, &codes).unwrap();
@@ -141,7 +127,10 @@ fn every_cos_n_block_gives_zero_at_cos_zero_for_n_from_one() {
 
 #[test]
 fn gated_cos_n_gives_the_ungated_outputs_on_every_cosine_code() {
-    let (g, u) = (gated("fig2_cosn", &[]), ungated("fig2_cosn", &[]));
+    let (g, u) = (
+        gated("fig2_cosn_gated", &[]),
+        ungated("fig2_cosn_gated", &[]),
+    );
     let mut codes = Vec::new();
     // every cosine code at the exponents where the 2^x gate opens and closes, and every n on
     // every 32nd cosine code
@@ -379,12 +368,12 @@ fn render_json_counts_the_held_pixels_per_path() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
     };
-    let v = run("shade_blinn");
+    let v = run("shade_blinn_gated");
     let counts = v["pixels_gated"].as_object().unwrap();
     let keys: Vec<&str> = counts.keys().map(String::as_str).collect();
     assert_eq!(keys, ["cosn", "cosn.exp2", "diffuse", "normaliser_h"]);
     // The same counts as the simulation in the library, each at most the covered pixels.
-    let net = gated("shade_blinn", &[]);
+    let net = gated("shade_blinn_gated", &[]);
     let s = scene::load(scene).unwrap();
     let frame = scene::front_end(&s);
     let rows = render::quantise(&net, &Binding::new(&net).unwrap(), &s, &frame).unwrap();

@@ -103,12 +103,13 @@ fn render_parts_merge_into_the_same_images() {
     for f in files {
         std::fs::remove_file(dir.join(f)).unwrap();
     }
-    // The small scene's covered pixels are 2 streams: 3 parts, one of them empty.
+    // The small scene's covered pixels are 2 streams, one lockstep group of the lane engine
+    // (the unit a shard takes): 3 parts, two of them empty.
     let (_, merged, parts) = sharded(&dir, &args, 3);
     let part: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&parts[0]).unwrap()).unwrap();
     assert_eq!(part["command"], "render");
-    assert_eq!(part["units"], 2);
+    assert_eq!(part["units"], 1);
     assert_eq!(untimed(&whole), untimed(&merged));
     for (f, bytes) in files.iter().zip(&want) {
         assert_eq!(&std::fs::read(dir.join(f)).unwrap(), bytes, "{f}");

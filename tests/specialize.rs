@@ -18,7 +18,7 @@ use glint::specialize::{specialize, Constraints, Specialized};
 use proptest::prelude::*;
 
 fn load(name: &str) -> Netlist {
-    netlist::load(name).unwrap()
+    glint::specialize::load_general(name).unwrap()
 }
 
 fn text(name: &str, ron: &str) -> Netlist {

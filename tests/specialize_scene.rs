@@ -30,7 +30,7 @@ fn bound<'a>(c: &'a glint::specialize::Constraints, port: &str) -> &'a Bound {
 
 #[test]
 fn every_shipped_scene_renders_the_same_through_its_specialised_pipeline() {
-    let general = netlist::load("shade_blinn").unwrap();
+    let general = glint::specialize::load_general("shade_blinn").unwrap();
     for name in ["teapot", "torus", "spheres", "backlit"] {
         let scene = scene::load(name).unwrap();
         let over = constraints(&general, &scene).unwrap();
@@ -96,7 +96,11 @@ fn every_shipped_scene_renders_the_same_through_its_specialised_pipeline() {
 #[test]
 fn a_scene_that_drives_no_port_or_covers_nothing_is_an_error() {
     let scene = scene::load("teapot").unwrap();
-    let err = constraints(&netlist::load("fig2_cosn").unwrap(), &scene).unwrap_err();
+    let err = constraints(
+        &glint::specialize::load_general("fig2_cosn").unwrap(),
+        &scene,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("input `cos`"), "{err}");
 }
 
@@ -220,7 +224,7 @@ fn a_scene_specialised_pipeline_matches_icarus_bit_for_bit() {
     let Some(iverilog) = hdl_support::tool("iverilog") else {
         return;
     };
-    let general = netlist::load("shade_blinn").unwrap();
+    let general = glint::specialize::load_general("shade_blinn").unwrap();
     let over = constraints(&general, &scene::load("teapot").unwrap()).unwrap();
     let s = specialize(&general, &over.constraints).unwrap();
     let net = &s.netlist;

@@ -333,10 +333,20 @@ fn gtkwave_opens_the_saved_view_and_shows_real_values() {
         let want = format.real_of(values[s as usize]);
         assert_eq!(value.parse::<f64>().unwrap(), want, "{label}");
     }
-    // Two selects are combinational (the ROM's segment and the 2^x block's), one a register.
+    // Every register is shown, and each select that is not a register's output (the ROM's
+    // segment, the 2^x block's, the 2^x gate's) through its filter.
+    let combinational_selects = filters
+        .iter()
+        .filter(|f| {
+            !net.registers
+                .iter()
+                .any(|&r| net.nodes[r].output == f.signal)
+        })
+        .count();
+    assert!(combinational_selects >= 2);
     assert_eq!(
         shown,
-        3 + net.registers.len() + 2 + 2,
+        3 + net.registers.len() + 2 + combinational_selects,
         "ports, valid bits, selects and every register: {text}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

@@ -2,7 +2,6 @@
 
 use super::{print_json, table};
 use crate::error::{Error, Result};
-use crate::netlist;
 use crate::output::atomic;
 use crate::report::{self, Report, DEFAULT_GATE_DELAY_PS};
 use crate::specialize::scene::{self as from_scene, PortOverScene};
@@ -112,7 +111,7 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
     if !out.ends_with(".ron") {
         return Err(Error::new("the output must be a .ron file").in_file(out));
     }
-    let general = netlist::load(&args.pipeline)?;
+    let general = crate::specialize::load_general(&args.pipeline)?;
     let scene = match &args.scene {
         Some(spec) => {
             let scene = crate::scene::load(spec)?;

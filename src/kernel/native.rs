@@ -966,8 +966,8 @@ pub fn run(
     let mut cycle = 0u64;
     let mut stepped = 0u64;
     let (in_valid, out_valid) = (p.in_valid as usize, p.out_valid as usize);
-    // Untraced, runs of valid rows are stepped inside the native code.
-    let fast = trace.is_none();
+    // Untraced and counting nothing, runs of valid rows are stepped inside the native code.
+    let fast = trace.is_none() && p.counted.is_empty();
     let end = loop {
         let row = cycle as usize;
         if more && row >= base + chunk.rows() {

@@ -20,6 +20,31 @@ use crate::netlist::{self, Netlist, PipelineSource};
 use draft::{Draft, Src};
 use serde::Serialize;
 
+/// Loads `spec` for specialising, with its power gates tied open: every `live_*` flag of every
+/// file of the hierarchy becomes the constant 1. A gated pipeline's outputs equal the ungated
+/// one's on every input (tests/gating.rs), but a held register keeps values of other rows, which
+/// the range analysis would have to allow for; tied open, the folding removes the gates.
+pub fn load_general(spec: &str) -> Result<Netlist> {
+    netlist::load_swapped_edited(spec, &[], &mut tie_gates_open)
+}
+
+/// Ties every `live_*` component of `desc` to the constant 1 (see [`load_general`]).
+pub fn tie_gates_open(_: &str, desc: &mut netlist::describe::PipelineDesc) {
+    let options = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+    for c in &mut desc.components {
+        if c.name().starts_with("live_") {
+            let text = format!(
+                "Const(name: \"{}\", format: \"u1.0\", value: 1.0)",
+                c.name()
+            );
+            *c = options
+                .from_str::<crate::component::ComponentDesc>(&text)
+                .expect("a one-bit constant parses");
+        }
+    }
+}
+
 /// What is known of one input port.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub enum Bound {
