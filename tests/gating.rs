@@ -10,7 +10,6 @@
 mod kernel_support;
 
 use glint::accuracy::{Backend, KernelBackend, SimBackend};
-use glint::component::ComponentDesc;
 use glint::kernel::{Options, Program, Stream};
 use glint::netlist::{self, InstanceSwap, Netlist};
 use glint::render::{self, Binding};

@@ -9,7 +9,7 @@ mod hdl_support;
 
 use common::{glint, ok, temp_dir};
 use glint::kernel::Program;
-use glint::netlist::{self, Netlist};
+use glint::netlist::Netlist;
 use glint::render::{self, Binding};
 use glint::scene;
 use glint::specialize::scene::constraints;
