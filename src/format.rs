@@ -569,13 +569,20 @@ mod tests {
     #[test]
     fn exact_decimals_parse_back_with_the_fixed_crate() {
         use fixed::types::I64F64;
-        let mut rng = crate::stimulus::SplitMix64::new(7);
+        // A 64-bit xorshift: this module is below the stimulus generators.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
         for _ in 0..2000 {
-            let signed = rng.next_u64() & 1 == 1;
-            let width = 1 + (rng.next_u64() % 40) as u32;
-            let frac = (rng.next_u64() % 60) as i32 - 10;
+            let signed = next() & 1 == 1;
+            let width = 1 + (next() % 40) as u32;
+            let frac = (next() % 60) as i32 - 10;
             let format = Format::new(signed, width, frac).unwrap();
-            let code = rng.next_u64() & format.mask();
+            let code = next() & format.mask();
             let text = format.decimal_of(code);
             let parsed: I64F64 = text.parse().unwrap();
             let want = format.int_of(code) << (64 - frac);

@@ -9,12 +9,13 @@ mod kernel_support;
 use common::random_stimulus;
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
-use glint::output::vcd::{VcdOptions, VcdTrace, PERIOD_NS};
+use glint::output::scope::{WaveOptions, PERIOD_NS};
+use glint::output::vcd::VcdTrace;
 use glint::sim;
 use glint::stimulus::Stimulus;
 use kernel_support::{load_synthetic, Recorder};
 
-fn reference_vcd(net: &Netlist, stimulus: &Stimulus, options: &VcdOptions) -> Vec<u8> {
+fn reference_vcd(net: &Netlist, stimulus: &Stimulus, options: &WaveOptions) -> Vec<u8> {
     let mut out = Vec::new();
     {
         let mut trace = VcdTrace::with_options(&mut out, net, "r.vcd", options).unwrap();
@@ -23,7 +24,7 @@ fn reference_vcd(net: &Netlist, stimulus: &Stimulus, options: &VcdOptions) -> Ve
     out
 }
 
-fn kernel_vcd(net: &Netlist, stimulus: &Stimulus, options: &VcdOptions) -> (Vec<u8>, Recorder) {
+fn kernel_vcd(net: &Netlist, stimulus: &Stimulus, options: &WaveOptions) -> (Vec<u8>, Recorder) {
     let mut out = Vec::new();
     let mut recorder = Recorder::default();
     {
@@ -45,7 +46,7 @@ fn the_kernel_writes_the_reference_waveform_byte_for_byte() {
         let net = netlist::load(b.name).unwrap();
         let stimulus = random_stimulus(&net, 2000, 11);
         for filter in filters {
-            let options = VcdOptions {
+            let options = WaveOptions {
                 signals: filter.map(String::from),
             };
             if filter.is_some() && VcdTrace::with_options(Vec::new(), &net, "x", &options).is_err()
@@ -64,7 +65,7 @@ fn the_kernel_writes_the_reference_waveform_byte_for_byte() {
     for seed in 0..20 {
         let net = load_synthetic(seed);
         let stimulus = random_stimulus(&net, 300, seed);
-        let options = VcdOptions::default();
+        let options = WaveOptions::default();
         if sim::run(&net, &stimulus, &mut sim::NoTrace, None).is_err() {
             continue;
         }
@@ -132,7 +133,7 @@ fn value_changes_are_those_the_vcd_crate_writes() {
         let Ok(outcome) = sim::run(net, &stimulus, &mut sim::NoTrace, None) else {
             continue;
         };
-        let (kernel, recorder) = kernel_vcd(net, &stimulus, &VcdOptions::default());
+        let (kernel, recorder) = kernel_vcd(net, &stimulus, &WaveOptions::default());
         let marker = b"$enddefinitions $end\n";
         let body_at = kernel
             .windows(marker.len())
@@ -210,7 +211,7 @@ fn filtered_waveforms_read_back_in_wellen_the_vcd_crate_and_vcd2fst() {
     let dir = common::temp_dir("kernel-vcd-filter");
     let net = netlist::load("fig2_cosn").unwrap();
     let stimulus = random_stimulus(&net, 300, 4);
-    let options = VcdOptions {
+    let options = WaveOptions {
         signals: Some("exp2.mul, cos ,r1_*".into()),
     };
     let (bytes, recorder) = kernel_vcd(&net, &stimulus, &options);
@@ -267,7 +268,7 @@ fn filtered_waveforms_read_back_in_wellen_the_vcd_crate_and_vcd2fst() {
 #[test]
 fn a_filter_that_keeps_nothing_is_an_error() {
     let net = netlist::load("fig2_cosn").unwrap();
-    let options = VcdOptions {
+    let options = WaveOptions {
         signals: Some("nosuch*".into()),
     };
     let err = VcdTrace::with_options(Vec::new(), &net, "w.vcd", &options)

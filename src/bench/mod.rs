@@ -16,7 +16,8 @@ use crate::kernel::functional::Functional;
 use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::output::fst::FstTrace;
-use crate::output::vcd::{VcdOptions, VcdTrace};
+use crate::output::scope::WaveOptions;
+use crate::output::vcd::VcdTrace;
 use crate::sim::{self, NoTrace};
 use crate::stimulus;
 use plain::Plain;
@@ -280,7 +281,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
     let small_cycles = program.run_stream(&small_stream, options)?.cycles as f64;
     let vcd_cycles_per_s = time(plan.reps, small_cycles, || {
         let mut sink = Counter::default();
-        let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &VcdOptions::default())
+        let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &WaveOptions::default())
             .expect("header");
         program
             .trace_stream(&small_stream, &mut trace, options)
@@ -291,7 +292,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
 
     // The same with only the ports and the registers' outputs, as an RTL designer's trace of
     // the pipeline's state.
-    let registers_only = VcdOptions {
+    let registers_only = WaveOptions {
         signals: Some(registers_pattern(net)),
     };
     let mut register_vcd_bytes = 0;

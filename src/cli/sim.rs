@@ -8,7 +8,7 @@ use crate::metrics::{NamedValues, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::AtomicFile;
 use crate::output::window::Window;
-use crate::output::{csv, gtkw, vcd::VcdOptions, wave::WaveFormat};
+use crate::output::{csv, gtkw, scope::WaveOptions, wave::WaveFormat};
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus::{self, Stimulus};
 use crate::streaming::{self, CsvRows, RandomRows, StimulusRows, Totals};
@@ -150,7 +150,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     let mut wave = match vcd_file.as_mut().zip(wave_format) {
         Some((file, format)) => {
             let name = file.path().display().to_string();
-            let options = VcdOptions {
+            let options = WaveOptions {
                 signals: args.vcd_signals.clone(),
             };
             Some(format.trace(&mut *file, &net, &name, &options)?)

@@ -5,7 +5,6 @@ use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, P
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 
@@ -214,7 +213,7 @@ impl Component for Add {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let frac = self.exact_frac();
         let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
         let w = (hdl::signed_width(self.a) + sa).max(hdl::signed_width(self.b) + sb) + 1;

@@ -4,7 +4,6 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -148,7 +147,7 @@ impl Component for Cmp {
         format!("Cmp {} {} {}", f(0), self.op.symbol(), f(1))
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let frac = self.a.frac.max(self.b.frac);
         let (sa, sb) = ((frac - self.a.frac) as u32, (frac - self.b.frac) as u32);
         let w = (hdl::signed_width(self.a) + sa).max(hdl::signed_width(self.b) + sb);

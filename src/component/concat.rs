@@ -4,7 +4,6 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -124,7 +123,7 @@ impl Component for Concat {
         format!("Concat {} parts -> {}", self.widths.len(), self.format)
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let parts: Vec<Option<String>> = ins.iter().map(|(id, _)| Some(hdl.all(id))).collect();
         hdl.assign(y, &hdl::concat(parts));
     }

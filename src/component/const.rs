@@ -7,7 +7,6 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use value::ConstValue;
@@ -106,7 +105,7 @@ impl Component for Const {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, _ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, _ins: &[(String, Format)], _name: &str) {
         hdl.assign(y, &hdl::lit(self.format.width, self.code as i128))
     }
 }

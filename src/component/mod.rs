@@ -23,7 +23,6 @@ pub mod slice;
 use crate::cost::{Cost, Operand};
 use crate::format::{FitOutcome, Format, Overflow};
 use crate::hdl::Writer;
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::path::Path;
@@ -372,8 +371,9 @@ pub trait Component {
     fn summary(&self, inputs: &[Format]) -> String;
     /// The Verilog comment above it: what it computes.
     fn verilog_comment(&self, ins: &[(String, Format)]) -> String;
-    /// Its Verilog: drives `y` from the inputs `ins` (identifier and format).
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], node: &Node);
+    /// Its Verilog: drives `y` from the inputs `ins` (identifier and format); `name` is the
+    /// component's name in the netlist.
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], name: &str);
 }
 
 /// Checks that a port's format is exactly `want`.

@@ -5,7 +5,6 @@ use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, P
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 use std::fmt::Write;
@@ -161,7 +160,7 @@ impl Component for Mul {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         // The product of the raw codes, corrected for each signed factor: a signed code
         // a stands for a − 2^wa·a[msb], so a·b loses b·2^wa when a is negative (and
         // likewise for b); the 2^(wa+wb) term vanishes modulo 2^w.

@@ -7,7 +7,6 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -171,7 +170,7 @@ impl Component for Mux {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let w = self.format.width;
         let sel = hdl.all(&ins[0].0);
         let sw = ins[0].1.width;

@@ -7,7 +7,6 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -125,7 +124,7 @@ impl Component for Priority {
         format!("Priority {} requests -> {}", self.count, self.format)
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let w = self.format.width;
         let f = hdl.names.claim(&format!("{y}__encode"));
         let arg = hdl.names.claim(&format!("{y}__requests"));

@@ -5,8 +5,7 @@
 use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
-use crate::hdl::{self, Writer};
-use crate::netlist::Node;
+use crate::hdl::{self, RomStyle, Writer};
 use crate::range::Interval;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -313,45 +312,111 @@ impl Component for Rom {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], node: &Node) {
-        let net = hdl.net;
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], name: &str) {
         let addr = hdl.all(&ins[0].0);
-        if hdl.options.rom_modules {
-            let module = hdl::rom_module_name(net, node);
+        if hdl.rom_modules {
+            let module = hdl.rom_module(name);
             let inst = hdl.names.claim(&format!("{y}__rom"));
             let _ = writeln!(
                 hdl.body,
                 "    {module} {inst} (.addr_in({addr}), .data_out({y}));"
             );
             let body = match hdl.rom_style {
-                hdl::RomStyle::Case => format!(
+                RomStyle::Case => format!(
                     "{}    assign data_out = lookup(addr_in);\n",
-                    hdl::rom_function(self, "lookup", "addr")
+                    self.verilog_function("lookup", "addr")
                 ),
-                hdl::RomStyle::Array => hdl::rom_array(self, "words", "addr_in", "data_out"),
+                RomStyle::Array => self.verilog_array("words", "addr_in", "data_out"),
             };
+            let design = hdl.design().to_string();
             let _ = write!(
                 hdl.submodules,
                 "\n// ROM `{}` of {}: {} entries of {} ({} bits).\nmodule {module} (\n    input  wire {}addr_in,\n    output wire {}data_out\n);\n{body}endmodule\n",
-                node.name,
-                net.name,
+                name,
+                design,
                 self.words.len(),
                 self.format,
                 self.bits(),
                 hdl::range(self.addr_width),
                 hdl::range(self.format.width),
             );
-        } else if hdl.rom_style == hdl::RomStyle::Array {
+        } else if hdl.rom_style == RomStyle::Array {
             let table = hdl.names.claim(&format!("{y}__words"));
-            let text = hdl::rom_array(self, &table, &addr, y);
+            let text = self.verilog_array(&table, &addr, y);
             hdl.body.push_str(&text);
         } else {
             let f = hdl.names.claim(&format!("{y}__lookup"));
             let arg = hdl.names.claim(&format!("{y}__addr"));
-            let text = hdl::rom_function(self, &f, &arg);
+            let text = self.verilog_function(&f, &arg);
             hdl.body.push_str(&text);
             hdl.assign(y, &format!("{f}({addr})"));
         }
+    }
+}
+
+impl Rom {
+    /// A function `name(arg)` returning the ROM entry at address `arg`, 0 past the end.
+    fn verilog_function(&self, name: &str, arg: &str) -> String {
+        let w = self.format.width;
+        let aw = self.addr_width;
+        let mut text = format!(
+            "    function {}{name};\n        input {}{arg};\n        begin\n            case ({arg})\n",
+            hdl::range(w),
+            hdl::range(aw)
+        );
+        for (i, &word) in self.words.iter().enumerate() {
+            let _ = writeln!(
+                text,
+                "                {aw}'d{i}: {name} = {};",
+                hdl::lit(w, word as i128)
+            );
+        }
+        let _ = writeln!(
+            text,
+            "                default: {name} = {};\n            endcase\n        end\n    endfunction",
+            hdl::lit(w, 0)
+        );
+        text
+    }
+
+    /// An array `table` holding the ROM's words from an `initial` block, and `out` assigned the
+    /// word at `addr` (0 past the last word, when the address reaches past it).
+    fn verilog_array(&self, table: &str, addr: &str, out: &str) -> String {
+        let w = self.format.width;
+        let words = self.words.len();
+        let mut text = format!(
+            "    reg {}{table} [0:{}];\n    initial begin\n",
+            hdl::range(w),
+            words - 1
+        );
+        for (i, &word) in self.words.iter().enumerate() {
+            let _ = writeln!(
+                text,
+                "        {table}[{i}] = {};",
+                hdl::lit(w, word as i128)
+            );
+        }
+        text.push_str("    end\n");
+        // The index has exactly the bits the array needs (as Verilator's lint wants), the guard
+        // reads the whole address.
+        let index_bits = usize::BITS - (words - 1).leading_zeros();
+        let index = match index_bits {
+            0 => "0".to_string(),
+            k if k == self.addr_width => addr.to_string(),
+            1 => format!("{addr}[0]"),
+            k => format!("{addr}[{}:0]", k - 1),
+        };
+        if (words as u128) < 1u128 << self.addr_width {
+            let _ = writeln!(
+                text,
+                "    assign {out} = {addr} < {}'d{words} ? {table}[{index}] : {};",
+                self.addr_width,
+                hdl::lit(w, 0)
+            );
+        } else {
+            let _ = writeln!(text, "    assign {out} = {table}[{index}];");
+        }
+        text
     }
 }
 

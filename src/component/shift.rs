@@ -9,7 +9,6 @@ use super::{
 use crate::cost;
 use crate::format::{FitOutcome, Format, Overflow, Round};
 use crate::hdl::{self, Writer};
-use crate::netlist::Node;
 use crate::range::{self, Interval};
 use serde::Deserialize;
 
@@ -275,7 +274,7 @@ impl Component for Shift {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let a = &ins[0].0;
         let limit = hdl::Limit::of(self.overflow, self.out);
         match (self.by, self.dir) {

@@ -5,7 +5,6 @@ use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
 use crate::format::{FitOutcome, Format};
 use crate::hdl::Writer;
-use crate::netlist::Node;
 use crate::range::Interval;
 use serde::Deserialize;
 
@@ -158,7 +157,7 @@ impl Component for Slice {
         )
     }
 
-    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _node: &Node) {
+    fn verilog(&self, hdl: &mut Writer, y: &str, ins: &[(String, Format)], _name: &str) {
         let bits = hdl.bits(&ins[0].0, self.lo + self.format.width - 1, self.lo);
         hdl.assign(y, &bits);
     }

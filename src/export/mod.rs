@@ -1,4 +1,4 @@
 //! Exporters: the elaborated netlist written for other tools.
 
 pub mod rom;
-pub use crate::hdl as verilog;
+pub mod verilog;

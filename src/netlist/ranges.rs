@@ -240,3 +240,19 @@ fn comb_pass(
         ranges[node.output as usize] = within(out, overrides[node.output as usize]);
     }
 }
+
+/// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
+/// the stimulus rounds them).
+pub fn port_ranges(net: &Netlist) -> Vec<(i128, i128)> {
+    net.inputs
+        .iter()
+        .map(|p| {
+            let code = |v: f64| {
+                p.format
+                    .code_of_real(v, true)
+                    .expect("declared bounds are numbers")
+            };
+            (p.format.int_of(code(p.min)), p.format.int_of(code(p.max)))
+        })
+        .collect()
+}

@@ -4,9 +4,8 @@
 
 use crate::component::cmp::CmpOp;
 use crate::component::Primitive;
-use crate::netlist::ranges::signal_ranges;
+use crate::netlist::ranges::{port_ranges, signal_ranges};
 use crate::netlist::{Netlist, SignalId};
-use crate::specialize::passes::port_ranges;
 
 /// One select signal and the names of its values.
 #[derive(Clone, Debug, PartialEq)]

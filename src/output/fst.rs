@@ -1,5 +1,5 @@
 //! FST waveforms (GTKWave's compressed format) through the `fst-writer` crate: the same scopes,
-//! names, widths and values as the VCD of [`super::vcd`] (the scope tree is [`super::wave`]'s),
+//! names, widths and values as the VCD of [`super::vcd`] (the scope tree is [`super::scope`]'s),
 //! a port that is another component's output stored once as an FST alias.
 //!
 //! Times are in nanoseconds, one clock period [`PERIOD_NS`]: at 10·c the clock rises and cycle
@@ -15,8 +15,7 @@
 //! asking the OS, one system call per signal, so the output goes through [`Positioned`], which
 //! keeps the position and the recent bytes itself.
 
-use super::vcd::{VcdOptions, PERIOD_NS};
-use super::wave::{Scope, BITS};
+use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::component::Primitive;
 use crate::error::{Error, Result};
 use crate::netlist::{Driver, Netlist};
@@ -59,7 +58,7 @@ pub struct FstTrace<W: Write + Seek> {
 impl<W: Write + Seek> FstTrace<W> {
     /// Writes the header of the full waveform for `netlist` to `out`; `name` labels errors.
     pub fn new(out: W, netlist: &Netlist, name: &str) -> Result<FstTrace<W>> {
-        FstTrace::with_options(out, netlist, name, &VcdOptions::default())
+        FstTrace::with_options(out, netlist, name, &WaveOptions::default())
     }
 
     /// Writes the header for `netlist` to `out`, keeping the variables `options` selects (as
@@ -68,7 +67,7 @@ impl<W: Write + Seek> FstTrace<W> {
         out: W,
         netlist: &Netlist,
         name: &str,
-        options: &VcdOptions,
+        options: &WaveOptions,
     ) -> Result<FstTrace<W>> {
         let root = Scope::of(netlist, name, options)?;
         let error = |e: FstWriteError| write_error(name, e);

@@ -11,7 +11,7 @@ use crate::format::Format;
 use crate::netlist::{Netlist, SignalId};
 use crate::output::atomic;
 use crate::output::filter::{select_filters, SelectFilter};
-use crate::output::vcd::PERIOD_NS;
+use crate::output::scope::PERIOD_NS;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 // Trace flags of GTKWave's save files (gtkwave/src/analyzer.h: TR_*_B bit positions).

@@ -5,6 +5,7 @@ pub mod csv;
 pub mod filter;
 pub mod fst;
 pub mod gtkw;
+pub mod scope;
 pub mod vcd;
 pub mod wave;
 pub mod window;

@@ -1,7 +1,7 @@
 //! VCD waveforms for GTKWave: the header through the `vcd` crate, the value changes by a
 //! buffered emitter of the same format.
 //!
-//! Layout (shared with FST, see [`super::wave`]): a top scope named after the pipeline with
+//! Layout (shared with FST, see [`super::scope`]): a top scope named after the pipeline with
 //! `clk`, `in_valid`, the ports and `out_valid`; inside it one scope per component (nested by
 //! instance) holding its input ports and its output port, each a vector of its real width. A
 //! port that is another component's output shares that signal's identifier, so every value is
@@ -12,9 +12,9 @@
 //! formatted once) and handed to the writer in large blocks. A vector is written without its
 //! leading zeros (IEEE 1364 §18.2.1: a reader extends a value shorter than its variable with
 //! 0s; one digit is kept), as the `vcd` crate's writer writes the significant bits alone.
-//! [`VcdOptions::signals`] keeps only the variables whose names match a pattern (and `clk`).
+//! [`WaveOptions::signals`] keeps only the variables whose names match a pattern (and `clk`).
 
-use super::wave::{Scope, BITS};
+use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::component::Primitive;
 use crate::error::{Error, Result};
 use crate::netlist::{Driver, Netlist, SignalId};
@@ -22,21 +22,8 @@ use crate::sim::Trace;
 use std::io::Write;
 use vcd::{IdCode, TimescaleUnit, VarType};
 
-/// Nanoseconds per clock cycle in the waveform.
-pub const PERIOD_NS: u64 = 10;
-
 /// Bytes gathered before they are handed to the writer.
 const BLOCK: usize = 1 << 16;
-
-/// What the waveform (VCD or FST) holds.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct VcdOptions {
-    /// Keep only variables matching this pattern: comma-separated globs (`*` any run of
-    /// characters, `?` one) over dotted names below the top scope, e.g. `exp2.*,cos,*.y`. A
-    /// glob naming a scope keeps everything in it (`exp2` keeps the whole instance). `None`
-    /// keeps every variable.
-    pub signals: Option<String>,
-}
 
 /// One traced signal: where its value is, its width, what follows its bits on a change line
 /// (` <id>\n` for a vector, `<id>\n` for a bit), its last written value.
@@ -156,7 +143,7 @@ impl Var {
 impl<W: Write> VcdTrace<W> {
     /// Writes the header of the full waveform for `netlist` to `out`; `name` labels errors.
     pub fn new(out: W, netlist: &Netlist, name: &str) -> Result<VcdTrace<W>> {
-        VcdTrace::with_options(out, netlist, name, &VcdOptions::default())
+        VcdTrace::with_options(out, netlist, name, &WaveOptions::default())
     }
 
     /// Writes the header for `netlist` to `out`, keeping the variables `options` selects.
@@ -165,7 +152,7 @@ impl<W: Write> VcdTrace<W> {
         out: W,
         netlist: &Netlist,
         name: &str,
-        options: &VcdOptions,
+        options: &WaveOptions,
     ) -> Result<VcdTrace<W>> {
         let root = Scope::of(netlist, name, options)?;
         let mut header = vcd::Writer::new(Vec::new());

@@ -9,25 +9,9 @@ use crate::component::{
 };
 use crate::component::{Cmp, Mux};
 use crate::format::{Format, Overflow, Round};
-use crate::netlist::ranges::{decide, signal_ranges_refined, Refinements};
+use crate::netlist::ranges::{decide, port_ranges, signal_ranges_refined, Refinements};
 use crate::netlist::{Driver, Netlist};
 use crate::range::Interval;
-
-/// The integer interval each port's declared `min..=max` reaches (codes rounded to nearest, as
-/// the stimulus rounds them).
-pub fn port_ranges(net: &Netlist) -> Vec<(i128, i128)> {
-    net.inputs
-        .iter()
-        .map(|p| {
-            let code = |v: f64| {
-                p.format
-                    .code_of_real(v, true)
-                    .expect("declared bounds are numbers")
-            };
-            (p.format.int_of(code(p.min)), p.format.int_of(code(p.max)))
-        })
-        .collect()
-}
 
 /// Rewrites `draft` (a draft of `net`, node for node) once; `narrow` also narrows registers.
 pub fn run(net: &Netlist, draft: &mut Draft, narrow: bool, notes: &mut Notes) {

@@ -2,9 +2,9 @@
 //! on the same rows, every combination of input codes inside the specialised ports' ranges
 //! when there are few enough, else random ones and the corners, with bubbles between.
 
-use super::passes::port_ranges;
 use crate::error::{Error, Result};
 use crate::kernel::{Options, Program};
+use crate::netlist::ranges::port_ranges;
 use crate::netlist::Netlist;
 use crate::sim::{self, NoTrace};
 use crate::stimulus::{Row, SplitMix64, Stimulus};
