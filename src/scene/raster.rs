@@ -85,6 +85,26 @@ impl Projected {
         (first <= last).then_some((first as usize, last as usize))
     }
 
+    /// The number of pixels of a `width` × `height` image in the triangle's bounding box.
+    pub fn pixel_bound(&self, width: usize, height: usize) -> usize {
+        let span = |i: usize, n: usize| {
+            let lo = self
+                .screen
+                .iter()
+                .map(|p| p[i])
+                .fold(f64::INFINITY, f64::min);
+            let hi = self
+                .screen
+                .iter()
+                .map(|p| p[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let first = (lo - 0.5).ceil().clamp(0.0, n as f64);
+            let end = ((hi - 0.5).floor() + 1.0).clamp(0.0, n as f64);
+            (end - first).max(0.0) as usize
+        };
+        span(0, width) * span(1, height)
+    }
+
     /// Calls `cover(x, y, depth, normal)` for every pixel of `rows` (and `width` columns) the
     /// triangle covers, with the camera depth and the perspective-correct interpolated normal
     /// (flipped to the viewer's side where it points away from it).
