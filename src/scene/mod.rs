@@ -212,13 +212,31 @@ pub fn front_end(scene: &Scene) -> Frame {
         .sum();
     let band = |band: usize| -> Vec<Sample> {
         let rows = band * BAND_ROWS..((band + 1) * BAND_ROWS).min(h);
-        let mut hits: Vec<Option<Hit>> = vec![None; rows.len() * w];
+        // The columns anything of this band can cover: nothing to store or scan elsewhere.
+        let seen = |ys: &Range<usize>| ys.start < rows.end && rows.start < ys.end;
+        let (mut x0, mut x1) = (w, 0);
+        for (_, _, _, [xs, ys]) in &spheres {
+            if seen(ys) && !xs.is_empty() {
+                (x0, x1) = (x0.min(xs.start), x1.max(xs.end));
+            }
+        }
+        for &t in &lists[band] {
+            if let Some((a, b)) = triangles[t as usize].columns(w) {
+                (x0, x1) = (x0.min(a), x1.max(b + 1));
+            }
+        }
+        if x0 >= x1 {
+            return Vec::new();
+        }
+        let cw = x1 - x0;
+        let mut hits: Vec<Option<Hit>> = vec![None; rows.len() * cw];
         let first = rows.start;
+        let at = |x: usize, y: usize| (y - first) * cw + (x - x0);
         for (center, radius, material, [xs, ys]) in &spheres {
             let (center, radius, material) = (*center, *radius, *material);
             for y in rows.start.max(ys.start)..rows.end.min(ys.end) {
                 for x in xs.clone() {
-                    let slot = &mut hits[(y - first) * w + x];
+                    let slot = &mut hits[at(x, y)];
                     if let Some((depth, normal)) =
                         camera::hit_sphere(cam, cam.ray(x, y), center, radius)
                     {
@@ -235,7 +253,7 @@ pub fn front_end(scene: &Scene) -> Frame {
         }
         for &t in &lists[band] {
             triangles[t as usize].raster(rows.clone(), w, &mut |x, y, depth, normal| {
-                let slot = &mut hits[(y - first) * w + x];
+                let slot = &mut hits[at(x, y)];
                 if slot.is_none_or(|s| depth < s.depth) {
                     *slot = Some(Hit {
                         depth,
@@ -247,8 +265,8 @@ pub fn front_end(scene: &Scene) -> Frame {
         }
         let mut samples = Vec::new();
         for y in rows {
-            for x in 0..w {
-                if let Some(hit) = hits[(y - first) * w + x] {
+            for x in x0..x1 {
+                if let Some(hit) = hits[at(x, y)] {
                     samples.push(Sample {
                         x: x as u32,
                         y: y as u32,

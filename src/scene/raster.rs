@@ -33,31 +33,82 @@ pub fn top_left(a: [f64; 2], b: [f64; 2]) -> bool {
 /// rule; a triangle of zero area covers nothing. Returns the edge values (each opposite its
 /// vertex) and twice the area when it is.
 pub fn covers(t: [[f64; 2]; 3], p: [f64; 2]) -> Option<([f64; 3], f64)> {
-    let mut t = t;
-    let mut area = edge(t[0], t[1], t[2]);
-    let flipped = area < 0.0;
-    if flipped {
-        t.swap(1, 2);
-        area = -area;
-    }
-    if area == 0.0 || !area.is_finite() {
-        return None;
-    }
-    let mut w = [0.0; 3];
-    for (i, (a, b)) in [(t[1], t[2]), (t[2], t[0]), (t[0], t[1])]
-        .into_iter()
-        .enumerate()
-    {
-        let e = edge(a, b, p);
-        if !(e > 0.0 || (e == 0.0 && top_left(a, b))) {
+    let edges = Edges::of(t)?;
+    Some((edges.at(p)?, edges.area))
+}
+
+/// A triangle's three edge functions set up once: [`edge`]'s canonical endpoint order and
+/// [`top_left`]'s verdict depend on the edge alone, so a pixel costs two products an edge,
+/// computed exactly as [`edge`] computes them.
+struct Edges {
+    /// Each edge's first endpoint in canonical order.
+    origin: [[f64; 2]; 3],
+    /// Each edge's canonical direction (second endpoint minus first).
+    direction: [[f64; 2]; 3],
+    /// Whether the canonical order reverses the edge (its value is negated).
+    reversed: [bool; 3],
+    /// Whether a pixel centre exactly on the edge is in.
+    top_left: [bool; 3],
+    /// Twice the area, positive.
+    area: f64,
+    /// Whether the triangle is wound counter-clockwise on screen (the values are given back in
+    /// its own vertex order).
+    flipped: bool,
+}
+
+impl Edges {
+    /// The edges of `t`, or `None` for a triangle of zero (or not finite) area.
+    fn of(t: [[f64; 2]; 3]) -> Option<Edges> {
+        let mut t = t;
+        let mut area = edge(t[0], t[1], t[2]);
+        let flipped = area < 0.0;
+        if flipped {
+            t.swap(1, 2);
+            area = -area;
+        }
+        if area == 0.0 || !area.is_finite() {
             return None;
         }
-        w[i] = e;
+        let mut edges = Edges {
+            origin: [[0.0; 2]; 3],
+            direction: [[0.0; 2]; 3],
+            reversed: [false; 3],
+            top_left: [false; 3],
+            area,
+            flipped,
+        };
+        for (i, (a, b)) in [(t[1], t[2]), (t[2], t[0]), (t[0], t[1])]
+            .into_iter()
+            .enumerate()
+        {
+            let reversed = (a[0], a[1]) > (b[0], b[1]);
+            let (o, q) = if reversed { (b, a) } else { (a, b) };
+            edges.origin[i] = o;
+            edges.direction[i] = [q[0] - o[0], q[1] - o[1]];
+            edges.reversed[i] = reversed;
+            edges.top_left[i] = top_left(a, b);
+        }
+        Some(edges)
     }
-    if flipped {
-        w.swap(1, 2);
+
+    /// The edge values at p (each opposite its vertex, in the triangle's own order) when p is
+    /// covered.
+    fn at(&self, p: [f64; 2]) -> Option<[f64; 3]> {
+        let mut w = [0.0; 3];
+        for i in 0..3 {
+            let (o, d) = (self.origin[i], self.direction[i]);
+            let raw = d[0] * (p[1] - o[1]) - d[1] * (p[0] - o[0]);
+            let e = if self.reversed[i] { -raw } else { raw };
+            if !(e > 0.0 || (e == 0.0 && self.top_left[i])) {
+                return None;
+            }
+            w[i] = e;
+        }
+        if self.flipped {
+            w.swap(1, 2);
+        }
+        Some(w)
     }
-    Some((w, area))
 }
 
 /// A triangle projected for rasterisation.
@@ -77,32 +128,37 @@ impl Projected {
     /// The rows (first, last) whose pixel centres the triangle may cover, within an image
     /// `height` rows high.
     pub fn rows(&self, height: usize) -> Option<(usize, usize)> {
-        let ys = self.screen.map(|p| p[1]);
-        let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        self.span(1, height)
+    }
+
+    /// The columns (first, last) whose pixel centres the triangle may cover, within an image
+    /// `width` columns wide.
+    pub fn columns(&self, width: usize) -> Option<(usize, usize)> {
+        self.span(0, width)
+    }
+
+    /// The pixels (first, last) along screen axis `axis` whose centres lie within the
+    /// triangle's extent, within `0..n`.
+    fn span(&self, axis: usize, n: usize) -> Option<(usize, usize)> {
+        let lo = self
+            .screen
+            .iter()
+            .map(|p| p[axis])
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .screen
+            .iter()
+            .map(|p| p[axis])
+            .fold(f64::NEG_INFINITY, f64::max);
         let first = (lo - 0.5).ceil().max(0.0);
-        let last = (hi - 0.5).floor().min(height as f64 - 1.0);
+        let last = (hi - 0.5).floor().min(n as f64 - 1.0);
         (first <= last).then_some((first as usize, last as usize))
     }
 
     /// The number of pixels of a `width` × `height` image in the triangle's bounding box.
     pub fn pixel_bound(&self, width: usize, height: usize) -> usize {
-        let span = |i: usize, n: usize| {
-            let lo = self
-                .screen
-                .iter()
-                .map(|p| p[i])
-                .fold(f64::INFINITY, f64::min);
-            let hi = self
-                .screen
-                .iter()
-                .map(|p| p[i])
-                .fold(f64::NEG_INFINITY, f64::max);
-            let first = (lo - 0.5).ceil().clamp(0.0, n as f64);
-            let end = ((hi - 0.5).floor() + 1.0).clamp(0.0, n as f64);
-            (end - first).max(0.0) as usize
-        };
-        span(0, width) * span(1, height)
+        let len = |span: Option<(usize, usize)>| span.map_or(0, |(a, b)| b + 1 - a);
+        len(self.columns(width)) * len(self.rows(height))
     }
 
     /// Calls `cover(x, y, depth, normal)` for every pixel of `rows` (and `width` columns) the
@@ -114,18 +170,20 @@ impl Projected {
         width: usize,
         cover: &mut dyn FnMut(usize, usize, f64, Vec3),
     ) {
-        let xs = self.screen.map(|p| p[0]);
-        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let first = (lo - 0.5).ceil().max(0.0);
-        let last = (hi - 0.5).floor().min(width as f64 - 1.0);
-        if first > last {
+        let (Some((first, last)), Some((top, bottom))) =
+            (self.columns(width), self.rows(usize::MAX))
+        else {
             return;
-        }
+        };
+        let rows = rows.start.max(top)..rows.end.min(bottom + 1);
+        let Some(edges) = Edges::of(self.screen) else {
+            return;
+        };
+        let area = edges.area;
         for y in rows {
-            for x in first as usize..=last as usize {
+            for x in first..=last {
                 let p = [x as f64 + 0.5, y as f64 + 0.5];
-                let Some((w, area)) = covers(self.screen, p) else {
+                let Some(w) = edges.at(p) else {
                     continue;
                 };
                 let q = [0, 1, 2].map(|i| w[i] * self.inv_depth[i]);
@@ -154,81 +212,107 @@ struct ClipVertex {
     normal: Vec3,
 }
 
+/// Mesh triangles below which a mesh is projected on the calling thread (waking the pool
+/// costs more).
+const SERIAL_TRIANGLES: usize = 1 << 14;
+
 /// Every mesh triangle of the scene clipped to the near plane and projected, in object and
 /// triangle order.
 pub fn project_scene(scene: &Scene) -> Vec<Projected> {
     use rayon::prelude::*;
     let cam = &scene.camera;
-    let mut out = Vec::new();
+    let triangles: usize = scene
+        .objects
+        .iter()
+        .map(|o| match &o.shape {
+            Shape::Mesh(mesh) => mesh.triangles.len(),
+            Shape::Sphere { .. } => 0,
+        })
+        .sum();
+    let mut out = Vec::with_capacity(triangles);
     for object in &scene.objects {
         let Shape::Mesh(mesh) = &object.shape else {
             continue;
         };
         let material = object.material as u32;
-        let projected: Vec<Vec<Projected>> = mesh
-            .triangles
-            .par_iter()
-            .map(|tri| {
-                let world = tri.map(|[p, _]| mesh.positions[p as usize]);
-                let normals = tri.map(|[_, n]| mesh.normals[n as usize]);
-                project_triangle(cam, world, normals, material)
-            })
-            .collect();
-        out.extend(projected.into_iter().flatten());
+        let project = |tri: &[[u32; 2]; 3], out: &mut Vec<Projected>| {
+            let world = tri.map(|[p, _]| mesh.positions[p as usize]);
+            let normals = tri.map(|[_, n]| mesh.normals[n as usize]);
+            project_triangle(cam, world, normals, material, out);
+        };
+        if mesh.triangles.len() < SERIAL_TRIANGLES {
+            for tri in &mesh.triangles {
+                project(tri, &mut out);
+            }
+        } else {
+            let parts: Vec<Vec<Projected>> = mesh
+                .triangles
+                .par_chunks(SERIAL_TRIANGLES / 4)
+                .map(|chunk| {
+                    let mut part = Vec::with_capacity(chunk.len());
+                    for tri in chunk {
+                        project(tri, &mut part);
+                    }
+                    part
+                })
+                .collect();
+            out.extend(parts.into_iter().flatten());
+        }
     }
     out
 }
 
-/// One world triangle clipped at the near plane (zero, one or two triangles) and projected.
+/// One world triangle clipped at the near plane (zero, one or two triangles), projected and
+/// appended to `out`.
 pub fn project_triangle(
     cam: &Camera,
     world: [Vec3; 3],
     normals: [Vec3; 3],
     material: u32,
-) -> Vec<Projected> {
+    out: &mut Vec<Projected>,
+) {
     let geometric = math::cross(math::sub(world[1], world[0]), math::sub(world[2], world[0]));
     let facing = if math::dot(geometric, math::sub(cam.eye, world[0])) >= 0.0 {
         geometric
     } else {
         math::scale(geometric, -1.0)
     };
-    let verts: Vec<ClipVertex> = (0..3)
-        .map(|i| ClipVertex {
-            cam: cam.to_camera(world[i]),
-            normal: normals[i],
-        })
-        .collect();
-    // Sutherland–Hodgman against depth >= near.
+    let verts: [ClipVertex; 3] = std::array::from_fn(|i| ClipVertex {
+        cam: cam.to_camera(world[i]),
+        normal: normals[i],
+    });
+    // Sutherland–Hodgman against depth >= near: at most four corners.
     let inside = |v: &ClipVertex| v.cam[2] >= cam.near;
-    let mut poly = Vec::with_capacity(4);
+    let mut poly = [verts[0]; 4];
+    let mut corners = 0;
     for i in 0..3 {
         let (a, b) = (verts[i], verts[(i + 1) % 3]);
         if inside(&a) {
-            poly.push(a);
+            poly[corners] = a;
+            corners += 1;
         }
         if inside(&a) != inside(&b) {
             let t = (cam.near - a.cam[2]) / (b.cam[2] - a.cam[2]);
             let lerp = |p: Vec3, q: Vec3| math::add(p, math::scale(math::sub(q, p), t));
             let mut cam_point = lerp(a.cam, b.cam);
             cam_point[2] = cam.near;
-            poly.push(ClipVertex {
+            poly[corners] = ClipVertex {
                 cam: cam_point,
                 normal: lerp(a.normal, b.normal),
-            });
+            };
+            corners += 1;
         }
     }
-    (1..poly.len().saturating_sub(1))
-        .map(|k| {
-            let corners = [poly[0], poly[k], poly[k + 1]];
-            Projected {
-                screen: corners.map(|v| cam.to_screen(v.cam)),
-                inv_depth: corners.map(|v| 1.0 / v.cam[2]),
-                normals: corners.map(|v| v.normal),
-                facing,
-                material,
-            }
-        })
-        .collect()
+    for k in 1..corners.saturating_sub(1) {
+        let corners = [poly[0], poly[k], poly[k + 1]];
+        out.push(Projected {
+            screen: corners.map(|v| cam.to_screen(v.cam)),
+            inv_depth: corners.map(|v| 1.0 / v.cam[2]),
+            normals: corners.map(|v| v.normal),
+            facing,
+            material,
+        });
+    }
 }
 
 #[cfg(test)]
