@@ -48,7 +48,9 @@ pub enum Overflow {
 }
 
 /// What happened to a value when it was fitted into a format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
 pub enum FitOutcome {
     /// It fitted.
     #[default]

@@ -396,21 +396,9 @@ pub fn measure(
     options: &Options,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
-    Ok(measure_visiting(net, backend, options, progress, &NoVisitor)?.0)
-}
-
-/// [`measure`], showing every slice to `visitor` too; its findings come back one per chunk of
-/// slices, in sweep order, whatever the number of threads.
-pub fn measure_visiting<V: SliceVisitor>(
-    net: &Netlist,
-    backend: &dyn Backend,
-    options: &Options,
-    progress: Option<&indicatif::ProgressBar>,
-    visitor: &V,
-) -> Result<(Report, Vec<V::Found>)> {
     let planned = plan(net, options)?;
-    let (partial, found) = planned.run(backend, 0..planned.units(), progress, visitor)?;
-    Ok((planned.report(vec![partial]), found))
+    let partial = planned.measure(backend, 0..planned.units(), progress)?;
+    Ok(planned.report(vec![partial]))
 }
 
 /// A sweep laid out (axes, plan, chunks of slices) but not yet run: [`Planned::run`] measures

@@ -1,7 +1,7 @@
 //! `glint merge`: the part files of a sharded run (`--shard K/N`) combined into exactly what
 //! the unsharded command prints and writes.
 
-use super::{accuracy, render, Cli, Command};
+use super::{accuracy, render, stress, sweep, Cli, Command};
 use crate::error::{Error, Result};
 use crate::shard::Parts;
 use clap::{Args, Parser};
@@ -34,6 +34,8 @@ pub fn run(args: MergeArgs) -> Result<()> {
     match cli.command {
         Command::Accuracy(a) => accuracy::merge(a, &parts),
         Command::Render(a) => render::merge(a, &parts),
+        Command::Stress(a) => stress::merge(a, &parts),
+        Command::Sweep(a) => sweep::merge(a, &parts),
         _ => Err(Error::new(format!(
             "`glint {}` has no sharded runs to merge",
             parts.command

@@ -7,9 +7,12 @@ use crate::accuracy::SimBackend;
 use crate::builtin;
 use crate::error::{Error, Result};
 use crate::metrics::NamedValues;
+use crate::netlist::Netlist;
+use crate::shard::{Parts, Shard};
 use crate::stress::{self, widths, Point, Report};
 use clap::Args;
 use serde::Serialize;
+use std::path::PathBuf;
 
 /// Violations of each kind listed in the text table (`--json` lists up to 1000).
 const SHOWN: usize = 10;
@@ -42,19 +45,52 @@ pub struct StressArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Check only the K-th of N parts of the main sweep and write its part file (one JSON
+    /// object, on stdout or to --part) for `glint merge`, which runs the width search and
+    /// prints the report (docs/sharding.md). Not for shading pipelines.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// With --shard: write the part file here instead of on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "shard")]
+    pub part: Option<PathBuf>,
 }
 
-/// Runs `glint stress`.
-pub fn run(args: StressArgs) -> Result<()> {
-    let net = crate::netlist::load_swapped(&args.pipeline, &args.instance)?;
-    let options = stress::Options {
+/// What `glint stress` checks.
+fn options(args: &StressArgs) -> stress::Options {
+    stress::Options {
         outer: args.n.clone(),
         limit: args.limit.max(1),
         seed: args.seed,
         widths: !args.no_widths,
         widths_outer: args.widths_n.clone(),
         swaps: args.instance.clone(),
-    };
+    }
+}
+
+/// Runs `glint stress`.
+pub fn run(args: StressArgs) -> Result<()> {
+    let net = crate::netlist::load_swapped(&args.pipeline, &args.instance)?;
+    let options = options(&args);
+    if let Some(shard) = args.shard {
+        let planned = stress::plan(&net, &options)?;
+        let units = shard.range(planned.units());
+        let bar = bar(
+            planned.evaluations(units.clone()),
+            &format!("stressing {}", net.name),
+            "rows",
+        );
+        let part = planned.run(&SimBackend, units, bar.as_ref())?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        return crate::shard::write_part(
+            "stress",
+            shard,
+            planned.units(),
+            part,
+            args.part.as_deref(),
+        );
+    }
     let total: u64 = match &args.n {
         Some(n) => n.len() as u64 * codes(&net.inputs[0]),
         None => net
@@ -68,22 +104,42 @@ pub fn run(args: StressArgs) -> Result<()> {
         &format!("stressing {}", net.name),
         "rows",
     );
+    let report = stress::check(&net, &SimBackend, &options, bar.as_ref())?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    finish(&args, &net, report)
+}
+
+/// `glint merge` of `glint stress --shard` parts: the width search on the merged report, then
+/// what the unsharded run prints, and its exit status.
+pub fn merge(args: StressArgs, parts: &Parts) -> Result<()> {
+    let net = crate::netlist::load_swapped(&args.pipeline, &args.instance)?;
+    let planned = stress::plan(&net, &options(&args))?;
+    let report = planned.report(parts.data(planned.units())?);
+    finish(&args, &net, report)
+}
+
+/// The width search (when asked), then the report printed; an error when a check failed.
+fn finish(args: &StressArgs, net: &Netlist, report: Report) -> Result<()> {
+    let options = options(args);
     let knobs = if options.widths {
-        widths::count(&args.pipeline, &args.instance, &net)?
+        widths::count(&args.pipeline, &args.instance, net)?
     } else {
         0
     };
     let search_bar = (knobs > 0)
         .then(|| bar_of(knobs, "width search", "formats {msg}"))
         .flatten();
-    let report = stress::stress(
+    let report = stress::with_widths(
         &args.pipeline,
+        net,
         &SimBackend,
+        report,
         &options,
-        bar.as_ref(),
         search_bar.as_ref(),
     )?;
-    for b in [bar, search_bar].into_iter().flatten() {
+    if let Some(b) = search_bar {
         b.finish_and_clear();
     }
     if args.json {

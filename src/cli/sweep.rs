@@ -5,6 +5,7 @@ use super::{print_json, table};
 use crate::accuracy::{KernelBackend, Worst};
 use crate::error::{Error, Pos, Result};
 use crate::output::atomic;
+use crate::shard::{Parts, Shard};
 use crate::sweep::{self, plot, Design, Grid, Plan, Point, Subject, Sweep};
 use clap::Args;
 use serde::Serialize;
@@ -52,6 +53,14 @@ pub struct SweepArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     pub json: bool,
+    /// Measure only the K-th of N parts of the points (designs, then methods) and write its
+    /// part file (one JSON object, on stdout or to --part) for `glint merge`, which times the
+    /// points and writes the plot and pipelines (docs/sharding.md).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// With --shard: write the part file here instead of on stdout.
+    #[arg(long, value_name = "FILE.json", requires = "shard")]
+    pub part: Option<PathBuf>,
 }
 
 /// The designs `--space` names.
@@ -85,8 +94,8 @@ fn space(spec: &str) -> Result<Vec<Design>> {
     }
 }
 
-/// Runs `glint sweep`.
-pub fn run(args: SweepArgs) -> Result<()> {
+/// The designs and the plan of `glint sweep`, checked before anything is measured.
+fn prepare(args: &SweepArgs) -> Result<(Vec<Design>, Plan)> {
     if args.rows < 16 || args.reps == 0 {
         return Err(Error::new(
             "--rows must be at least 16 and --reps at least 1",
@@ -96,9 +105,6 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let designs = space(&args.space)?;
     if let Some(path) = &args.plot {
         plot::check_path(path)?;
-    }
-    if let Some(dir) = &args.write_pipelines {
-        atomic::ensure_dir(dir)?;
     }
     let grid = match (&args.n, args.exhaustive) {
         (Some(n), _) => {
@@ -120,6 +126,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
         seed: 1,
         methods: !args.no_methods,
     };
+    Ok((designs, plan))
+}
+
+fn progress_bar() -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -127,9 +137,61 @@ pub fn run(args: SweepArgs) -> Result<()> {
         )
         .expect("valid template"),
     );
+    bar
+}
+
+/// Runs `glint sweep`.
+pub fn run(args: SweepArgs) -> Result<()> {
+    let (designs, plan) = prepare(&args)?;
+    let bar = progress_bar();
+    if let Some(shard) = args.shard {
+        let units = sweep::units(&designs, &plan);
+        let result = sweep::run_units(
+            &designs,
+            &plan,
+            &KernelBackend,
+            shard.range(units),
+            Some(&bar),
+        );
+        bar.finish_and_clear();
+        return crate::shard::write_part("sweep", shard, units, result?, args.part.as_deref());
+    }
+    if let Some(dir) = &args.write_pipelines {
+        atomic::ensure_dir(dir)?;
+    }
     let result = sweep::run(&designs, &plan, &KernelBackend, Some(&bar));
     bar.finish_and_clear();
-    let sweep = result?;
+    emit(&args, &designs, &result?)
+}
+
+/// `glint merge` of `glint sweep --shard` parts: the points timed (unless `--no-timing`) and
+/// the files written and the report printed as the unsharded run does.
+pub fn merge(args: SweepArgs, parts: &Parts) -> Result<()> {
+    let (designs, plan) = prepare(&args)?;
+    if let Some(dir) = &args.write_pipelines {
+        atomic::ensure_dir(dir)?;
+    }
+    let units = sweep::units(&designs, &plan);
+    let measured: Vec<sweep::Measured> = parts
+        .data::<Vec<sweep::Measured>>(units)?
+        .into_iter()
+        .flatten()
+        .collect();
+    if measured.len() != units {
+        return Err(Error::new(format!(
+            "the parts hold {} measured points, the sweep has {units}",
+            measured.len()
+        ))
+        .in_file(parts.parts[0].0.display().to_string()));
+    }
+    let bar = progress_bar();
+    let result = sweep::merged(&designs, &plan, measured, Some(&bar));
+    bar.finish_and_clear();
+    emit(&args, &designs, &result?)
+}
+
+/// Writes the pipelines and the plot asked for, and prints the report.
+fn emit(args: &SweepArgs, designs: &[Design], sweep: &Sweep) -> Result<()> {
     let mut written = Vec::new();
     if let Some(dir) = &args.write_pipelines {
         for (i, d) in designs.iter().enumerate() {
@@ -140,13 +202,13 @@ pub fn run(args: SweepArgs) -> Result<()> {
         }
     }
     if let Some(path) = &args.plot {
-        plot::write(path, &sweep)?;
+        plot::write(path, sweep)?;
         written.push(path.clone());
     }
     if args.json {
-        print_json(&to_json(&args.space, &sweep, &written));
+        print_json(&to_json(&args.space, sweep, &written));
     } else {
-        print!("{}", text(&args.space, &sweep, &written));
+        print!("{}", text(&args.space, sweep, &written));
     }
     Ok(())
 }

@@ -33,7 +33,7 @@ impl Trace for NoTrace {
 }
 
 /// How often each component had to saturate, wrap or read past its end.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FitCounts {
     /// Results clamped to the format's range.
     pub saturated: u64,

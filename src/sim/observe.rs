@@ -14,7 +14,7 @@ use crate::format::FitOutcome;
 use crate::netlist::{Driver, Netlist, NodeId};
 
 /// One evaluation that did not fit its format.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FirstMisfit {
     /// The input codes of the row it computed on, in [`Netlist::inputs`] order.
     pub inputs: Vec<u64>,
@@ -23,7 +23,7 @@ pub struct FirstMisfit {
 }
 
 /// What runs saw of every component (indexed like [`Netlist::nodes`]).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Observed {
     /// Smallest and largest output integer (`Format::int_of` of the code) while live.
     pub range: Vec<Option<(i128, i128)>>,

@@ -12,10 +12,12 @@
 //! - the accuracy the reference declares (`max_rel_highlight`, `max_rel_visible`), and the
 //!   smallest widths that still meet it ([`widths`]).
 //!
-//! The sweep is the accuracy module's ([`crate::accuracy::measure_visiting`]) through a
+//! The sweep is the accuracy module's ([`crate::accuracy::Planned::run`]) through a
 //! [`Backend`]: the checks here look at each slice it simulates, and the backend's
 //! [`Backend::eval_observed`] sees inside the pipeline. Slices are merged in sweep order, so the
-//! report is the same whatever the number of threads. Row `r` of the sweep enters at cycle `r`
+//! report is the same whatever the number of threads, and a range of the sweep's chunks of
+//! slices ([`Planned::run`], `glint stress --shard`) gives a [`Part`] that folds with the others
+//! into exactly that report ([`Planned::report`]). Row `r` of the sweep enters at cycle `r`
 //! of one continuous stream and leaves at cycle `r + latency`.
 
 pub mod widths;
@@ -26,7 +28,8 @@ use crate::format::{FitOutcome, Format};
 use crate::netlist::Netlist;
 use crate::reference::{Function, Targets};
 use crate::sim::observe::{observed_nodes, Observed};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::sync::Mutex;
 
 /// Violations of each kind listed (all are counted).
@@ -63,7 +66,7 @@ impl Default for Options {
 }
 
 /// Where a row of the sweep is: its real inputs and the cycles it enters and leaves.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Point {
     /// Real value of each input, in the pipeline's input order.
     pub inputs: Vec<f64>,
@@ -74,7 +77,7 @@ pub struct Point {
 }
 
 /// An output outside its declared range.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RangeViolation {
     /// The output port.
     pub port: String,
@@ -85,7 +88,7 @@ pub struct RangeViolation {
 }
 
 /// An output off the exact function at one of its fixed points.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FixedPointViolation {
     /// Which fixed point, e.g. `cos = 1 gives 1`.
     pub rule: String,
@@ -269,7 +272,7 @@ fn fixed_points(function: Function) -> Vec<FixedPoint> {
 }
 
 /// What the checks found in one chunk of slices.
-#[derive(Default)]
+#[derive(Debug, Default, Serialize, Deserialize)]
 struct Found {
     range: u64,
     range_listed: Vec<RangeViolation>,
@@ -392,9 +395,15 @@ struct Observing<'a> {
 
 impl Observing<'_> {
     fn key(&self, net: &Netlist, codes: &[u64]) -> (i128, i128) {
-        let int = |p: usize| net.inputs[p].format.int_of(codes[p]);
-        (self.axes.1.map_or(0, int), int(self.axes.0))
+        sweep_key(net, self.axes, codes)
     }
+}
+
+/// The position in the sweep of the row at `codes` (outer code, then inner), by which misfits
+/// seen in different evaluations are ordered.
+fn sweep_key(net: &Netlist, axes: (usize, Option<usize>), codes: &[u64]) -> (i128, i128) {
+    let int = |p: usize| net.inputs[p].format.int_of(codes[p]);
+    (axes.1.map_or(0, int), int(axes.0))
 }
 
 impl Backend for Observing<'_> {
@@ -440,19 +449,53 @@ pub fn check(
         Error::new("the pipeline names no exact function (`reference`): stress derives its fixed points and monotonicity from it")
             .in_file(net.file.clone())
     })?;
-    let latency = latency(net)?;
-    let checks = Checks {
-        net,
-        rules: fixed_points(reference.function),
-        latency,
-    };
-    let observing = Observing {
-        inner: backend,
-        seen: Mutex::new(Observed::new(net)),
-        axes: (reference.args[0], reference.args.get(1).copied()),
-    };
     if let Function::Shade(_) = reference.function {
+        let checks = Checks {
+            net,
+            rules: fixed_points(reference.function),
+            latency: latency(net)?,
+        };
+        let observing = Observing {
+            inner: backend,
+            seen: Mutex::new(Observed::new(net)),
+            axes: (reference.args[0], reference.args.get(1).copied()),
+        };
         return check_shade(net, backend, options, progress, &checks, observing);
+    }
+    plan(net, options)?.check(backend, progress)
+}
+
+/// The main sweep of a cos^n or 2^x pipeline laid out but not yet run: [`Planned::run`] checks
+/// any range of its chunks of slices (the units of `glint stress --shard`), [`Planned::report`]
+/// folds the parts of consecutive ranges into the report of the whole sweep, the same as one
+/// run over every chunk.
+pub struct Planned<'a> {
+    net: &'a Netlist,
+    sweep: accuracy::Planned<'a>,
+    checks: Checks<'a>,
+    axes: (usize, Option<usize>),
+}
+
+/// What a range of chunks of the main sweep found: the accuracy module's partial results, the
+/// range and fixed-point findings chunk by chunk, and what the components computed.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Part {
+    sweep: accuracy::Partial,
+    found: Vec<Found>,
+    seen: Observed,
+}
+
+/// Lays out the main sweep of `net` (not a shading pipeline, whose grid [`check`] runs whole).
+pub fn plan<'a>(net: &'a Netlist, options: &Options) -> Result<Planned<'a>> {
+    let reference = net.reference.as_ref().ok_or_else(|| {
+        Error::new("the pipeline names no exact function (`reference`): stress derives its fixed points and monotonicity from it")
+            .in_file(net.file.clone())
+    })?;
+    if let Function::Shade(_) = reference.function {
+        return Err(Error::new(
+            "a shading pipeline's grid is checked in one run (--shard applies to cos^n and 2^x pipelines)",
+        )
+        .in_file(net.file.clone()));
     }
     let sweep_options = accuracy::Options {
         outer: options.outer.clone(),
@@ -460,67 +503,133 @@ pub fn check(
         limit: Some(options.limit),
         sample_seed: Some(options.seed),
     };
-    let (acc, found) =
-        accuracy::measure_visiting(net, &observing, &sweep_options, progress, &checks)?;
-    let seen = observing.seen.into_inner().expect("no thread panicked");
-    let mut report = Report {
-        pipeline: net.name.clone(),
-        file: net.file.clone(),
-        input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
-        plan: acc.plan.clone(),
-        exhaustive: acc.exhaustive,
-        inputs_checked: acc.evaluations,
-        latency,
-        range_violations: 0,
-        range_listed: Vec::new(),
-        fixed_point_violations: 0,
-        fixed_point_listed: Vec::new(),
-        fixed_points: checks
-            .rules
-            .iter()
-            .map(|r| (r.rule.to_string(), 0))
-            .collect(),
-        monotonic_violations: acc.monotonic_violations,
-        monotonic_listed: Vec::new(),
-        overflow_events: 0,
-        saturations: 0,
-        signals: Vec::new(),
-        accuracy: accuracy_checks(reference.targets, &acc),
-        widths: None,
-        widths_skipped: None,
-        worst_outer: acc.worst_slices().iter().map(|s| s.outer).collect(),
-    };
-    for f in found {
-        report.absorb(f);
+    Ok(Planned {
+        net,
+        sweep: accuracy::plan(net, &sweep_options)?,
+        checks: Checks {
+            net,
+            rules: fixed_points(reference.function),
+            latency: latency(net)?,
+        },
+        axes: (reference.args[0], reference.args.get(1).copied()),
+    })
+}
+
+impl Planned<'_> {
+    /// The number of chunks of slices, the units a shard takes a range of.
+    pub fn units(&self) -> usize {
+        self.sweep.units()
     }
-    let point_of = |inputs: &[f64]| -> Point {
-        let int = |p: usize| (inputs[p] / net.inputs[p].format.lsb()).round() as i128;
-        let row = acc
-            .row_of(
-                int(reference.args[0]),
-                reference.args.get(1).map(|&p| int(p)),
-            )
-            .unwrap_or(0);
-        Point {
-            inputs: inputs.to_vec(),
-            in_cycle: row,
-            out_cycle: row + latency,
-        }
-    };
-    report.monotonic_listed = acc
-        .violations
-        .iter()
-        .take(LISTED)
-        .map(|v| MonotonicViolation {
-            along: v.along.clone(),
-            from: point_of(&v.from),
-            to: point_of(&v.to),
-            from_output: v.from_output,
-            to_output: v.to_output,
+
+    /// Rows driven through the pipeline in chunks `units`.
+    pub fn evaluations(&self, units: Range<usize>) -> u64 {
+        self.sweep.evaluations(units)
+    }
+
+    /// Checks chunks `units` through `backend`. `progress` counts rows.
+    pub fn run(
+        &self,
+        backend: &dyn Backend,
+        units: Range<usize>,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> Result<Part> {
+        let observing = Observing {
+            inner: backend,
+            seen: Mutex::new(Observed::new(self.net)),
+            axes: self.axes,
+        };
+        let (sweep, found) = self.sweep.run(&observing, units, progress, &self.checks)?;
+        Ok(Part {
+            sweep,
+            found,
+            seen: observing.seen.into_inner().expect("no thread panicked"),
         })
-        .collect();
-    fill_signals(&mut report, net, &seen, &point_of);
-    Ok(report)
+    }
+
+    /// Checks every chunk through `backend`.
+    fn check(
+        &self,
+        backend: &dyn Backend,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> Result<Report> {
+        Ok(self.report(vec![self.run(backend, 0..self.units(), progress)?]))
+    }
+
+    /// The report of the whole sweep from the parts of consecutive ranges of chunks that cover
+    /// it, first range first.
+    pub fn report(&self, parts: Vec<Part>) -> Report {
+        let net = self.net;
+        let reference = net.reference.as_ref().expect("checked by plan");
+        let latency = self.checks.latency;
+        let mut seen = Observed::new(net);
+        let mut partials = Vec::with_capacity(parts.len());
+        let mut found = Vec::new();
+        for part in parts {
+            seen.merge(part.seen, |c| sweep_key(net, self.axes, c));
+            partials.push(part.sweep);
+            found.extend(part.found);
+        }
+        let acc = self.sweep.report(partials);
+        let mut report = Report {
+            pipeline: net.name.clone(),
+            file: net.file.clone(),
+            input_names: net.inputs.iter().map(|p| p.name.clone()).collect(),
+            plan: acc.plan.clone(),
+            exhaustive: acc.exhaustive,
+            inputs_checked: acc.evaluations,
+            latency,
+            range_violations: 0,
+            range_listed: Vec::new(),
+            fixed_point_violations: 0,
+            fixed_point_listed: Vec::new(),
+            fixed_points: self
+                .checks
+                .rules
+                .iter()
+                .map(|r| (r.rule.to_string(), 0))
+                .collect(),
+            monotonic_violations: acc.monotonic_violations,
+            monotonic_listed: Vec::new(),
+            overflow_events: 0,
+            saturations: 0,
+            signals: Vec::new(),
+            accuracy: accuracy_checks(reference.targets, &acc),
+            widths: None,
+            widths_skipped: None,
+            worst_outer: acc.worst_slices().iter().map(|s| s.outer).collect(),
+        };
+        for f in found {
+            report.absorb(f);
+        }
+        let point_of = |inputs: &[f64]| -> Point {
+            let int = |p: usize| (inputs[p] / net.inputs[p].format.lsb()).round() as i128;
+            let row = acc
+                .row_of(
+                    int(reference.args[0]),
+                    reference.args.get(1).map(|&p| int(p)),
+                )
+                .unwrap_or(0);
+            Point {
+                inputs: inputs.to_vec(),
+                in_cycle: row,
+                out_cycle: row + latency,
+            }
+        };
+        report.monotonic_listed = acc
+            .violations
+            .iter()
+            .take(LISTED)
+            .map(|v| MonotonicViolation {
+                along: v.along.clone(),
+                from: point_of(&v.from),
+                to: point_of(&v.to),
+                from_output: v.from_output,
+                to_output: v.to_output,
+            })
+            .collect();
+        fill_signals(&mut report, net, &seen, &point_of);
+        report
+    }
 }
 
 /// Each component's observed range, headroom and misfits, into `report`.
@@ -709,7 +818,20 @@ pub fn stress(
     search_progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Report> {
     let net = crate::netlist::load_swapped(spec, &options.swaps)?;
-    let mut report = check(&net, backend, options, progress)?;
+    let report = check(&net, backend, options, progress)?;
+    with_widths(spec, &net, backend, report, options, search_progress)
+}
+
+/// `report` (of `spec`, elaborated as `net`) with the width search when asked and the
+/// reference declares an accuracy target, or with why it did not run.
+pub fn with_widths(
+    spec: &str,
+    net: &Netlist,
+    backend: &dyn Backend,
+    mut report: Report,
+    options: &Options,
+    search_progress: Option<&indicatif::ProgressBar>,
+) -> Result<Report> {
     let targets = net
         .reference
         .as_ref()
@@ -724,7 +846,7 @@ pub fn stress(
     } else {
         report.widths = Some(widths::search(
             spec,
-            &net,
+            net,
             backend,
             &report,
             options,

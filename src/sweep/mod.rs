@@ -31,7 +31,8 @@ use crate::netlist::Netlist;
 use crate::reference::{cos_pow, models};
 use crate::stimulus::{self, SplitMix64};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
 use std::time::Instant;
 
 /// Worst slices (by the error where cos^n ≥ 0.75) whose neighbourhood the reduced grid refines.
@@ -245,7 +246,7 @@ impl Method {
 }
 
 /// Error figures of one point over its grid.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Errors {
     /// Largest relative error where cos^n ≥ 0.75.
     pub max_rel_highlight: Worst,
@@ -302,7 +303,7 @@ impl Errors {
 }
 
 /// Cost of a hardware point by glint's model.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cost {
     /// NAND2 equivalents, ROM storage excluded.
     pub gates: f64,
@@ -729,6 +730,108 @@ pub fn grid_text(grid: &Grid) -> String {
     }
 }
 
+/// What one unit of a sweep measured (a design or a method, the points a shard takes a range
+/// of): its errors, and a design's cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    /// Errors over the grid.
+    pub errors: Errors,
+    /// Cost (hardware only).
+    pub cost: Option<Cost>,
+}
+
+/// The reference methods `plan` measures.
+fn methods(plan: &Plan) -> Vec<Method> {
+    if plan.methods {
+        METHODS.to_vec()
+    } else {
+        Vec::new()
+    }
+}
+
+/// The points of a sweep of `designs`: the designs, then the methods `plan` measures.
+pub fn units(designs: &[Design], plan: &Plan) -> usize {
+    designs.len() + methods(plan).len()
+}
+
+/// Timing rounds of `plan`: a warm-up and the repetitions, when timed.
+fn rounds(plan: &Plan) -> usize {
+    if plan.timing_reps > 0 {
+        plan.timing_reps + 1
+    } else {
+        0
+    }
+}
+
+/// Checks every design's parameters.
+fn check_designs(designs: &[Design]) -> Result<()> {
+    for (i, d) in designs.iter().enumerate() {
+        d.check()
+            .map_err(|e| Error::new(format!("design {} ({}): {}", i + 1, d.label(), e)))?;
+    }
+    Ok(())
+}
+
+/// An error of design `i`, labelled with it.
+fn labelled(designs: &[Design], i: usize, e: Error) -> Error {
+    Error::new(format!("design {} ({}): {e}", i + 1, designs[i].label()))
+}
+
+/// Generates and elaborates designs `range`, in parallel.
+fn elaborate(designs: &[Design], range: Range<usize>) -> Result<Vec<Netlist>> {
+    designs[range.clone()]
+        .par_iter()
+        .zip(range)
+        .map(|(d, i)| {
+            d.netlist(&design_name(i))
+                .map_err(|e| labelled(designs, i, e))
+        })
+        .collect()
+}
+
+/// Measures points `units` (designs first, then methods); `nets` are the designs among them,
+/// elaborated. `progress` counts points.
+fn measure_elaborated(
+    designs: &[Design],
+    nets: &[Netlist],
+    plan: &Plan,
+    backend: &dyn Backend,
+    units: Range<usize>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Vec<Measured>> {
+    let first = units.start.min(designs.len());
+    let methods = methods(plan);
+    let models = Models::new()?;
+    // Errors and costs, in parallel.
+    let mut measured: Vec<Measured> = nets
+        .par_iter()
+        .enumerate()
+        .map(|(j, net)| {
+            crate::interrupt::check()?;
+            let r = measure_design(net, backend, &plan.grid)
+                .map(|(errors, cost)| Measured {
+                    errors,
+                    cost: Some(cost),
+                })
+                .map_err(|e| labelled(designs, first + j, e));
+            progress_inc(progress, 1);
+            r
+        })
+        .collect::<Result<_>>()?;
+    let (a, b) = (
+        units.start.saturating_sub(designs.len()),
+        units.end.saturating_sub(designs.len()),
+    );
+    let method_errors = measure_methods(&methods[a..b], &models, &plan.grid);
+    progress_inc(progress, (b - a) as u64);
+    measured.extend(
+        method_errors
+            .into_iter()
+            .map(|errors| Measured { errors, cost: None }),
+    );
+    Ok(measured)
+}
+
 /// Runs a sweep of `designs` (and the methods, if `plan` says so), measuring the hardware
 /// through `backend`. `progress` counts points.
 pub fn run(
@@ -737,52 +840,75 @@ pub fn run(
     backend: &dyn Backend,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<Sweep> {
-    for (i, d) in designs.iter().enumerate() {
-        d.check()
-            .map_err(|e| Error::new(format!("design {} ({}): {}", i + 1, d.label(), e)))?;
-    }
-    let models = Models::new()?;
-    let methods: Vec<Method> = if plan.methods {
-        METHODS.to_vec()
-    } else {
-        Vec::new()
-    };
+    check_designs(designs)?;
+    let units = units(designs, plan);
     if let Some(bar) = progress {
-        // A warm-up and the repetitions, when timed.
-        let rounds = if plan.timing_reps > 0 {
-            plan.timing_reps + 1
-        } else {
-            0
-        };
-        bar.set_length((designs.len() + methods.len() + rounds) as u64);
+        bar.set_length((units + rounds(plan)) as u64);
         bar.set_message("measuring errors");
     }
     // Every pipeline generated and elaborated first, so that a bad design fails at once.
-    let label =
-        |i: usize, e: Error| Error::new(format!("design {} ({}): {e}", i + 1, designs[i].label()));
-    let nets: Vec<Netlist> = designs
-        .par_iter()
-        .enumerate()
-        .map(|(i, d)| d.netlist(&design_name(i)).map_err(|e| label(i, e)))
-        .collect::<Result<_>>()?;
-    // Errors and costs, in parallel.
-    let measured: Vec<(Errors, Cost)> = nets
-        .par_iter()
-        .enumerate()
-        .map(|(i, net)| {
-            crate::interrupt::check()?;
-            let r = measure_design(net, backend, &plan.grid).map_err(|e| label(i, e));
-            progress_inc(progress, 1);
-            r
-        })
-        .collect::<Result<_>>()?;
-    let method_errors = measure_methods(&methods, &models, &plan.grid);
-    progress_inc(progress, methods.len() as u64);
+    let nets = elaborate(designs, 0..designs.len())?;
+    let measured = measure_elaborated(designs, &nets, plan, backend, 0..units, progress)?;
+    assemble(designs, plan, &nets, measured, progress)
+}
+
+/// Measures points `units` of a sweep of `designs` (designs first, then methods), as
+/// [`run`] does but without timing: the part of `glint sweep --shard`. `progress` counts
+/// points.
+pub fn run_units(
+    designs: &[Design],
+    plan: &Plan,
+    backend: &dyn Backend,
+    units: Range<usize>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Vec<Measured>> {
+    check_designs(designs)?;
+    if let Some(bar) = progress {
+        bar.set_length(units.len() as u64);
+        bar.set_message("measuring errors");
+    }
+    let nets = elaborate(
+        designs,
+        units.start.min(designs.len())..units.end.min(designs.len()),
+    )?;
+    measure_elaborated(designs, &nets, plan, backend, units, progress)
+}
+
+/// The sweep from every point's measurement, in order ([`run_units`] over consecutive
+/// ranges): the points timed, when `plan` says so, as [`run`] times them, and the fronts.
+pub fn merged(
+    designs: &[Design],
+    plan: &Plan,
+    measured: Vec<Measured>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Sweep> {
+    check_designs(designs)?;
+    if let Some(bar) = progress {
+        bar.set_length(rounds(plan) as u64);
+    }
+    let nets = if plan.timing_reps > 0 {
+        elaborate(designs, 0..designs.len())?
+    } else {
+        Vec::new()
+    };
+    assemble(designs, plan, &nets, measured, progress)
+}
+
+/// The points of the sweep from each one's measurement (`nets`: every design elaborated, when
+/// timed), timed when `plan` says so, and the fronts marked.
+fn assemble(
+    designs: &[Design],
+    plan: &Plan,
+    nets: &[Netlist],
+    measured: Vec<Measured>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<Sweep> {
+    let methods = methods(plan);
     let times = if plan.timing_reps > 0 {
         if let Some(bar) = progress {
             bar.set_message("timing");
         }
-        time_points(&nets, &methods, &models, plan, progress)?
+        time_points(nets, &methods, &Models::new()?, plan, progress)?
     } else {
         Times::default()
     };
@@ -792,15 +918,15 @@ pub fn run(
         method: method_times,
     } = times;
     let mut points = Vec::new();
-    for (i, (d, m)) in designs.iter().zip(measured).enumerate() {
-        let (errors, cost) = m;
+    let mut measured = measured.into_iter();
+    for (i, (d, m)) in designs.iter().zip(measured.by_ref()).enumerate() {
         points.push(Point {
             index: points.len() + 1,
             name: design_name(i),
             label: d.label(),
             subject: Subject::Hardware(d.clone()),
-            errors,
-            cost: Some(cost),
+            errors: m.errors,
+            cost: m.cost,
             time: kernel.get_mut(i).and_then(Option::take),
             functional_time: functional.get_mut(i).and_then(Option::take),
             front_gates: false,
@@ -808,13 +934,13 @@ pub fn run(
         });
     }
     let mut method_times = method_times.into_iter();
-    for (m, errors) in methods.iter().zip(method_errors) {
+    for (m, measured) in methods.iter().zip(measured) {
         points.push(Point {
             index: points.len() + 1,
             name: format!("{m:?}").to_lowercase(),
             label: m.label(),
             subject: Subject::Method(*m),
-            errors,
+            errors: measured.errors,
             cost: None,
             time: method_times.next().flatten(),
             functional_time: None,
