@@ -212,3 +212,282 @@ fn gnu_parallel_runs_the_parts() {
     ));
     assert_eq!(whole, merged);
 }
+
+/// Runs `args` unsharded in `dir` once, then, for each N of `counts`, as N shards written to
+/// part files merged in reverse order; asserts that the merge prints the same bytes and exits
+/// with the same status as the unsharded run (which may fail: stress exits non-zero when a
+/// check fails), and returns the unsharded run's stdout.
+fn same_for_every_count(dir: &Path, args: &[&str], counts: &[usize]) -> String {
+    let whole = glint(dir, args);
+    for &n in counts {
+        let mut parts = Vec::new();
+        for k in 1..=n {
+            let shard = format!("{k}/{n}");
+            let part = dir.join(format!("part{k}of{n}.json"));
+            let mut a = args.to_vec();
+            a.extend(["--shard", &shard, "--part", part.to_str().unwrap()]);
+            // A part is written whatever the checks find: only the merge fails.
+            assert_eq!(ok(&glint(dir, &a)), "", "{shard}: the part goes to --part");
+            parts.push(part);
+        }
+        let mut merge: Vec<&str> = vec!["merge"];
+        merge.extend(parts.iter().rev().map(|p| p.to_str().unwrap()));
+        let merged = glint(dir, &merge);
+        assert_eq!(
+            String::from_utf8_lossy(&merged.stdout),
+            String::from_utf8_lossy(&whole.stdout),
+            "{args:?} in {n} parts"
+        );
+        assert_eq!(merged.status.code(), whole.status.code(), "{args:?}, {n}");
+        assert_eq!(
+            String::from_utf8_lossy(&merged.stderr),
+            String::from_utf8_lossy(&whole.stderr),
+            "{args:?}, {n}"
+        );
+    }
+    String::from_utf8(whole.stdout).unwrap()
+}
+
+#[test]
+fn stress_parts_merge_into_the_unsharded_report() {
+    let dir = temp_dir("shard-stress");
+    // 41 values of n are 3 chunks of slices (the unit a shard takes), so 4 parts leave one
+    // empty. fig2_paper misses fixed points and is not monotonic, so violations are listed in
+    // sweep order and both runs exit non-zero; its saturations name a first row.
+    let ns = n_values(40);
+    let base = [
+        "stress",
+        "fig2_paper",
+        "--n",
+        &ns,
+        "--limit",
+        "20000",
+        "--no-widths",
+    ];
+    for format in [&["--json"][..], &[]] {
+        let mut args = base.to_vec();
+        args.extend(format);
+        same_for_every_count(&dir, &args, &[1, 2, 3, 4]);
+    }
+    let mut args = base.to_vec();
+    args.push("--json");
+    let json: serde_json::Value =
+        serde_json::from_str(&String::from_utf8(glint(&dir, &args).stdout).unwrap()).unwrap();
+    assert!(json["fixed_point_violations"].as_u64().unwrap() > 0);
+    assert!(json["monotonic_violations"].as_u64().unwrap() > 0);
+    assert!(json["saturations"].as_u64().unwrap() > 0);
+    assert!(json["signals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|s| !s["first_event"].is_null()));
+    assert_eq!(json["passed"], false);
+    // The width search runs in the merge, on the merged report: one input, one chunk.
+    let json = same_for_every_count(
+        &dir,
+        &["stress", "fig5_exp2", "--limit", "2000", "--json"],
+        &[2],
+    );
+    let json: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(json["widths"]["designs"].as_u64().unwrap() > 1, "{json}");
+    assert_eq!(json["passed"], true);
+}
+
+/// The files `glint sweep --plot sweep.svg --write-pipelines pipes` writes, read and removed.
+fn take_sweep_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files = vec![dir.join("sweep.svg")];
+    let mut pipes: Vec<PathBuf> = std::fs::read_dir(dir.join("pipes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    pipes.sort();
+    files.extend(pipes);
+    let out = files
+        .iter()
+        .map(|f| (f.display().to_string(), std::fs::read(f).unwrap()))
+        .collect();
+    for f in files {
+        std::fs::remove_file(f).unwrap();
+    }
+    out
+}
+
+#[test]
+fn sweep_parts_merge_into_the_unsharded_report() {
+    let dir = temp_dir("shard-sweep");
+    // The quick space's 3 designs and the 10 methods are 13 points (the unit a shard takes).
+    let base = ["sweep", "--space", "quick", "--n", "1", "--no-timing"];
+    same_for_every_count(&dir, &base, &[1, 2, 3, 14]);
+    let mut args = base.to_vec();
+    args.extend([
+        "--json",
+        "--plot",
+        "sweep.svg",
+        "--write-pipelines",
+        "pipes",
+    ]);
+    let whole = ok(&glint(&dir, &args));
+    let want = take_sweep_files(&dir);
+    assert_eq!(want.len(), 4);
+    for n in [1, 2, 3, 14] {
+        let (_, merged, _) = sharded(&dir, &args, n);
+        assert_eq!(merged, whole, "{n} parts");
+        assert_eq!(take_sweep_files(&dir), want, "{n} parts");
+    }
+    let json: serde_json::Value = serde_json::from_str(&whole).unwrap();
+    assert_eq!(json["points"].as_array().unwrap().len(), 13);
+}
+
+/// A sweep's JSON without what timing measures.
+fn untimed_sweep(json: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+    for p in v["points"].as_array_mut().unwrap() {
+        let p = p.as_object_mut().unwrap();
+        for key in [
+            "ns_per_result",
+            "ns_per_result_reps",
+            "functional_ns_per_result",
+            "front_error_vs_time",
+        ] {
+            assert!(p.remove(key).is_some(), "{key}");
+        }
+    }
+    v["fronts"]
+        .as_object_mut()
+        .unwrap()
+        .remove("error_vs_time")
+        .unwrap();
+    v
+}
+
+#[test]
+fn a_timed_sweep_is_timed_by_the_merge() {
+    let dir = temp_dir("shard-sweep-timed");
+    let args = [
+        "sweep",
+        "--space",
+        "quick",
+        "--n",
+        "1",
+        "--no-methods",
+        "--rows",
+        "256",
+        "--reps",
+        "1",
+        "--json",
+    ];
+    let (whole, merged, parts) = sharded(&dir, &args, 2);
+    assert_eq!(untimed_sweep(&whole), untimed_sweep(&merged));
+    let merged: serde_json::Value = serde_json::from_str(&merged).unwrap();
+    for p in merged["points"].as_array().unwrap() {
+        assert!(p["ns_per_result"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    // The parts hold no run time.
+    let part = std::fs::read_to_string(&parts[0]).unwrap();
+    assert!(
+        !part.contains("ns_per_result") && !part.contains("median"),
+        "{part}"
+    );
+}
+
+#[test]
+fn merge_refuses_stress_and_sweep_parts_that_do_not_belong_together() {
+    let dir = temp_dir("shard-refuse-stress-sweep");
+    let part = |name: &str, args: &[&str]| {
+        let p = dir.join(name);
+        std::fs::write(&p, ok(&glint(&dir, args))).unwrap();
+        p.display().to_string()
+    };
+    let ns = "0,1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,36";
+    let stress = |extra: &[&str], shard: &str| {
+        let mut a = vec![
+            "stress",
+            "fig2_cosn",
+            "--n",
+            ns,
+            "--limit",
+            "2000",
+            "--no-widths",
+        ];
+        a.extend(extra);
+        a.extend(["--shard", shard]);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let s = |name: &str, extra: &[&str], shard: &str| {
+        let a = stress(extra, shard);
+        part(name, &a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let s1 = s("s1.json", &[], "1/2");
+    let s2 = s("s2.json", &[], "2/2");
+    let j2 = s("j2.json", &["--json"], "2/2");
+    let t3 = s("t3.json", &[], "3/3");
+    let space = dir.join("space.ron");
+    let quick = "(cos_frac: 15, log: Split(fine_octave: 7, coarse_bits: 9, fine_width: 12, coarse_width: 16), exp2: Shipped(\"fig5_exp2\"), round: HalfUp)";
+    std::fs::write(&space, format!("[{quick}]")).unwrap();
+    let sweep = |shard: &'static str| {
+        vec![
+            "sweep",
+            "--space",
+            "space.ron",
+            "--n",
+            "1",
+            "--no-timing",
+            "--no-methods",
+            "--shard",
+            shard,
+        ]
+    };
+    let w1 = part("w1.json", &sweep("1/2"));
+    let w2 = part("w2.json", &sweep("2/2"));
+    let merge = |files: &[&str]| {
+        let mut args = vec!["merge"];
+        args.extend(files);
+        fails(&glint(&dir, &args))
+    };
+    let e = merge(&[&s1, &w2]);
+    assert!(
+        e.contains("w2.json: is a part of `glint sweep`") && e.contains("of `glint stress`"),
+        "{e}"
+    );
+    let e = merge(&[&s1, &s1]);
+    assert!(e.contains("s1.json: is shard 1/2, as is"), "{e}");
+    let e = merge(&[&s2]);
+    assert!(e.contains("shard 1/2 of `glint stress` missing"), "{e}");
+    let e = merge(&[&s1, &j2]);
+    assert!(e.contains("j2.json: was run with the arguments"), "{e}");
+    let e = merge(&[&s1, &t3]);
+    assert!(e.contains("t3.json: is shard 3/3"), "{e}");
+    let cut = dir.join("cut.json");
+    let text = std::fs::read_to_string(&s2).unwrap();
+    std::fs::write(&cut, &text[..text.len() - 20]).unwrap();
+    let e = merge(&[&s1, cut.to_str().unwrap()]);
+    assert!(e.contains("cut.json: not a part file"), "{e}");
+    // The space grew by a design since the parts ran.
+    std::fs::write(&space, format!("[{quick}, {quick}]")).unwrap();
+    let e = merge(&[&w1, &w2]);
+    assert!(
+        e.contains("w1.json: the parts cover 1 units of work, `glint sweep` with these arguments now has 2"),
+        "{e}"
+    );
+    // Put back, the parts merge into the unsharded report.
+    std::fs::write(&space, format!("[{quick}]")).unwrap();
+    let whole = ok(&glint(
+        &dir,
+        &[
+            "sweep",
+            "--space",
+            "space.ron",
+            "--n",
+            "1",
+            "--no-timing",
+            "--no-methods",
+        ],
+    ));
+    assert_eq!(ok(&glint(&dir, &["merge", &w2, &w1])), whole);
+    // A shading pipeline's grid is checked in one run.
+    let e = fails(&glint(&dir, &["stress", "shade_blinn", "--shard", "1/2"]));
+    assert!(e.contains("shading pipeline"), "{e}");
+    let out = glint(&dir, &["sweep", "--shard", "3/2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not K/N"));
+}
