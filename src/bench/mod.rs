@@ -37,7 +37,7 @@ pub struct Plan {
 }
 
 /// One measured rate: the median of its repetitions, and the repetitions themselves.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Rate {
     /// Median per second.
     pub median: f64,
@@ -60,7 +60,7 @@ impl Rate {
 }
 
 /// Another simulator's speed on the same pipeline and stimulus.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Baseline {
     /// What was measured, e.g. "reference simulator".
     pub name: String,

@@ -9,7 +9,7 @@ use crate::export::verilog::RomStyle;
 use crate::kernel::Backend;
 use crate::netlist;
 use clap::Args;
-use serde_json::json;
+use serde::Serialize;
 
 /// Arguments of `glint bench`.
 #[derive(Debug, Args)]
@@ -131,10 +131,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
         });
         report.verilator = Some(figures);
     }
+    let output = BenchOutput::of(&report);
     if args.json {
-        print_json(&to_json(&report));
+        print_json(&output);
     } else {
-        print!("{}", text(&report));
+        print!("{}", text(&output));
     }
     Ok(())
 }
@@ -201,7 +202,7 @@ fn run_scene(args: &BenchArgs, scene: &str) -> Result<()> {
 }
 
 /// The fastest way to the same bits without simulating: the hand-written function where the
-/// pipeline has one, else the functional evaluator.
+/// pipeline has one, else the functional evaluator; its rates on every thread and on one.
 fn ceiling(r: &Report) -> Option<(&'static str, &Rate, &Rate)> {
     match (
         &r.plain_results_per_s,
@@ -215,88 +216,171 @@ fn ceiling(r: &Report) -> Option<(&'static str, &Rate, &Rate)> {
     }
 }
 
-fn reference(r: &Report) -> &Rate {
-    &r.baselines[0].cycles_per_s
+/// What `glint bench` prints: this struct is the JSON object, and the text renders it.
+/// Rates are medians per second; [`Measurements`] holds every repetition.
+#[derive(Debug, Serialize)]
+struct BenchOutput<'a> {
+    pipeline: &'a str,
+    rows: usize,
+    reps: usize,
+    threads: usize,
+    lanes: usize,
+    backend: Backend,
+    jit_compile_ms: Option<f64>,
+    cycles_per_s: f64,
+    end_to_end_rows_per_s: f64,
+    end_to_end_csv_rows_per_s: f64,
+    lane_results_per_s: f64,
+    lane_results_per_s_one_thread: f64,
+    vcd_cycles_per_s: f64,
+    vcd_bytes_per_cycle: f64,
+    vcd_registers_cycles_per_s: f64,
+    vcd_registers_bytes_per_cycle: f64,
+    fst_cycles_per_s: f64,
+    fst_bytes_per_cycle: f64,
+    functional_results_per_s: Option<f64>,
+    functional_results_per_s_one_thread: Option<f64>,
+    plain_results_per_s: Option<f64>,
+    plain_results_per_s_one_thread: Option<f64>,
+    reference_cycles_per_s: f64,
+    verilator_cycles_per_s: Option<f64>,
+    verilator_vcd_cycles_per_s: Option<f64>,
+    verilator_vcd_bytes_per_cycle: Option<f64>,
+    verilator: Option<VerilatorOutput<'a>>,
+    baselines: &'a [Baseline],
+    ratios: Ratios,
+    measurements: Measurements<'a>,
 }
 
-fn rate_json(r: &Rate) -> serde_json::Value {
-    json!({"median": r.median, "reps": r.reps})
+/// Verilator's figures in [`BenchOutput`].
+#[derive(Debug, Serialize)]
+struct VerilatorOutput<'a> {
+    version: &'a str,
+    flags: &'a str,
+    roms: &'static str,
+    results_compared: usize,
+    cycles_per_s: &'a Rate,
+    vcd_cycles_per_s: &'a Rate,
+    vcd_bytes_per_cycle: f64,
 }
 
-fn to_json(r: &Report) -> serde_json::Value {
-    let opt = |r: &Option<Rate>| r.as_ref().map(|r| r.median);
-    let v = r.verilator.as_ref();
-    let ceiling = ceiling(r);
-    let ratios = json!({
-        "single_lane_vs_reference": r.cycles_per_s.median / reference(r).median,
-        "end_to_end_vs_single_lane": r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
-        "lanes_vs_single_lane": r.lane_results_per_s.median / r.cycles_per_s.median,
-        "vcd_vs_no_vcd": r.vcd_cycles_per_s.median / r.cycles_per_s.median,
-        "fst_vs_vcd": r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median,
-        "fst_bytes_vs_vcd": r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
-        "lanes_vs_ceiling": ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
-        "lanes_vs_ceiling_one_thread": ceiling.map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
-        "ceiling": ceiling.map(|c| c.0),
-        "single_lane_vs_verilator": v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
-        "lanes_vs_verilator": v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
-        "lanes_one_thread_vs_verilator": v.map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
-        "vcd_vs_verilator_vcd": v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
-        "vcd_bytes_vs_verilator": v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
-        "vcd_registers_vs_verilator_vcd": v.map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
-        "vcd_registers_bytes_vs_verilator": v.map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
+/// Speeds and sizes against one another (`None` where the other side was not measured).
+#[derive(Debug, Serialize)]
+struct Ratios {
+    single_lane_vs_reference: f64,
+    end_to_end_vs_single_lane: f64,
+    lanes_vs_single_lane: f64,
+    vcd_vs_no_vcd: f64,
+    fst_vs_vcd: f64,
+    fst_bytes_vs_vcd: f64,
+    lanes_vs_ceiling: Option<f64>,
+    lanes_vs_ceiling_one_thread: Option<f64>,
+    /// Which ceiling: the hand-written function or the functional evaluator.
+    ceiling: Option<&'static str>,
+    single_lane_vs_verilator: Option<f64>,
+    lanes_vs_verilator: Option<f64>,
+    lanes_one_thread_vs_verilator: Option<f64>,
+    vcd_vs_verilator_vcd: Option<f64>,
+    vcd_bytes_vs_verilator: Option<f64>,
+    vcd_registers_vs_verilator_vcd: Option<f64>,
+    vcd_registers_bytes_vs_verilator: Option<f64>,
+}
 
-    });
-    json!({
-        "pipeline": r.pipeline,
-        "rows": r.rows,
-        "reps": r.reps,
-        "threads": r.threads,
-        "lanes": r.lanes,
-        "backend": r.backend,
-        "jit_compile_ms": r.jit_compile_ms,
-        "cycles_per_s": r.cycles_per_s.median,
-        "end_to_end_rows_per_s": r.end_to_end_rows_per_s.median,
-        "end_to_end_csv_rows_per_s": r.end_to_end_csv_rows_per_s.median,
-        "lane_results_per_s": r.lane_results_per_s.median,
-        "lane_results_per_s_one_thread": r.lane_results_per_s_one_thread.median,
-        "vcd_cycles_per_s": r.vcd_cycles_per_s.median,
-        "vcd_bytes_per_cycle": r.vcd_bytes_per_cycle,
-        "vcd_registers_cycles_per_s": r.vcd_registers_cycles_per_s.median,
-        "vcd_registers_bytes_per_cycle": r.vcd_registers_bytes_per_cycle,
-        "fst_cycles_per_s": r.fst_cycles_per_s.median,
-        "fst_bytes_per_cycle": r.fst_bytes_per_cycle,
-        "functional_results_per_s": opt(&r.functional_results_per_s),
-        "functional_results_per_s_one_thread": opt(&r.functional_results_per_s_one_thread),
-        "plain_results_per_s": opt(&r.plain_results_per_s),
-        "plain_results_per_s_one_thread": opt(&r.plain_results_per_s_one_thread),
-        "reference_cycles_per_s": reference(r).median,
-        "verilator_cycles_per_s": v.map(|v| v.cycles_per_s.median),
-        "verilator_vcd_cycles_per_s": v.map(|v| v.vcd_cycles_per_s.median),
-        "verilator_vcd_bytes_per_cycle": v.map(|v| v.vcd_bytes_per_cycle),
-        "verilator": v.map(|v| json!({
-            "version": v.version,
-            "flags": v.flags,
-            "roms": rom_style_name(v.roms),
-            "results_compared": v.results_compared,
-            "cycles_per_s": rate_json(&v.cycles_per_s),
-            "vcd_cycles_per_s": rate_json(&v.vcd_cycles_per_s),
-            "vcd_bytes_per_cycle": v.vcd_bytes_per_cycle,
-        })),
-        "baselines": r.baselines.iter().map(|b| json!({"name": b.name, "cycles_per_s": rate_json(&b.cycles_per_s)})).collect::<Vec<_>>(),
-        "ratios": ratios,
-        "measurements": {
-            "cycles_per_s": rate_json(&r.cycles_per_s),
-            "end_to_end_rows_per_s": rate_json(&r.end_to_end_rows_per_s),
-            "end_to_end_csv_rows_per_s": rate_json(&r.end_to_end_csv_rows_per_s),
-            "lane_results_per_s": rate_json(&r.lane_results_per_s),
-            "lane_results_per_s_one_thread": rate_json(&r.lane_results_per_s_one_thread),
-            "vcd_cycles_per_s": rate_json(&r.vcd_cycles_per_s),
-            "vcd_registers_cycles_per_s": rate_json(&r.vcd_registers_cycles_per_s),
-            "fst_cycles_per_s": rate_json(&r.fst_cycles_per_s),
-            "functional_results_per_s": r.functional_results_per_s.as_ref().map(rate_json),
-            "plain_results_per_s": r.plain_results_per_s.as_ref().map(rate_json),
-        },
-    })
+/// Every rate of [`BenchOutput`] with its repetitions.
+#[derive(Debug, Serialize)]
+struct Measurements<'a> {
+    cycles_per_s: &'a Rate,
+    end_to_end_rows_per_s: &'a Rate,
+    end_to_end_csv_rows_per_s: &'a Rate,
+    lane_results_per_s: &'a Rate,
+    lane_results_per_s_one_thread: &'a Rate,
+    vcd_cycles_per_s: &'a Rate,
+    vcd_registers_cycles_per_s: &'a Rate,
+    fst_cycles_per_s: &'a Rate,
+    functional_results_per_s: Option<&'a Rate>,
+    plain_results_per_s: Option<&'a Rate>,
+}
+
+impl<'a> BenchOutput<'a> {
+    fn of(r: &'a Report) -> BenchOutput<'a> {
+        let opt = |r: &Option<Rate>| r.as_ref().map(|r| r.median);
+        let v = r.verilator.as_ref();
+        let ceiling = ceiling(r);
+        let reference = r.baselines[0].cycles_per_s.median;
+        let ratios = Ratios {
+            single_lane_vs_reference: r.cycles_per_s.median / reference,
+            end_to_end_vs_single_lane: r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
+            lanes_vs_single_lane: r.lane_results_per_s.median / r.cycles_per_s.median,
+            vcd_vs_no_vcd: r.vcd_cycles_per_s.median / r.cycles_per_s.median,
+            fst_vs_vcd: r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median,
+            fst_bytes_vs_vcd: r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
+            lanes_vs_ceiling: ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
+            lanes_vs_ceiling_one_thread: ceiling
+                .map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
+            ceiling: ceiling.map(|c| c.0),
+            single_lane_vs_verilator: v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
+            lanes_vs_verilator: v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
+            lanes_one_thread_vs_verilator: v
+                .map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
+            vcd_vs_verilator_vcd: v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
+            vcd_bytes_vs_verilator: v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
+            vcd_registers_vs_verilator_vcd: v
+                .map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
+            vcd_registers_bytes_vs_verilator: v
+                .map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
+        };
+        BenchOutput {
+            pipeline: &r.pipeline,
+            rows: r.rows,
+            reps: r.reps,
+            threads: r.threads,
+            lanes: r.lanes,
+            backend: r.backend,
+            jit_compile_ms: r.jit_compile_ms,
+            cycles_per_s: r.cycles_per_s.median,
+            end_to_end_rows_per_s: r.end_to_end_rows_per_s.median,
+            end_to_end_csv_rows_per_s: r.end_to_end_csv_rows_per_s.median,
+            lane_results_per_s: r.lane_results_per_s.median,
+            lane_results_per_s_one_thread: r.lane_results_per_s_one_thread.median,
+            vcd_cycles_per_s: r.vcd_cycles_per_s.median,
+            vcd_bytes_per_cycle: r.vcd_bytes_per_cycle,
+            vcd_registers_cycles_per_s: r.vcd_registers_cycles_per_s.median,
+            vcd_registers_bytes_per_cycle: r.vcd_registers_bytes_per_cycle,
+            fst_cycles_per_s: r.fst_cycles_per_s.median,
+            fst_bytes_per_cycle: r.fst_bytes_per_cycle,
+            functional_results_per_s: opt(&r.functional_results_per_s),
+            functional_results_per_s_one_thread: opt(&r.functional_results_per_s_one_thread),
+            plain_results_per_s: opt(&r.plain_results_per_s),
+            plain_results_per_s_one_thread: opt(&r.plain_results_per_s_one_thread),
+            reference_cycles_per_s: reference,
+            verilator_cycles_per_s: v.map(|v| v.cycles_per_s.median),
+            verilator_vcd_cycles_per_s: v.map(|v| v.vcd_cycles_per_s.median),
+            verilator_vcd_bytes_per_cycle: v.map(|v| v.vcd_bytes_per_cycle),
+            verilator: v.map(|v| VerilatorOutput {
+                version: &v.version,
+                flags: &v.flags,
+                roms: rom_style_name(v.roms),
+                results_compared: v.results_compared,
+                cycles_per_s: &v.cycles_per_s,
+                vcd_cycles_per_s: &v.vcd_cycles_per_s,
+                vcd_bytes_per_cycle: v.vcd_bytes_per_cycle,
+            }),
+            baselines: &r.baselines,
+            ratios,
+            measurements: Measurements {
+                cycles_per_s: &r.cycles_per_s,
+                end_to_end_rows_per_s: &r.end_to_end_rows_per_s,
+                end_to_end_csv_rows_per_s: &r.end_to_end_csv_rows_per_s,
+                lane_results_per_s: &r.lane_results_per_s,
+                lane_results_per_s_one_thread: &r.lane_results_per_s_one_thread,
+                vcd_cycles_per_s: &r.vcd_cycles_per_s,
+                vcd_registers_cycles_per_s: &r.vcd_registers_cycles_per_s,
+                fst_cycles_per_s: &r.fst_cycles_per_s,
+                functional_results_per_s: r.functional_results_per_s.as_ref(),
+                plain_results_per_s: r.plain_results_per_s.as_ref(),
+            },
+        }
+    }
 }
 
 fn backend_name(b: Backend) -> &'static str {
@@ -325,9 +409,9 @@ fn si(v: f64) -> String {
     }
 }
 
-fn text(r: &Report) -> String {
-    let reference = reference(r).median;
-    let ceiling = ceiling(r);
+fn text(r: &BenchOutput) -> String {
+    let reference = r.reference_cycles_per_s;
+    let ratios = &r.ratios;
     let mut rows: Vec<Vec<String>> = Vec::new();
     let mut row = |what: String, rate: String, note: String| rows.push(vec![what, rate, note]);
     row(
@@ -337,10 +421,10 @@ fn text(r: &Report) -> String {
     );
     row(
         format!("kernel, one lane ({})", backend_name(r.backend)),
-        format!("{}cycles/s", si(r.cycles_per_s.median)),
+        format!("{}cycles/s", si(r.cycles_per_s)),
         format!(
             "{:.1}× the reference{}",
-            r.cycles_per_s.median / reference,
+            ratios.single_lane_vs_reference,
             r.jit_compile_ms
                 .map(|ms| format!(", compiled in {ms:.1} ms"))
                 .unwrap_or_default()
@@ -348,62 +432,61 @@ fn text(r: &Report) -> String {
     );
     row(
         "glint sim --random N --no-vcd, end to end".into(),
-        format!("{}rows/s", si(r.end_to_end_rows_per_s.median)),
+        format!("{}rows/s", si(r.end_to_end_rows_per_s)),
         format!(
             "{:.2} of the kernel on one lane",
-            r.end_to_end_rows_per_s.median / r.cycles_per_s.median
+            ratios.end_to_end_vs_single_lane
         ),
     );
     row(
         "the same with --out (results CSV)".into(),
-        format!("{}rows/s", si(r.end_to_end_csv_rows_per_s.median)),
+        format!("{}rows/s", si(r.end_to_end_csv_rows_per_s)),
         String::new(),
     );
-    let vs_ceiling = |lanes: f64, c: f64| format!("{:.2} of the ceiling", lanes / c);
+    let vs_ceiling = |ratio: f64| format!("{ratio:.2} of the ceiling");
     row(
         format!("kernel, {} lanes, one thread", r.lanes),
-        format!("{}results/s", si(r.lane_results_per_s_one_thread.median)),
-        ceiling
-            .map(|c| vs_ceiling(r.lane_results_per_s_one_thread.median, c.2.median))
+        format!("{}results/s", si(r.lane_results_per_s_one_thread)),
+        ratios
+            .lanes_vs_ceiling_one_thread
+            .map(vs_ceiling)
             .unwrap_or_default(),
     );
     row(
         format!("kernel, {} lanes, {} threads", r.lanes, r.threads),
-        format!("{}results/s", si(r.lane_results_per_s.median)),
+        format!("{}results/s", si(r.lane_results_per_s)),
         format!(
             "{:.1}× one lane{}",
-            r.lane_results_per_s.median / r.cycles_per_s.median,
-            ceiling
-                .map(|c| format!(", {}", vs_ceiling(r.lane_results_per_s.median, c.1.median)))
+            ratios.lanes_vs_single_lane,
+            ratios
+                .lanes_vs_ceiling
+                .map(|c| format!(", {}", vs_ceiling(c)))
                 .unwrap_or_default()
         ),
     );
     row(
         "kernel, one lane, VCD of every signal".into(),
-        format!("{}cycles/s", si(r.vcd_cycles_per_s.median)),
+        format!("{}cycles/s", si(r.vcd_cycles_per_s)),
         format!(
             "{:.0} bytes/cycle, {:.2} of VCD off",
-            r.vcd_bytes_per_cycle,
-            r.vcd_cycles_per_s.median / r.cycles_per_s.median
+            r.vcd_bytes_per_cycle, ratios.vcd_vs_no_vcd
         ),
     );
     row(
         "kernel, one lane, VCD of ports and registers".into(),
-        format!("{}cycles/s", si(r.vcd_registers_cycles_per_s.median)),
+        format!("{}cycles/s", si(r.vcd_registers_cycles_per_s)),
         format!(
             "{:.0} bytes/cycle, {:.2} of VCD off",
             r.vcd_registers_bytes_per_cycle,
-            r.vcd_registers_cycles_per_s.median / r.cycles_per_s.median
+            r.vcd_registers_cycles_per_s / r.cycles_per_s
         ),
     );
     row(
         "kernel, one lane, FST of every signal".into(),
-        format!("{}cycles/s", si(r.fst_cycles_per_s.median)),
+        format!("{}cycles/s", si(r.fst_cycles_per_s)),
         format!(
             "{:.1} bytes/cycle ({:.3} of the VCD's), {:.2}× the VCD's speed",
-            r.fst_bytes_per_cycle,
-            r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
-            r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median
+            r.fst_bytes_per_cycle, ratios.fst_bytes_vs_vcd, ratios.fst_vs_vcd
         ),
     );
     if let Some(v) = &r.verilator {
@@ -412,10 +495,10 @@ fn text(r: &Report) -> String {
             format!("{}cycles/s", si(v.cycles_per_s.median)),
             format!(
                 "kernel: one lane {:.2}×, {} lanes {:.2}× one thread, {:.2}× {} threads",
-                r.cycles_per_s.median / v.cycles_per_s.median,
+                r.cycles_per_s / v.cycles_per_s.median,
                 r.lanes,
-                r.lane_results_per_s_one_thread.median / v.cycles_per_s.median,
-                r.lane_results_per_s.median / v.cycles_per_s.median,
+                r.lane_results_per_s_one_thread / v.cycles_per_s.median,
+                r.lane_results_per_s / v.cycles_per_s.median,
                 r.threads
             ),
         );
@@ -425,7 +508,7 @@ fn text(r: &Report) -> String {
             format!(
                 "{:.0} bytes/cycle; kernel VCD of every signal {:.2}× the speed, {:.2}× the bytes",
                 v.vcd_bytes_per_cycle,
-                r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median,
+                r.vcd_cycles_per_s / v.vcd_cycles_per_s.median,
                 r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle
             ),
         );
@@ -442,15 +525,15 @@ fn text(r: &Report) -> String {
             &r.plain_results_per_s,
         ),
     ] {
-        if let (Some(one), Some(all)) = (one, all) {
+        if let (Some(one), Some(all)) = (*one, *all) {
             row(
                 format!("{what}, one thread"),
-                format!("{}results/s", si(one.median)),
+                format!("{}results/s", si(one)),
                 String::new(),
             );
             row(
                 format!("{what}, {} threads", r.threads),
-                format!("{}results/s", si(all.median)),
+                format!("{}results/s", si(all)),
                 String::new(),
             );
         }
@@ -460,8 +543,9 @@ fn text(r: &Report) -> String {
         r.pipeline,
         r.rows,
         r.reps,
-        ceiling
-            .map(|c| format!("; the ceiling is the {}", c.0))
+        ratios
+            .ceiling
+            .map(|c| format!("; the ceiling is the {c}"))
             .unwrap_or_default()
     );
     out.push_str(&table(&["what", "speed", ""], &rows));
@@ -469,9 +553,7 @@ fn text(r: &Report) -> String {
         out.push_str(&format!(
             "\n{}: {} results identical to the kernel's (codes and cycles); ROMs as {}; built with {}\n",
             v.version,
-            v.results_compared,
-            rom_style_name(v.roms),
-            v.flags
+            v.results_compared, v.roms, v.flags
         ));
     }
     out

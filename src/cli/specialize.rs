@@ -61,6 +61,22 @@ impl Figures {
     }
 }
 
+/// What `glint specialize` prints: this struct is the JSON object, and the text renders it.
+#[derive(Debug, Serialize)]
+struct SpecializeOutput<'a> {
+    pipeline: &'a str,
+    file: &'a str,
+    /// The specialised pipeline file written.
+    output: String,
+    constraints: &'a Constraints,
+    before: Figures,
+    after: Figures,
+    check: &'a verify::Equivalence,
+    notes: &'a pass::Notes,
+    /// With `--scene`.
+    scene: Option<SceneJson<'a>>,
+}
+
 /// What `--scene` adds to the JSON report.
 #[derive(Debug, Serialize)]
 struct SceneJson<'a> {
@@ -163,19 +179,19 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
     }
     let before = report::report(&general, DEFAULT_GATE_DELAY_PS);
     let after = report::report(&special.netlist, DEFAULT_GATE_DELAY_PS);
-    let before = Figures::of(&before, general.nodes.len());
-    let after = Figures::of(&after, special.netlist.nodes.len());
-    if args.json {
-        print_json(&serde_json::json!({
-            "pipeline": general.name,
-            "file": general.file,
-            "output": out,
-            "constraints": constraints,
-            "before": before,
-            "after": after,
-            "check": check,
-            "notes": special.notes,
-            "scene": scene.as_ref().zip(pixel_check.as_ref()).map(|((sc, over), pc)| SceneJson {
+    let output = SpecializeOutput {
+        pipeline: &general.name,
+        file: &general.file,
+        output: out,
+        constraints: &constraints,
+        before: Figures::of(&before, general.nodes.len()),
+        after: Figures::of(&after, special.netlist.nodes.len()),
+        check: &check,
+        notes: &special.notes,
+        scene: scene
+            .as_ref()
+            .zip(pixel_check.as_ref())
+            .map(|((sc, over), pc)| SceneJson {
                 scene: &sc.name,
                 file: &sc.file,
                 materials: &over.materials,
@@ -183,29 +199,38 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
                 ports: &over.ports,
                 pixel_check: pc,
             }),
-        }));
-        return Ok(());
+    };
+    if args.json {
+        print_json(&output);
+    } else {
+        print!("{}", text(&output));
     }
-    println!("glint specialize {} → {out}\n", general.file);
-    if let Some((sc, over)) = &scene {
-        let constant: Vec<&str> = over
+    Ok(())
+}
+
+/// The text `glint specialize` prints without `--json`.
+fn text(o: &SpecializeOutput) -> String {
+    let mut text = format!("glint specialize {} → {}\n\n", o.file, o.output);
+    if let Some(sc) = &o.scene {
+        let constant: Vec<&str> = sc
             .ports
             .iter()
             .filter(|p| p.constant)
             .map(|p| p.port.as_str())
             .collect();
-        println!(
-            "scene `{}`: {} covered pixels, materials {}; constant over the scene: {}\n",
-            sc.name,
-            over.rows.len(),
-            over.materials.join(", "),
+        text.push_str(&format!(
+            "scene `{}`: {} covered pixels, materials {}; constant over the scene: {}\n\n",
+            sc.scene,
+            sc.pixels,
+            sc.materials.join(", "),
             if constant.is_empty() {
                 "none".to_string()
             } else {
                 constant.join(" ")
             }
-        );
+        ));
     }
+    let (before, after) = (&o.before, &o.after);
     let rows = vec![
         vec![
             "gates (NAND2)".into(),
@@ -233,31 +258,31 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             after.components.to_string(),
         ],
     ];
-    print!("{}", table(&["", "general", "specialised"], &rows));
-    let n = &special.notes;
-    println!(
-        "\nfolded {}, removed {}, multipliers rewritten {}, ROMs cut {}, selects cut {}, registers narrowed {} (the file's comments list them)",
+    text.push_str(&table(&["", "general", "specialised"], &rows));
+    let n = o.notes;
+    text.push_str(&format!(
+        "\nfolded {}, removed {}, multipliers rewritten {}, ROMs cut {}, selects cut {}, registers narrowed {} (the file's comments list them)\n",
         n.folded.len(),
         n.removed.len(),
         n.multipliers.len(),
         n.roms.len(),
         n.selects.len(),
         n.narrowed.len()
-    );
-    println!(
-        "checked against the general pipeline on {} rows{}: same output codes and cycles",
-        check.rows,
-        if check.exhaustive {
+    ));
+    text.push_str(&format!(
+        "checked against the general pipeline on {} rows{}: same output codes and cycles\n",
+        o.check.rows,
+        if o.check.exhaustive {
             " (every input code in range)"
         } else {
             " (random, and every corner)"
         }
-    );
-    if let Some(c) = &pixel_check {
-        println!(
-            "and on every one of the scene's {} covered pixels: same output codes",
-            c.pixels
-        );
+    ));
+    if let Some(sc) = &o.scene {
+        text.push_str(&format!(
+            "and on every one of the scene's {} covered pixels: same output codes\n",
+            sc.pixel_check.pixels
+        ));
     }
-    Ok(())
+    text
 }
