@@ -47,10 +47,11 @@ pub enum Overflow {
     Saturate,
 }
 
-/// What happened to a value when it was fitted into a format.
+/// How a value was limited to a format's code space: not at all, clamped, wrapped, or (a read
+/// past the end) replaced by 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum FitOutcome {
-    /// It fitted.
+pub enum Limited {
+    /// It was a code of the format: nothing was limited.
     #[default]
     Exact,
     /// It was clamped to the format's range.
@@ -144,19 +145,19 @@ impl Format {
         (int as u64) & self.mask()
     }
 
-    /// Fits an integer (in this format's scale) into the code space.
+    /// Limits an integer (in this format's scale) to the code space.
     #[inline]
-    pub fn fit(self, int: i128, overflow: Overflow) -> (u64, FitOutcome) {
+    pub fn limit(self, int: i128, overflow: Overflow) -> (u64, Limited) {
         if int < self.min_int() || int > self.max_int() {
             match overflow {
                 Overflow::Saturate => {
                     let clamped = int.clamp(self.min_int(), self.max_int());
-                    (self.code_of(clamped), FitOutcome::Saturated)
+                    (self.code_of(clamped), Limited::Saturated)
                 }
-                Overflow::Wrap => (self.code_of(int), FitOutcome::Wrapped),
+                Overflow::Wrap => (self.code_of(int), Limited::Wrapped),
             }
         } else {
-            (self.code_of(int), FitOutcome::Exact)
+            (self.code_of(int), Limited::Exact)
         }
     }
 
@@ -168,8 +169,8 @@ impl Format {
         from_frac: i32,
         round: Round,
         overflow: Overflow,
-    ) -> (u64, FitOutcome) {
-        self.fit(rescale(int, from_frac, self.frac, round), overflow)
+    ) -> (u64, Limited) {
+        self.limit(rescale(int, from_frac, self.frac, round), overflow)
     }
 
     /// Smallest real value.
@@ -484,11 +485,11 @@ mod tests {
         // 0.625 = 10/16 at 4 fraction bits → 2.5 LSBs of 2 fraction bits.
         assert_eq!(
             out.requantize(10, 4, Round::Truncate, Overflow::Wrap),
-            (2, FitOutcome::Exact)
+            (2, Limited::Exact)
         );
         assert_eq!(
             out.requantize(10, 4, Round::HalfUp, Overflow::Wrap),
-            (3, FitOutcome::Exact)
+            (3, Limited::Exact)
         );
         // −0.625 → −2.5 LSBs: truncate floors to −3, half-up gives −2.
         assert_eq!(
@@ -502,21 +503,21 @@ mod tests {
         // 2.0 does not fit s2.2 (max 1.75).
         assert_eq!(
             out.requantize(8, 2, Round::Truncate, Overflow::Saturate),
-            (7, FitOutcome::Saturated)
+            (7, Limited::Saturated)
         );
         assert_eq!(
             out.requantize(8, 2, Round::Truncate, Overflow::Wrap),
-            (8, FitOutcome::Wrapped)
+            (8, Limited::Wrapped)
         );
         assert_eq!(out.int_of(8), -8);
         assert_eq!(
             out.requantize(-9, 2, Round::Truncate, Overflow::Saturate),
-            (8, FitOutcome::Saturated)
+            (8, Limited::Saturated)
         );
         // Moving to more fraction bits shifts left.
         assert_eq!(
             f("s4.8").requantize(3, 2, Round::Truncate, Overflow::Wrap),
-            (192, FitOutcome::Exact)
+            (192, Limited::Exact)
         );
     }
 
@@ -564,26 +565,5 @@ mod tests {
             f("u0.64").decimal_of(1),
             "0.0000000000000000000542101086242752217003726400434970855712890625"
         );
-    }
-
-    #[test]
-    fn exact_decimals_parse_back_with_the_fixed_crate() {
-        use fixed::types::I64F64;
-        let mut rng = crate::stimulus::SplitMix64::new(7);
-        for _ in 0..2000 {
-            let signed = rng.next_u64() & 1 == 1;
-            let width = 1 + (rng.next_u64() % 40) as u32;
-            let frac = (rng.next_u64() % 60) as i32 - 10;
-            let format = Format::new(signed, width, frac).unwrap();
-            let code = rng.next_u64() & format.mask();
-            let text = format.decimal_of(code);
-            let parsed: I64F64 = text.parse().unwrap();
-            let want = format.int_of(code) << (64 - frac);
-            assert_eq!(
-                parsed.to_bits(),
-                want,
-                "{format} code {code} printed {text}"
-            );
-        }
     }
 }

@@ -52,7 +52,7 @@ impl Interval {
     }
 }
 
-/// Fits an exact interval into a format: whether it can misfit, and what the output can hold.
+/// Limits an exact interval to a format: whether it can misfit, and what the output can hold.
 pub fn into_format(exact: Interval, out: Format, overflow: Overflow) -> (bool, Interval) {
     if exact.within(out.min_int(), out.max_int()) {
         (false, exact)

@@ -11,7 +11,7 @@ use crate::kernel::{Feed, Options, Program, Stream};
 use crate::metrics::ErrorStats;
 use crate::netlist::Netlist;
 use crate::output::csv::{write_f64, write_header};
-use crate::sim::{FitCounts, Outcome, Trace};
+use crate::sim::{MisfitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
 use std::io::{BufRead, Read, Write};
 use std::path::Path;
@@ -237,7 +237,7 @@ pub struct Totals {
     /// Input reals of the row with the largest absolute error.
     pub worst_abs_inputs: Vec<f64>,
     /// Misfits per node.
-    pub fits: Vec<FitCounts>,
+    pub misfits: Vec<MisfitCounts>,
 }
 
 impl Totals {
@@ -256,7 +256,7 @@ impl Totals {
             valid_rows: stimulus.valid_rows(),
             clamped: stimulus.clamped,
             cycles: outcome.cycles,
-            fits: outcome.fits.clone(),
+            misfits: outcome.misfits.clone(),
             ..measure.into_totals()
         }
     }
@@ -483,7 +483,7 @@ pub fn run(
         valid_rows: feed.valid_rows,
         clamped: feed.source.clamped(),
         cycles: run.cycles,
-        fits: run.fits,
+        misfits: run.misfits,
         ..feed.measure.into_totals()
     })
 }

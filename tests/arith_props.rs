@@ -186,3 +186,26 @@ proptest! {
         }
     }
 }
+
+/// Every exact decimal `decimal_of` prints parses back, with the `fixed` crate's own parser, to
+/// the code's value (2000 random formats and codes).
+#[test]
+fn exact_decimals_parse_back_with_the_fixed_crate() {
+    use fixed::types::I64F64;
+    let mut rng = glint::stimulus::SplitMix64::new(7);
+    for _ in 0..2000 {
+        let signed = rng.next_u64() & 1 == 1;
+        let width = 1 + (rng.next_u64() % 40) as u32;
+        let frac = (rng.next_u64() % 60) as i32 - 10;
+        let format = Format::new(signed, width, frac).unwrap();
+        let code = rng.next_u64() & format.mask();
+        let text = format.decimal_of(code);
+        let parsed: I64F64 = text.parse().unwrap();
+        let want = format.int_of(code) << (64 - frac);
+        assert_eq!(
+            parsed.to_bits(),
+            want,
+            "{format} code {code} printed {text}"
+        );
+    }
+}

@@ -4,13 +4,13 @@
 
 mod common;
 
-use common::{glint, have_tool, ok, temp_dir, Tee};
+use common::{glint, have_tool, ok, temp_dir, Stimuli, Tee};
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::output::atomic::AtomicFile;
 use glint::output::fst::FstTrace;
 use glint::output::vcd::VcdTrace;
-use glint::stimulus::{self, Stimulus};
+use glint::stimulus::Stimulus;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -76,11 +76,10 @@ fn same(what: &str, got: &Changes, want: &Changes) {
 
 /// A random stimulus with bubbles (every seventh row and a run of four not valid).
 fn stimulus_for(net: &Netlist, rows: usize) -> Stimulus {
-    let mut s = stimulus::random(net, rows, 11);
-    for (i, row) in s.rows.iter_mut().enumerate() {
-        row.valid = i % 7 != 3 && !(40..44).contains(&i);
-    }
-    s
+    Stimuli::new(rows, 11)
+        .in_range()
+        .valid(|i| i % 7 != 3 && !(40..44).contains(&i))
+        .build(net)
 }
 
 /// The same run written as VCD and as FST (through the atomic file glint writes with); the

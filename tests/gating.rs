@@ -7,14 +7,14 @@
 //! The ungated pipelines are the gated files with every gating flag (`live_*`) tied to 1: every
 //! gated enable is then its stage's valid bit and every selecting multiplexer passes the path.
 
-mod kernel_support;
+mod common;
 
+use common::Recorder;
 use glint::accuracy::{Backend, KernelBackend, SimBackend};
 use glint::kernel::{Options, Program, Stream};
 use glint::netlist::{self, InstanceSwap, Netlist};
 use glint::render::{self, Binding};
 use glint::scene;
-use kernel_support::Recorder;
 
 /// The pipelines that gate, and the cos^n blocks a shading pipeline may instance.
 const SHADING: [&str; 2] = ["shade_blinn_gated", "shade_phong_gated"];

@@ -5,15 +5,15 @@
 //! backend, giving the reference backend's codes row for row.
 
 mod common;
-mod kernel_support;
 
+use common::netlists::{self, Profile};
 use common::random_stimulus;
+use common::Recorder;
 use glint::accuracy::{self, Backend, KernelBackend, SimBackend};
 use glint::kernel::{self, Isa, Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::sim::{self, Outcome};
 use glint::stimulus::Stimulus;
-use kernel_support::{load_synthetic, Recorder};
 
 const ALL_OFF: Options = Options {
     skip_stages: false,
@@ -25,7 +25,7 @@ const ALL_OFF: Options = Options {
 fn assert_same_outcome(what: &str, want: &Outcome, got: &Outcome) {
     assert_eq!(want.cycles, got.cycles, "{what}: cycles");
     assert_eq!(want.results, got.results, "{what}: results");
-    assert_eq!(want.fits, got.fits, "{what}: misfit counts");
+    assert_eq!(want.misfits, got.misfits, "{what}: misfit counts");
 }
 
 /// Reference and kernel on one stimulus: every signal of every cycle, and the outcomes, with
@@ -142,12 +142,7 @@ fn the_kernel_backend_gives_the_reference_backends_codes() {
         check_backend(&net, 0, 1, &format!("{} no rows", b.name));
     }
     for seed in 0..200 {
-        check_backend(
-            &load_synthetic(seed),
-            300,
-            seed,
-            &format!("synthetic {seed}"),
-        );
+        check_backend(&synthetic(seed), 300, seed, &format!("synthetic {seed}"));
     }
     // A whole sweep: the same report through either backend.
     let net = netlist::load("fig5_exp2").unwrap();
@@ -161,10 +156,21 @@ fn the_kernel_backend_gives_the_reference_backends_codes() {
     assert_eq!(report(&SimBackend), report(&KernelBackend));
 }
 
+/// Random pipeline `seed` of the tests here: formats at the kernel's word boundaries, one in
+/// four narrow (which the kernel may run on 32-bit lanes).
+fn synthetic(seed: u64) -> Netlist {
+    let profile = if seed % 4 == 3 {
+        Profile::Narrow
+    } else {
+        Profile::Boundaries
+    };
+    netlists::netlist(seed, 36, profile)
+}
+
 #[test]
 fn synthetic_netlists_match_the_reference_on_every_signal() {
     for seed in 0..400 {
-        let net = load_synthetic(seed);
+        let net = synthetic(seed);
         for run in 0..2 {
             let stimulus = random_stimulus(&net, 400, seed * 7 + run);
             check(&net, &stimulus, &format!("synthetic {seed} run {run}"));
@@ -179,8 +185,9 @@ fn synthetic_netlists_match_the_reference_on_every_signal() {
 fn the_synthetic_corpus_covers_every_op_and_skip() {
     let mut seen = std::collections::BTreeSet::new();
     let (mut two_phase, mut counters, mut skipped) = (false, false, false);
+    let mut coverage = netlists::Coverage::default();
     for seed in 0..60 {
-        let net = load_synthetic(seed);
+        let net = synthetic(seed);
         let program = Program::new(&net);
         seen.extend(program.op_names());
         two_phase |= program.two_phase();
@@ -192,7 +199,9 @@ fn the_synthetic_corpus_covers_every_op_and_skip() {
             .expect("synthetic netlists deliver every result");
         assert!(run.cycles >= 300, "the whole stimulus ran");
         skipped |= run.stepped < run.cycles;
+        coverage.record(&net);
     }
+    coverage.assert_covers();
     let all = [
         "Slice",
         "Concat",

@@ -3,13 +3,12 @@
 //! threads come back in stream order, the same for every thread count.
 
 mod common;
-mod kernel_support;
 
+use common::netlists::{self, Profile};
 use common::random_stimulus;
 use glint::kernel::{Options, Program, Run, Stream};
 use glint::netlist::{self, PipelineSource};
 use glint::sim;
-use kernel_support::load_synthetic;
 
 /// Streams of different lengths (including empty ones) with bubbles.
 fn streams_for(net: &glint::netlist::Netlist, count: usize, seed: u64) -> Vec<Stream> {
@@ -29,7 +28,7 @@ fn single_runs(program: &Program, streams: &[Stream]) -> Vec<glint::Result<Run>>
 }
 
 /// Cycles, out cycles, output codes and misfit counts of a run, or its error.
-type Essence = Result<(u64, Vec<u64>, Vec<u64>, Vec<glint::sim::FitCounts>), String>;
+type Essence = Result<(u64, Vec<u64>, Vec<u64>, Vec<glint::sim::MisfitCounts>), String>;
 
 /// The parts of a run a lane must reproduce: `stepped` is shared bookkeeping of the lockstep
 /// group (stretches are skipped only when every lane rests), so it is left out.
@@ -40,7 +39,7 @@ fn essence(r: &glint::Result<Run>) -> Essence {
                 r.cycles,
                 r.out_cycles.clone(),
                 r.outputs.clone(),
-                r.fits.clone(),
+                r.misfits.clone(),
             )
         })
         .map_err(|e| e.to_string())
@@ -95,11 +94,11 @@ fn lanes_give_the_runs_of_their_own() {
                 .into_outcome(s, net.outputs.len());
             assert_eq!(want.results, got.results);
             assert_eq!(want.cycles, got.cycles);
-            assert_eq!(want.fits, got.fits);
+            assert_eq!(want.misfits, got.misfits);
         }
     }
     for seed in 0..30 {
-        let net = load_synthetic(seed);
+        let net = netlists::netlist(seed, 36, Profile::Boundaries);
         let program = Program::new(&net);
         assert_lanes_match(
             &program,

@@ -5,13 +5,13 @@
 //! backend really running where the host has a Cranelift backend.
 
 mod common;
-mod kernel_support;
 
-use common::random_stimulus;
+use common::netlists::{self, Profile};
+use common::Recorder;
+use common::{random_stimulus, Stimuli};
 use glint::kernel::{Backend, Options, Program, Stream};
 use glint::netlist;
 use glint::sim;
-use kernel_support::{load_synthetic, Recorder};
 use proptest::prelude::*;
 
 /// Whether Cranelift has a backend for this host (the architectures it supports).
@@ -50,10 +50,10 @@ fn streams_run_natively_where_cranelift_can_compile() {
 fn long_streams_with_bubbles_match_the_lane_engine() {
     let net = netlist::load("fig2_cosn").unwrap();
     let program = Program::new(&net);
-    let mut stream = Stream::from_stimulus(&random_stimulus(&net, 150_000, 3));
-    for (i, valid) in stream.valid.iter_mut().enumerate() {
-        *valid = i % 7_919 > 40;
-    }
+    let stimulus = Stimuli::new(150_000, 3)
+        .valid(|i| i % 7_919 > 40)
+        .build(&net);
+    let stream = Stream::from_stimulus(&stimulus);
     let lanes = Options {
         backend: Backend::Lanes,
         ..Options::default()
@@ -70,7 +70,7 @@ fn long_streams_with_bubbles_match_the_lane_engine() {
 /// Native and lane engine give the same compact run (cycles, stepped cycles, ops evaluated,
 /// results, misfits) on a stimulus; and the native trace is the reference's.
 fn check(seed: u64, rows: usize, stimulus_seed: u64) {
-    let net = load_synthetic(seed);
+    let net = netlists::netlist(seed, 36, Profile::Boundaries);
     let stimulus = random_stimulus(&net, rows, stimulus_seed);
     let mut want_trace = Recorder::default();
     let want = sim::run(&net, &stimulus, &mut want_trace, None);
@@ -81,7 +81,7 @@ fn check(seed: u64, rows: usize, stimulus_seed: u64) {
         (Ok(w), Ok(g)) => {
             assert_eq!(w.cycles, g.cycles, "synthetic {seed}: cycles");
             assert_eq!(w.results, g.results, "synthetic {seed}: results");
-            assert_eq!(w.fits, g.fits, "synthetic {seed}: misfits");
+            assert_eq!(w.misfits, g.misfits, "synthetic {seed}: misfits");
         }
         (Err(w), Err(g)) => assert_eq!(w, g, "synthetic {seed}: errors"),
         _ => panic!("synthetic {seed}: reference {want:?}, native {got:?}"),

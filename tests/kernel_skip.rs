@@ -4,20 +4,18 @@
 //! `in_valid` is low is never fast-forwarded.
 
 mod common;
-mod kernel_support;
 
 use glint::kernel::{Options, Program, Stream};
 use glint::netlist::{self, PipelineSource};
 use glint::sim;
-use glint::stimulus::{self, Stimulus};
+use glint::stimulus::Stimulus;
 
 /// `rows` random rows, valid in bursts of `burst` separated by `gap` bubbles.
 fn bursts(net: &glint::netlist::Netlist, rows: usize, burst: usize, gap: usize) -> Stimulus {
-    let mut s = stimulus::random(net, rows, 3);
-    for (i, row) in s.rows.iter_mut().enumerate() {
-        row.valid = i % (burst + gap) < burst;
-    }
-    s
+    common::Stimuli::new(rows, 3)
+        .in_range()
+        .valid(move |i| i % (burst + gap) < burst)
+        .build(net)
 }
 
 fn same_as_reference(net: &glint::netlist::Netlist, stimulus: &Stimulus) -> glint::kernel::Run {
@@ -28,7 +26,7 @@ fn same_as_reference(net: &glint::netlist::Netlist, stimulus: &Stimulus) -> glin
     let got = run.clone().into_outcome(&stream, net.outputs.len());
     assert_eq!(want.results, got.results, "results and their cycles");
     assert_eq!(want.cycles, got.cycles);
-    assert_eq!(want.fits, got.fits);
+    assert_eq!(want.misfits, got.misfits);
     run
 }
 
@@ -72,7 +70,7 @@ fn idle_stages_are_not_evaluated() {
     assert_eq!(all.ops_evaluated, program.ops() as u64 * (all.cycles + 1));
     assert_eq!(all.out_cycles, run.out_cycles);
     assert_eq!(all.outputs, run.outputs);
-    assert_eq!(all.fits, run.fits);
+    assert_eq!(all.misfits, run.misfits);
 }
 
 #[test]
@@ -102,5 +100,5 @@ fn misfits_on_bubble_rows_are_still_counted() {
     let stimulus = common::random_stimulus(&net, 5000, 8);
     let run = same_as_reference(&net, &stimulus);
     assert!(run.stepped < run.cycles);
-    assert!(run.fits.iter().any(|f| f.saturated > 0));
+    assert!(run.misfits.iter().any(|f| f.saturated > 0));
 }

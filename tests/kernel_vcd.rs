@@ -4,15 +4,15 @@
 //! simulated values.
 
 mod common;
-mod kernel_support;
 
+use common::netlists::{self, Profile};
 use common::random_stimulus;
+use common::Recorder;
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::output::vcd::{VcdOptions, VcdTrace, PERIOD_NS};
 use glint::sim;
 use glint::stimulus::Stimulus;
-use kernel_support::{load_synthetic, Recorder};
 
 fn reference_vcd(net: &Netlist, stimulus: &Stimulus, options: &VcdOptions) -> Vec<u8> {
     let mut out = Vec::new();
@@ -62,7 +62,7 @@ fn the_kernel_writes_the_reference_waveform_byte_for_byte() {
         }
     }
     for seed in 0..20 {
-        let net = load_synthetic(seed);
+        let net = netlists::netlist(seed, 36, Profile::Boundaries);
         let stimulus = random_stimulus(&net, 300, seed);
         let options = VcdOptions::default();
         if sim::run(&net, &stimulus, &mut sim::NoTrace, None).is_err() {
@@ -126,7 +126,7 @@ fn value_changes_are_those_the_vcd_crate_writes() {
         .iter()
         .map(|b| netlist::load(b.name).unwrap())
         .collect();
-    nets.extend((0..15).map(load_synthetic)); // widths from 1 to 64
+    nets.extend((0..15).map(|seed| netlists::netlist(seed, 36, Profile::Boundaries))); // widths from 1 to 64
     for net in &nets {
         let stimulus = random_stimulus(net, 400, 3);
         let Ok(outcome) = sim::run(net, &stimulus, &mut sim::NoTrace, None) else {

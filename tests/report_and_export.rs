@@ -3,13 +3,12 @@
 //! and adds up, the output is deterministic, and bad input gets an error, not a file.
 
 mod common;
-mod hdl_support;
 
+use common::hdl::*;
+use common::netlists::{self, Profile};
 use glint::report;
 use glint::sim::{self, NoTrace};
 use glint::stimulus;
-use hdl_support::random::{self, Profile};
-use hdl_support::*;
 use serde_json::Value;
 use std::process::{Command, Output};
 
@@ -34,7 +33,7 @@ fn json(args: &[&str]) -> Value {
 fn latency_from_the_netlist_is_what_the_simulator_measures() {
     let dir = scratch("report-latency");
     let mut nets = shipped();
-    nets.extend((0..16).map(|seed| random::load(&dir, seed, 30, Profile::Narrow)));
+    nets.extend((0..16).map(|seed| netlists::load(&dir, seed, 30, Profile::Narrow)));
     for net in nets {
         let r = report::report(&net, report::DEFAULT_GATE_DELAY_PS);
         let stimulus = stimulus::random(&net, 200, 3);
@@ -66,7 +65,7 @@ fn stage_depths_are_the_delays_along_their_paths() {
         } else {
             Profile::Wide
         };
-        random::load(&dir, seed, 40, profile)
+        netlists::load(&dir, seed, 40, profile)
     }));
     for net in nets {
         let r = report::report(&net, 50.0);

@@ -5,7 +5,6 @@
 //! written file is a pipeline every command accepts.
 
 mod common;
-mod hdl_support;
 
 use common::{glint, ok, temp_dir};
 use glint::builtin::BUILTINS;
@@ -493,7 +492,7 @@ fn the_command_writes_a_pipeline_every_command_accepts() {
 
 #[test]
 fn specialised_pipelines_match_icarus_bit_for_bit() {
-    let Some(iverilog) = hdl_support::tool("iverilog") else {
+    let Some(iverilog) = common::hdl::tool("iverilog") else {
         return;
     };
     let cases = [
@@ -509,10 +508,10 @@ fn specialised_pipelines_match_icarus_bit_for_bit() {
     for (name, c) in cases {
         let s = specialize(&load(name), &c).unwrap();
         let net = &s.netlist;
-        let dir = hdl_support::scratch(&format!("specialize-iverilog-{name}"));
-        let stimulus = hdl_support::edge_stimulus(net, 3000, 5);
-        let file = hdl_support::export(net, &dir, &Default::default());
-        hdl_support::check_results(net, &stimulus, &dir, &iverilog, &[file]);
+        let dir = common::hdl::scratch(&format!("specialize-iverilog-{name}"));
+        let stimulus = common::Stimuli::new(3000, 5).edges_first().build(net);
+        let file = common::hdl::export(net, &dir, &Default::default());
+        common::hdl::check_results(net, &stimulus, &dir, &iverilog, &[file]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -5,7 +5,6 @@
 //! accepted by `check`, `report --compare`, `export verilog`, `render`, Icarus bit for bit.
 
 mod common;
-mod hdl_support;
 
 use common::{glint, ok, temp_dir};
 use glint::kernel::Program;
@@ -221,16 +220,16 @@ fn the_command_writes_a_scene_pipeline_every_command_accepts() {
 
 #[test]
 fn a_scene_specialised_pipeline_matches_icarus_bit_for_bit() {
-    let Some(iverilog) = hdl_support::tool("iverilog") else {
+    let Some(iverilog) = common::hdl::tool("iverilog") else {
         return;
     };
     let general = glint::specialize::load_general("shade_blinn").unwrap();
     let over = constraints(&general, &scene::load("teapot").unwrap()).unwrap();
     let s = specialize(&general, &over.constraints).unwrap();
     let net = &s.netlist;
-    let dir = hdl_support::scratch("specialize-scene-iverilog");
-    let stimulus = hdl_support::edge_stimulus(net, 600, 11);
-    let file = hdl_support::export(net, &dir, &Default::default());
-    hdl_support::check_results(net, &stimulus, &dir, &iverilog, &[file]);
+    let dir = common::hdl::scratch("specialize-scene-iverilog");
+    let stimulus = common::Stimuli::new(600, 11).edges_first().build(net);
+    let file = common::hdl::export(net, &dir, &Default::default());
+    common::hdl::check_results(net, &stimulus, &dir, &iverilog, &[file]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

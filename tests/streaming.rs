@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{glint, ok, temp_dir};
+use common::{glint, ok, temp_dir, Stimuli};
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::output::{csv, vcd::VcdTrace};
@@ -63,11 +63,10 @@ fn assert_same(want: (Vec<u8>, Vec<u8>, Totals), got: (Vec<u8>, Vec<u8>, Totals)
 
 /// Random rows, valid in bursts with gaps of bubbles (some across chunk boundaries).
 fn bursty(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
-    let mut s = stimulus::random(net, rows, seed);
-    for (i, row) in s.rows.iter_mut().enumerate() {
-        row.valid = (i / 7) % 13 != 3 && i % 5000 > 300;
-    }
-    s
+    Stimuli::new(rows, seed)
+        .in_range()
+        .valid(|i| (i / 7) % 13 != 3 && i % 5000 > 300)
+        .build(net)
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{have_tool, temp_dir, Recorder, Tee};
+use common::{have_tool, temp_dir, Recorder, Stimuli, Tee};
 use glint::netlist::{self, Netlist, SignalId};
 use glint::output::atomic::AtomicFile;
 use glint::output::vcd::{VcdTrace, PERIOD_NS};
@@ -41,11 +41,10 @@ fn expected_vars(net: &Netlist) -> Vec<(String, Option<SignalId>)> {
 
 /// A stimulus with bubbles, so valid bits and enables toggle.
 fn stimulus_for(net: &Netlist, rows: usize) -> Stimulus {
-    let mut s = stimulus::random(net, rows, 7);
-    for (i, row) in s.rows.iter_mut().enumerate() {
-        row.valid = i % 7 != 3;
-    }
-    s
+    Stimuli::new(rows, 7)
+        .in_range()
+        .valid(|i| i % 7 != 3)
+        .build(net)
 }
 
 fn simulate(net: &Netlist, stim: &Stimulus, path: &Path) -> (Outcome, Vec<Vec<u64>>) {
@@ -56,7 +55,10 @@ fn simulate(net: &Netlist, stim: &Stimulus, path: &Path) -> (Outcome, Vec<Vec<u6
         run(net, stim, &mut Tee(&mut vcd, &mut recorder), None).unwrap()
     };
     file.commit().unwrap();
-    (outcome, recorder.cycles)
+    (
+        outcome,
+        recorder.cycles.into_iter().map(|(_, v)| v).collect(),
+    )
 }
 
 /// Reads every variable with wellen: full name → (width, code at each cycle; clk's level
@@ -298,7 +300,7 @@ fn gtkwave_opens_the_saved_view_and_shows_real_values() {
     let net = netlist::load("fig2_cosn").unwrap();
     let mut recorder = Recorder::default();
     run(&net, &stimulus::random(&net, 30, 1), &mut recorder, None).unwrap();
-    let values = &recorder.cycles[cycle as usize];
+    let values = &recorder.cycles[cycle as usize].1;
     let signal_of = |label: &str| -> Option<SignalId> {
         let name = label.split([' ', '[']).next().unwrap().replace('/', ".");
         let name = name.as_str();

@@ -2,12 +2,11 @@
 //! pipeline, flat and with ROMs as modules, and random pipelines of every component kind.
 
 mod common;
-mod hdl_support;
 
+use common::hdl::*;
+use common::netlists::{self, Profile};
 use glint::export::verilog::Options;
 use glint::netlist::Netlist;
-use hdl_support::random::{self, Profile};
-use hdl_support::*;
 use std::path::Path;
 use std::process::Command;
 
@@ -75,7 +74,7 @@ fn random_pipelines_lint_clean() {
         } else {
             Profile::Narrow
         };
-        let net = random::load(&dir, seed, 50, profile);
+        let net = netlists::load(&dir, seed, 50, profile);
         let context = format!("random pipeline {seed}");
         lint(&verilator, &net, &dir, &Options::default(), &context);
     }

@@ -4,14 +4,14 @@
 //! to Icarus Verilog and to Verilator's lint too, and `glint bench --verilator` itself is run.
 
 mod common;
-mod hdl_support;
 
+use common::hdl::*;
+use common::netlists::{self, Profile};
+use common::Stimuli;
 use glint::bench::verilator::{compare, Model};
 use glint::export::verilog::{self, Options, RomStyle};
 use glint::kernel::{Options as KernelOptions, Program, Stream};
 use glint::netlist::Netlist;
-use hdl_support::random::{self, Profile};
-use hdl_support::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -34,7 +34,7 @@ fn random_nets(dir: &Path, seeds: std::ops::Range<u64>) -> Vec<Netlist> {
             } else {
                 Profile::Narrow
             };
-            random::load(dir, seed, 50, profile)
+            netlists::load(dir, seed, 50, profile)
         })
         .collect()
 }
@@ -53,7 +53,7 @@ fn shipped_and_random_pipelines_match_verilator() {
         .enumerate()
         .map(|(k, net)| {
             let stimulus = if k < shipped_count {
-                edge_stimulus(net, 3000, 11)
+                Stimuli::new(3000, 11).edges_first().build(net)
             } else {
                 common::random_stimulus(net, 400, k as u64)
             };
@@ -107,7 +107,7 @@ fn rom_arrays_match_icarus() {
     };
     let dir = scratch("iverilog-rom-arrays");
     for net in shipped() {
-        let stimulus = edge_stimulus(&net, 3000, 11);
+        let stimulus = Stimuli::new(3000, 11).edges_first().build(&net);
         for options in [Options::default(), Options { rom_modules: true }] {
             let file = export_arrays(&net, &dir, &options);
             check_results(&net, &stimulus, &dir, &iverilog, &[file]);

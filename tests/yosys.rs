@@ -4,12 +4,12 @@
 //! (signedness, rounding, power-on values) as glint means it.
 
 mod common;
-mod hdl_support;
 
+use common::netlists::{self, Profile};
 use glint::report::{self, yosys};
-use hdl_support::random::{self, Profile};
 
-use hdl_support::*;
+use common::hdl::*;
+use common::Stimuli;
 
 /// How far the cost model may be from Yosys on a shipped pipeline (the bound).
 const PIPELINE_TOLERANCE: f64 = 0.25;
@@ -73,7 +73,7 @@ fn shipped_pipelines_agree_with_yosys_and_its_netlist_means_what_glint_simulates
             net.nodes.iter().filter(|n| n.kind.name() == "Rom").count()
         );
         if let Some(iverilog) = &iverilog {
-            let stimulus = edge_stimulus(&net, 2000, 23);
+            let stimulus = Stimuli::new(2000, 23).edges_first().build(&net);
             check_results(&net, &stimulus, &dir, iverilog, &[dir.join("synth.v")]);
         }
         std::fs::remove_dir_all(&dir).unwrap();
@@ -357,7 +357,7 @@ fn yosys_netlists_of_random_pipelines_match_glint_on_every_cycle() {
     // Narrow formats only: Yosys needs minutes for the 64-bit multipliers of the wide profile
     // (Icarus checks those in tests/verilog_iverilog.rs).
     for seed in 1000..1006u64 {
-        let net = random::load(&dir, seed, 30, Profile::Narrow);
+        let net = netlists::load(&dir, seed, 30, Profile::Narrow);
         let started = std::time::Instant::now();
         yosys::synthesize_in(&net, &yosys_path, &dir).unwrap();
         eprintln!(

@@ -658,7 +658,7 @@ mod tests {
             counts: Vec::new(),
             out_cycles,
             outputs,
-            fits: Vec::new(),
+            misfits: Vec::new(),
         }
     }
 

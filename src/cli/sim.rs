@@ -377,7 +377,7 @@ pub struct SimReport {
     /// Errors against the exact function, if the pipeline names one.
     pub error: Option<SimErrors>,
     /// Components that saturated, wrapped or read past their end.
-    pub fits: Vec<FitRow>,
+    pub fits: Vec<MisfitRow>,
     /// The waveform written, if any.
     pub vcd: Option<String>,
     /// The results table written, if any.
@@ -425,7 +425,7 @@ pub struct WorstResult {
 
 /// How often one component saturated, wrapped or read past its end.
 #[derive(Debug, Serialize)]
-pub struct FitRow {
+pub struct MisfitRow {
     /// The component.
     pub component: String,
     /// Results clamped to the format's range.
@@ -493,9 +493,9 @@ impl Summary<'_> {
                 .net
                 .nodes
                 .iter()
-                .zip(&t.fits)
+                .zip(&t.misfits)
                 .filter(|(_, f)| **f != Default::default())
-                .map(|(n, f)| FitRow {
+                .map(|(n, f)| MisfitRow {
                     component: n.name.clone(),
                     saturated: f.saturated,
                     wrapped: f.wrapped,

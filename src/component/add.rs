@@ -3,7 +3,7 @@
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format, Overflow, Round};
+use crate::format::{Format, Limited, Overflow, Round};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::{self, Interval};
@@ -68,7 +68,7 @@ impl Add {
 
     /// The result's code and how it fitted.
     #[inline]
-    pub fn eval(&self, a: u64, b: u64) -> (u64, FitOutcome) {
+    pub fn eval(&self, a: u64, b: u64) -> (u64, Limited) {
         let frac = self.exact_frac();
         let a = self.a.int_of(a) << (frac - self.a.frac) as u32;
         let b = self.b.int_of(b) << (frac - self.b.frac) as u32;
@@ -122,7 +122,7 @@ impl Component for Add {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins.get(0), ins.get(1))
     }
 
@@ -266,7 +266,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&a, &[1, 1]), (3, FitOutcome::Exact));
+        assert_eq!(eval(&a, &[1, 1]), (3, Limited::Exact));
         // 1 − c in u1.15: 1.0 − 0.9921875 = 2^-7
         let d = add(
             AddOp::Sub,
@@ -276,7 +276,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, FitOutcome::Exact));
+        assert_eq!(eval(&d, &[0x8000, 0x7F00]), (0x100, Limited::Exact));
     }
 
     #[test]
@@ -334,9 +334,9 @@ mod tests {
         // −0.3 + 0.2 < 0 → 0; 1.9 + 0.5 > max → 0xFFFF
         let minus = fmt("s4.12").code_of_real(-0.3, false).unwrap();
         let fifth = fmt("u0.16").code_of_real(0.2, false).unwrap();
-        assert_eq!(eval(&s, &[minus, fifth]), (0, FitOutcome::Saturated));
+        assert_eq!(eval(&s, &[minus, fifth]), (0, Limited::Saturated));
         let big = fmt("s4.12").code_of_real(1.9, false).unwrap();
-        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, FitOutcome::Saturated));
+        assert_eq!(eval(&s, &[big, 0x8000]), (0xFFFF, Limited::Saturated));
         let w = add(
             AddOp::Add,
             "u4.0",
@@ -345,7 +345,7 @@ mod tests {
             Round::Truncate,
             Overflow::Wrap,
         );
-        assert_eq!(eval(&w, &[15, 2]), (1, FitOutcome::Wrapped));
+        assert_eq!(eval(&w, &[15, 2]), (1, Limited::Wrapped));
         let ws = add(
             AddOp::Sub,
             "s4.0",
@@ -355,6 +355,6 @@ mod tests {
             Overflow::Wrap,
         );
         // −8 − 1 wraps to +7
-        assert_eq!(eval(&ws, &[8, 1]), (7, FitOutcome::Wrapped));
+        assert_eq!(eval(&ws, &[8, 1]), (7, Limited::Wrapped));
     }
 }

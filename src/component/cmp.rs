@@ -2,7 +2,7 @@
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -122,8 +122,8 @@ impl Component for Cmp {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
-        (self.eval(ins.get(0), ins.get(1)), FitOutcome::Exact)
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
+        (self.eval(ins.get(0), ins.get(1)), Limited::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

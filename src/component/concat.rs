@@ -2,7 +2,7 @@
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN};
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -98,8 +98,8 @@ impl Component for Concat {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
-        (self.eval(ins), FitOutcome::Exact)
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
+        (self.eval(ins), Limited::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

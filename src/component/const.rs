@@ -5,7 +5,7 @@ pub mod value;
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -78,8 +78,8 @@ impl Component for Const {
         "y"
     }
 
-    fn eval(&self, _ins: Ins) -> (u64, FitOutcome) {
-        (self.code, FitOutcome::Exact)
+    fn eval(&self, _ins: Ins) -> (u64, Limited) {
+        (self.code, Limited::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

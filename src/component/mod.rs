@@ -21,7 +21,7 @@ pub mod shift;
 pub mod slice;
 
 use crate::cost::{Cost, Operand};
-use crate::format::{FitOutcome, Format, Overflow};
+use crate::format::{Format, Limited, Overflow};
 use crate::hdl::Writer;
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -94,7 +94,7 @@ macro_rules! primitives {
             /// The combinational function: the output code for these inputs, and how it
             /// fitted. A register's function is its next state.
             #[inline]
-            pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+            pub fn eval(&self, ins: Ins) -> (u64, Limited) {
                 match self {
                     $(Primitive::$kind(c) => Component::eval(c, ins),)*
                 }
@@ -360,7 +360,7 @@ pub trait Component {
     fn output_port(&self) -> &'static str;
     /// The combinational function: the output code for these inputs, and how it fitted (a
     /// register's function is its next state, applied by the simulators, so it has none).
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome);
+    fn eval(&self, ins: Ins) -> (u64, Limited);
     /// The count its misfits go to, `None` when it never misfits.
     fn misfit(&self) -> Option<Misfit>;
     /// Range transfer: from the integers each input can hold (in its format's scale), whether
@@ -449,7 +449,7 @@ pub(crate) mod testing {
     }
 
     /// Evaluates a component on raw input codes.
-    pub fn eval(kind: &Primitive, codes: &[u64]) -> (u64, FitOutcome) {
+    pub fn eval(kind: &Primitive, codes: &[u64]) -> (u64, Limited) {
         let ids: Vec<u32> = (0..codes.len() as u32).collect();
         kind.eval(Ins::new(codes, &ids))
     }

@@ -3,7 +3,7 @@
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format, Overflow, Round};
+use crate::format::{Format, Limited, Overflow, Round};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::{self, Interval};
@@ -78,7 +78,7 @@ impl Describe for MulDesc {
 impl Mul {
     /// The product's code and how it fitted.
     #[inline]
-    pub fn eval(&self, a: u64, b: u64) -> (u64, FitOutcome) {
+    pub fn eval(&self, a: u64, b: u64) -> (u64, Limited) {
         let product = self.a.int_of(a) * self.b.int_of(b);
         self.out.requantize(
             product,
@@ -98,7 +98,7 @@ impl Component for Mul {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins.get(0), ins.get(1))
     }
 
@@ -221,8 +221,8 @@ mod tests {
         // 0.75 (u0.2 = 3) · 0.75 = 0.5625 = 9/16; in u0.2: truncate → 0.5 (2), half-up → 0.5 (2.25 → 2).
         let t = mul("u0.2", "u0.2", "u0.2", Round::Truncate, Overflow::Wrap);
         let h = mul("u0.2", "u0.2", "u0.2", Round::HalfUp, Overflow::Wrap);
-        assert_eq!(eval(&t, &[3, 3]), (2, FitOutcome::Exact));
-        assert_eq!(eval(&h, &[3, 3]), (2, FitOutcome::Exact));
+        assert_eq!(eval(&t, &[3, 3]), (2, Limited::Exact));
+        assert_eq!(eval(&h, &[3, 3]), (2, Limited::Exact));
         // 0.75 · 0.5 = 0.375 = 1.5 LSB: truncate 1, half-up 2.
         assert_eq!(eval(&t, &[3, 2]).0, 1);
         assert_eq!(eval(&h, &[3, 2]).0, 2);
@@ -255,13 +255,13 @@ mod tests {
             Overflow::Saturate,
         );
         let w = mul("u10.0", "s4.12", "s4.12", Round::Truncate, Overflow::Wrap);
-        assert_eq!(eval(&s, &[1000, 0xF800]), (0x8000, FitOutcome::Saturated));
+        assert_eq!(eval(&s, &[1000, 0xF800]), (0x8000, Limited::Saturated));
         let (code, fit) = eval(&w, &[1000, 0xF800]);
-        assert_eq!(fit, FitOutcome::Wrapped);
+        assert_eq!(fit, Limited::Wrapped);
         assert_eq!(code, ((-500i64 * 4096) as u64) & 0xFFFF);
         // The most negative times the most negative saturates high.
         let m = mul("s1.3", "s1.3", "s1.3", Round::Truncate, Overflow::Saturate);
-        assert_eq!(eval(&m, &[0b1000, 0b1000]), (0b0111, FitOutcome::Saturated));
+        assert_eq!(eval(&m, &[0b1000, 0b1000]), (0b0111, Limited::Saturated));
     }
 
     #[test]
@@ -273,7 +273,7 @@ mod tests {
             Round::Truncate,
             Overflow::Saturate,
         );
-        assert_eq!(eval(&m, &[u64::MAX, 2]), (u64::MAX, FitOutcome::Saturated));
+        assert_eq!(eval(&m, &[u64::MAX, 2]), (u64::MAX, Limited::Saturated));
         let desc = MulDesc {
             name: "m".into(),
             a: "a".into(),

@@ -5,7 +5,7 @@ use super::{
     MAX_FAN_IN,
 };
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -95,12 +95,12 @@ impl Describe for MuxDesc {
 impl Mux {
     /// The selected input; 0 (reported as unmapped) when the select is past the last input.
     #[inline]
-    pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    pub fn eval(&self, ins: Ins) -> (u64, Limited) {
         let sel = ins.get(0);
         if sel < self.count as u64 {
-            (ins.get(1 + sel as usize), FitOutcome::Exact)
+            (ins.get(1 + sel as usize), Limited::Exact)
         } else {
-            (0, FitOutcome::Unmapped)
+            (0, Limited::Unmapped)
         }
     }
 }
@@ -114,7 +114,7 @@ impl Component for Mux {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins)
     }
 
@@ -223,9 +223,9 @@ mod tests {
     #[test]
     fn selects_and_zeroes_past_the_end() {
         let m = build(&desc(3), &["u2.0", "s4.12", "s4.12", "s4.12"]);
-        assert_eq!(eval(&m, &[0, 10, 20, 30]), (10, FitOutcome::Exact));
-        assert_eq!(eval(&m, &[2, 10, 20, 30]), (30, FitOutcome::Exact));
-        assert_eq!(eval(&m, &[3, 10, 20, 30]), (0, FitOutcome::Unmapped));
+        assert_eq!(eval(&m, &[0, 10, 20, 30]), (10, Limited::Exact));
+        assert_eq!(eval(&m, &[2, 10, 20, 30]), (30, Limited::Exact));
+        assert_eq!(eval(&m, &[3, 10, 20, 30]), (0, Limited::Unmapped));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::{
     expect_bit, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source, MAX_FAN_IN,
 };
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -90,8 +90,8 @@ impl Component for Priority {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
-        (self.eval(ins), FitOutcome::Exact)
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
+        (self.eval(ins), Limited::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

@@ -5,7 +5,7 @@ use super::{
     expect_bit, expect_format, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source,
 };
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -93,7 +93,7 @@ impl Component for Reg {
         "q"
     }
 
-    fn eval(&self, _ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, _ins: Ins) -> (u64, Limited) {
         unreachable!("register `{self:?}` has no combinational function")
     }
 

@@ -4,7 +4,7 @@
 
 use super::{expect_uint, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -105,10 +105,10 @@ impl Rom {
 
     /// The entry at `addr`; 0, reported as unmapped, past the last entry.
     #[inline]
-    pub fn eval(&self, addr: u64) -> (u64, FitOutcome) {
+    pub fn eval(&self, addr: u64) -> (u64, Limited) {
         match self.words.get(addr as usize) {
-            Some(&w) => (w, FitOutcome::Exact),
-            None => (0, FitOutcome::Unmapped),
+            Some(&w) => (w, Limited::Exact),
+            None => (0, Limited::Unmapped),
         }
     }
 }
@@ -259,7 +259,7 @@ impl Component for Rom {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins.get(0))
     }
 
@@ -393,14 +393,14 @@ mod tests {
         let f = fmt("s4.12");
         assert_eq!(r.words, vec![0x8000, f.code_of(-4096), f.code_of(-1700), 0]);
         assert_eq!(r.bits(), 64);
-        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), FitOutcome::Exact));
+        assert_eq!(eval(&kind, &[2]), (f.code_of(-1700), Limited::Exact));
     }
 
     #[test]
     fn reads_past_the_end_give_zero() {
         let kind = rom(Contents::Values(vec![0.25, 0.5, 0.75]), "u0.8", "u2.0").unwrap();
-        assert_eq!(eval(&kind, &[2]), (192, FitOutcome::Exact));
-        assert_eq!(eval(&kind, &[3]), (0, FitOutcome::Unmapped));
+        assert_eq!(eval(&kind, &[2]), (192, Limited::Exact));
+        assert_eq!(eval(&kind, &[3]), (0, Limited::Unmapped));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format, Round};
+use crate::format::{Format, Limited, Round};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -103,15 +103,15 @@ impl Describe for SatDesc {
 impl Sat {
     /// The converted, clamped code and whether it was clamped.
     #[inline]
-    pub fn eval(&self, a: u64) -> (u64, FitOutcome) {
+    pub fn eval(&self, a: u64) -> (u64, Limited) {
         let int = crate::format::rescale(self.a.int_of(a), self.a.frac, self.out.frac, self.round);
         if int < self.min || int > self.max {
             (
                 self.out.code_of(int.clamp(self.min, self.max)),
-                FitOutcome::Saturated,
+                Limited::Saturated,
             )
         } else {
-            (self.out.code_of(int), FitOutcome::Exact)
+            (self.out.code_of(int), Limited::Exact)
         }
     }
 }
@@ -125,7 +125,7 @@ impl Component for Sat {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins.get(0))
     }
 
@@ -209,25 +209,25 @@ mod tests {
         let s = sat("s14.16", "s4.12", None, None);
         assert_eq!(
             eval(&s, &[fmt("s14.16").code_of(-500 << 16)]),
-            (0x8000, FitOutcome::Saturated)
+            (0x8000, Limited::Saturated)
         );
         assert_eq!(
             eval(&s, &[fmt("s14.16").code_of(-1 << 15)]),
-            (0xF800, FitOutcome::Exact)
+            (0xF800, Limited::Exact)
         );
         let widen = sat("s-4.16", "s4.16", None, None);
         assert_eq!(
             eval(&widen, &[0x800]),
-            (fmt("s4.16").code_of(-2048), FitOutcome::Exact)
+            (fmt("s4.16").code_of(-2048), Limited::Exact)
         );
     }
 
     #[test]
     fn clamps_to_a_range() {
         let s = sat("s4.12", "s4.12", Some(-4.0), Some(0.0));
-        assert_eq!(eval(&s, &[0x1000]), (0, FitOutcome::Saturated)); // 1.0 → 0
-        assert_eq!(eval(&s, &[0x8000]), (0xC000, FitOutcome::Saturated)); // −8 → −4
-        assert_eq!(eval(&s, &[0xF000]), (0xF000, FitOutcome::Exact));
+        assert_eq!(eval(&s, &[0x1000]), (0, Limited::Saturated)); // 1.0 → 0
+        assert_eq!(eval(&s, &[0x8000]), (0xC000, Limited::Saturated)); // −8 → −4
+        assert_eq!(eval(&s, &[0xF000]), (0xF000, Limited::Exact));
         let desc = SatDesc {
             name: "s".into(),
             a: "a".into(),

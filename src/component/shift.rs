@@ -7,7 +7,7 @@ use super::{
     Source,
 };
 use crate::cost;
-use crate::format::{FitOutcome, Format, Overflow, Round};
+use crate::format::{Format, Limited, Overflow, Round};
 use crate::hdl::{self, Writer};
 use crate::netlist::Node;
 use crate::range::{self, Interval};
@@ -139,7 +139,7 @@ impl Describe for ShiftDesc {
 impl Shift {
     /// The shifted value's code and how it fitted.
     #[inline]
-    pub fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    pub fn eval(&self, ins: Ins) -> (u64, Limited) {
         // Past 192 places every bit of any format is gone; clamping keeps the arithmetic in range.
         let amount = self.by.map_or_else(|| ins.get(1), u64::from).min(192) as i32;
         let int = self.a.int_of(ins.get(0));
@@ -161,7 +161,7 @@ impl Component for Shift {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
         self.eval(ins)
     }
 
@@ -382,7 +382,7 @@ mod tests {
         let r1 = shift(Dir::Right, Some(1), false, &["s4.12"], None);
         assert_eq!(eval(&r1, &[0xFFFF]).0, 0xFFFF);
         let l = shift(Dir::Left, Some(1), false, &["u4.0"], None);
-        assert_eq!(eval(&l, &[9]), (2, FitOutcome::Wrapped));
+        assert_eq!(eval(&l, &[9]), (2, Limited::Wrapped));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::{Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::hdl::Writer;
 use crate::netlist::Node;
 use crate::range::Interval;
@@ -109,8 +109,8 @@ impl Component for Slice {
         "y"
     }
 
-    fn eval(&self, ins: Ins) -> (u64, FitOutcome) {
-        (self.eval(ins.get(0)), FitOutcome::Exact)
+    fn eval(&self, ins: Ins) -> (u64, Limited) {
+        (self.eval(ins.get(0)), Limited::Exact)
     }
 
     fn misfit(&self) -> Option<Misfit> {

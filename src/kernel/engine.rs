@@ -21,11 +21,11 @@
 // Lane loops index every lane array at the same `l`: the form the vectoriser handles.
 #![allow(clippy::needless_range_loop)]
 
-use super::op::{select, Fits, Op, Word};
+use super::op::{select, MisfitCounters, Op, Word};
 use super::word::Elem;
 use super::{Isa, Options, Program, INPUT_GROUP};
 use crate::error::{Error, Result};
-use crate::sim::{FitCounts, Trace};
+use crate::sim::{MisfitCounts, Trace};
 
 /// The results of one stream, compactly: result `k` belongs to the `k`-th valid row (which
 /// entered at the cycle equal to its row index).
@@ -46,7 +46,7 @@ pub struct Run {
     /// Output codes, `results × outputs`, row-major.
     pub outputs: Vec<u64>,
     /// Saturations, wraps and unmapped reads per node.
-    pub fits: Vec<FitCounts>,
+    pub misfits: Vec<MisfitCounts>,
 }
 
 /// The bookkeeping of one lane.
@@ -56,7 +56,7 @@ struct Lane<'s> {
     counts: Vec<u64>,
     out_cycles: Vec<u64>,
     outputs: Vec<u64>,
-    end: Option<Result<(u64, u64, Vec<FitCounts>)>>,
+    end: Option<Result<(u64, u64, Vec<MisfitCounts>)>>,
 }
 
 use super::Stream;
@@ -97,14 +97,14 @@ impl<'p, E: Elem, const L: usize> State<'p, E, L> {
 
     #[inline(always)]
     fn eval_segment(&mut self, p: &Program, seg: usize, time: u64) {
-        let mut fits = Fits {
+        let mut misfits = MisfitCounters {
             held: &mut self.held,
             total: &mut self.total,
             dt: time - self.seg_last[seg],
         };
         let ops = &self.ops[p.segments[seg].ops.clone()];
         for op in ops {
-            op.eval(&mut self.values, &p.args, &mut fits);
+            op.eval(&mut self.values, &p.args, &mut misfits);
         }
         self.ops_evaluated += ops.len() as u64;
         self.seg_last[seg] = time;
@@ -152,8 +152,8 @@ impl<'p, E: Elem, const L: usize> State<'p, E, L> {
     }
 
     /// Misfit counts of lane `l` at time `time`, as if the run ended there.
-    fn fits_at(&self, p: &Program, l: usize, time: u64) -> Vec<FitCounts> {
-        p.fit_counts((0..p.counters.len()).map(|c| {
+    fn misfits_at(&self, p: &Program, l: usize, time: u64) -> Vec<MisfitCounts> {
+        p.misfit_counts((0..p.counters.len()).map(|c| {
             let dt = time - self.seg_last[p.counter_segment[c]];
             self.total[c][l] + self.held[c][l].get() * dt
         }))
@@ -447,7 +447,7 @@ fn run_body<E: Elem, const L: usize>(
                     pending[l] += valid as u64;
                     valid
                 } else if pending[l] == 0 {
-                    lane.end = Some(Ok((cycle, stepped, s.fits_at(p, l, cycle + 1))));
+                    lane.end = Some(Ok((cycle, stepped, s.misfits_at(p, l, cycle + 1))));
                     continue;
                 } else {
                     lane.idle_after_last += 1;
@@ -540,7 +540,7 @@ fn run_body<E: Elem, const L: usize>(
     lanes
         .into_iter()
         .map(|lane| {
-            let (cycles, stepped, fits) = lane.end.expect("every lane ends")?;
+            let (cycles, stepped, misfits) = lane.end.expect("every lane ends")?;
             Ok(Run {
                 cycles,
                 stepped,
@@ -548,7 +548,7 @@ fn run_body<E: Elem, const L: usize>(
                 counts: lane.counts,
                 out_cycles: lane.out_cycles,
                 outputs: lane.outputs,
-                fits,
+                misfits,
             })
         })
         .collect()
@@ -621,12 +621,12 @@ fn skip_stretch<E: Elem, const L: usize>(
         }
         let time = c + 1;
         for &(seg, o) in plan {
-            let mut fits = Fits {
+            let mut misfits = MisfitCounters {
                 held: &mut s.held,
                 total: &mut s.total,
                 dt: time - s.seg_last[seg],
             };
-            s.ops[o].eval(&mut s.values, &p.args, &mut fits);
+            s.ops[o].eval(&mut s.values, &p.args, &mut misfits);
         }
         s.ops_evaluated += plan.len() as u64;
         // Every misfit-counting op on the inputs' side is in the plan, so every such segment

@@ -3,7 +3,7 @@
 //! It computes the bits a feed-forward pipeline delivers for each valid input, without
 //! simulating cycles: the speed ceiling the cycle kernel is measured against.
 
-use super::op::{self, Fits, Op, Word};
+use super::op::{self, MisfitCounters, Op, Word};
 use super::word::Elem;
 use super::Isa;
 use crate::component::Primitive;
@@ -103,7 +103,7 @@ impl Functional {
                     .collect();
                 let c = op::Compile {
                     y: node.output,
-                    fit: None,
+                    counter: None,
                     may_misfit: misfits[n],
                     constants: &constants,
                     formats: &formats,
@@ -208,13 +208,13 @@ impl Functional {
                     values[signal as usize][l] = E::of(code & mask);
                 }
             }
-            let mut fits = Fits {
+            let mut misfits = MisfitCounters {
                 held: &mut no_counters,
                 total: &mut no_totals,
                 dt: 0,
             };
             for op in &self.ops {
-                op.eval(&mut values, &self.args, &mut fits);
+                op.eval(&mut values, &self.args, &mut misfits);
             }
             let values = &values;
             out.extend((0..lanes).flat_map(|lane| {

@@ -31,7 +31,7 @@ pub use engine::Run;
 use crate::component::{Misfit, Primitive};
 use crate::error::Result;
 use crate::netlist::{Netlist, NodeId};
-use crate::sim::{FitCounts, Outcome, ResultRow, Trace};
+use crate::sim::{MisfitCounts, Outcome, ResultRow, Trace};
 use crate::stimulus::Stimulus;
 use op::Op;
 
@@ -301,7 +301,7 @@ impl Program {
         let mut segments: Vec<Segment> = Vec::new();
         for &n in &comb {
             let node = &net.nodes[n];
-            let fit = misfits[n].then(|| {
+            let counter = misfits[n].then(|| {
                 let misfit = node.kind.component().misfit();
                 counters.push((n, misfit.expect("a node that can misfit names its misfit")));
                 counters.len() as u32 - 1
@@ -311,7 +311,7 @@ impl Program {
             let compile = |bits: u32, args: &mut Vec<u32>| {
                 let c = op::Compile {
                     y: node.output,
-                    fit,
+                    counter,
                     may_misfit: misfits[n],
                     constants: &constants,
                     formats: &formats,
@@ -373,7 +373,7 @@ impl Program {
         program.counter_segment = vec![0; program.counters.len()];
         for (s, seg) in program.segments.iter().enumerate() {
             for op in &program.ops[seg.ops.clone()] {
-                if let Some(c) = op.fit() {
+                if let Some(c) = op.counter() {
                     program.counter_segment[c as usize] = s;
                 }
             }
@@ -430,7 +430,7 @@ impl Program {
             }
             for o in seg.ops.clone().rev() {
                 let op = &self.ops[o];
-                if op.fit().is_some() || needed[op.output() as usize] {
+                if op.counter().is_some() || needed[op.output() as usize] {
                     plan.push((s, o));
                     for s in op.reads(&self.args) {
                         needed[s as usize] = true;
@@ -607,17 +607,17 @@ impl Program {
     }
 
     /// Misfit counts per node from counters' totals.
-    fn fit_counts(&self, totals: impl Iterator<Item = u64>) -> Vec<FitCounts> {
-        let mut fits = vec![FitCounts::default(); self.nodes];
+    fn misfit_counts(&self, totals: impl Iterator<Item = u64>) -> Vec<MisfitCounts> {
+        let mut misfits = vec![MisfitCounts::default(); self.nodes];
         for (&(node, kind), total) in self.counters.iter().zip(totals) {
-            let f = &mut fits[node];
+            let f = &mut misfits[node];
             match kind {
                 Misfit::Saturated => f.saturated += total,
                 Misfit::Wrapped => f.wrapped += total,
                 Misfit::Unmapped => f.unmapped += total,
             }
         }
-        fits
+        misfits
     }
 }
 
@@ -703,7 +703,7 @@ impl Run {
         Outcome {
             results,
             cycles: self.cycles,
-            fits: self.fits,
+            misfits: self.misfits,
         }
     }
 }

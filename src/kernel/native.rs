@@ -15,11 +15,11 @@
 //! Where Cranelift has no backend for the host, [`Native::new`] gives `None` and a stream runs
 //! on the lane engine with one lane.
 
-use super::op::{range, Barrel, FitTo, Fits, IntOf, Op, Rescale, Wide};
+use super::op::{range, Barrel, IntOf, Limits, MisfitCounters, Op, Rescale, Wide};
 use super::{Feed, Options, Program, Rows, Run, Stream, INPUT_GROUP};
 use crate::component::CmpOp;
 use crate::error::{Error, Result};
-use crate::format::FitOutcome;
+use crate::format::Limited;
 use crate::sim::Trace;
 use cranelift_codegen::ir::condcodes::IntCC;
 use cranelift_codegen::ir::{types, AbiParam, InstBuilder, MemFlagsData, UserFuncName, Value};
@@ -130,8 +130,8 @@ extern "C" fn wide_eval(kind: *const Wide, a: u64, b: u64, n: u64, misfit: *mut 
     // SAFETY: the native code passes a `Wide` owned by its `Native` and the scratch word.
     let (kind, misfit) = unsafe { (&*kind, &mut *misfit) };
     let codes = [a, b];
-    let (code, fit) = kind.eval(&codes[..n as usize]);
-    *misfit = (fit != FitOutcome::Exact) as u64;
+    let (code, limited) = kind.eval(&codes[..n as usize]);
+    *misfit = (limited != Limited::Exact) as u64;
     code
 }
 
@@ -272,8 +272,8 @@ impl Emitter<'_, '_> {
         }
     }
 
-    /// Fits `t` into `y` as [`FitTo::code64`] does, counting a misfit in `c`.
-    fn fit(&mut self, l: &Layout, y: u32, t: Value, f: FitTo, c: Option<u32>, dt: Value) {
+    /// Limits `t` into `y` as [`Limits::code64`] does, counting a misfit in `c`.
+    fn limit(&mut self, l: &Layout, y: u32, t: Value, f: Limits, c: Option<u32>, dt: Value) {
         if c.is_some() {
             let lo = self.b.ins().icmp_imm_s(IntCC::SignedLessThan, t, f.min);
             let hi = self.b.ins().icmp_imm_s(IntCC::SignedGreaterThan, t, f.max);
@@ -407,8 +407,8 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             sb,
             sub,
             rescale,
-            fit_to,
-            fit,
+            limits,
+            counter,
         } => {
             let x = e.int(*a, *ia);
             let x = e.shl(x, *sa);
@@ -420,7 +420,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                 e.b.ins().iadd(x, z)
             };
             let t = e.rescale(t, *rescale);
-            e.fit(l, *y, t, *fit_to, *fit, dt);
+            e.limit(l, *y, t, *limits, *counter, dt);
         }
         Op::Mul {
             a,
@@ -429,26 +429,26 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             ia,
             ib,
             rescale,
-            fit_to,
-            fit,
+            limits,
+            counter,
         } => {
             let x = e.int(*a, *ia);
             let z = e.int(*b, *ib);
             let t = e.b.ins().imul(x, z);
             let t = e.rescale(t, *rescale);
-            e.fit(l, *y, t, *fit_to, *fit, dt);
+            e.limit(l, *y, t, *limits, *counter, dt);
         }
         Op::Convert {
             a,
             y,
             ia,
             rescale,
-            fit_to,
-            fit,
+            limits,
+            counter,
         } => {
             let x = e.int(*a, *ia);
             let t = e.rescale(x, *rescale);
-            e.fit(l, *y, t, *fit_to, *fit, dt);
+            e.limit(l, *y, t, *limits, *counter, dt);
         }
         Op::Shift {
             a,
@@ -456,15 +456,20 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             y,
             ia,
             barrel,
-            fit_to,
-            fit,
+            limits,
+            counter,
         } => {
             let x = e.int(*a, *ia);
             let amount = e.get(*k);
             let t = e.barrel(x, amount, *barrel);
-            e.fit(l, *y, t, *fit_to, *fit, dt);
+            e.limit(l, *y, t, *limits, *counter, dt);
         }
-        Op::Table { a, y, words, fit } => {
+        Op::Table {
+            a,
+            y,
+            words,
+            counter,
+        } => {
             let addr = e.get(*a);
             let out = if words.is_empty() {
                 e.konst(0)
@@ -484,10 +489,10 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                         .load(I64, MemFlagsData::trusted().with_readonly(), at, 0);
                 e.b.ins().select(inside, w, zero)
             };
-            if fit.is_some() {
+            if counter.is_some() {
                 let n = e.konst(words.len() as i64);
                 let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, addr, n);
-                e.record(l, *fit, past, dt);
+                e.record(l, *counter, past, dt);
             }
             e.set(*y, out);
         }
@@ -501,7 +506,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             sel,
             y,
             inputs,
-            fit,
+            counter,
         } => {
             let s = e.get(*sel);
             let inputs = range(&p.args, *inputs);
@@ -511,10 +516,10 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                 let hit = e.b.ins().icmp_imm_s(IntCC::Equal, s, i as i64);
                 out = e.b.ins().select(hit, x, out);
             }
-            if fit.is_some() {
+            if counter.is_some() {
                 let n = e.konst(inputs.len() as i64);
                 let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, s, n);
-                e.record(l, *fit, past, dt);
+                e.record(l, *counter, past, dt);
             }
             e.set(*y, out);
         }
@@ -532,7 +537,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             kind,
             inputs,
             y,
-            fit,
+            counter,
         } => {
             let inputs = range(&p.args, *inputs);
             let kind: Box<Wide> = kind.clone();
@@ -552,9 +557,9 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                 e.b.ins()
                     .call_indirect(sig, callee, &[kind_ptr, a, b, n, scratch]);
             let code = e.b.inst_results(call)[0];
-            if fit.is_some() {
+            if counter.is_some() {
                 let m = e.word(l.scratch);
-                e.record(l, *fit, m, dt);
+                e.record(l, *counter, m, dt);
             }
             e.set(*y, code);
         }
@@ -706,7 +711,7 @@ impl Native {
                     call_conv,
                 };
                 let ops = &p.ops[seg.ops.clone()];
-                let dt = if ops.iter().any(|op| op.fit().is_some()) {
+                let dt = if ops.iter().any(|op| op.counter().is_some()) {
                     let last = e.word(layout.seg_last + s);
                     e.b.ins().isub(time, last)
                 } else {
@@ -920,9 +925,9 @@ impl State<'_> {
     }
 
     /// Misfit counts at time `time`, as if the run ended there.
-    fn fits_at(&self, p: &Program, time: u64) -> Vec<crate::sim::FitCounts> {
+    fn misfits_at(&self, p: &Program, time: u64) -> Vec<crate::sim::MisfitCounts> {
         let l = self.n.layout;
-        p.fit_counts((0..l.counters).map(|c| {
+        p.misfit_counts((0..l.counters).map(|c| {
             let dt = time - self.seg_last(p.counter_segment[c]);
             self.v[l.held + l.counters + c] + self.v[l.held + c] * dt
         }))
@@ -1069,7 +1074,7 @@ pub fn run(
                 changed |= INPUT_GROUP;
             }
         } else if pending == 0 {
-            break Ok((cycle, s.fits_at(p, cycle + 1)));
+            break Ok((cycle, s.misfits_at(p, cycle + 1)));
         } else {
             idle_after_last += 1;
             if idle_after_last > p.drain_limit {
@@ -1116,7 +1121,7 @@ pub fn run(
         }
         cycle += 1;
     };
-    let (cycles, fits) = end?;
+    let (cycles, misfits) = end?;
     if let Some(f) = feed {
         f.take_results(&out_cycles, &out_codes)?;
         out_cycles.clear();
@@ -1132,7 +1137,7 @@ pub fn run(
         counts,
         out_cycles,
         outputs: out_codes,
-        fits,
+        misfits,
     })
 }
 
@@ -1161,12 +1166,12 @@ fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, at: usize, cycle: u
         }
         let time = c + 1;
         for &(seg, o) in plan {
-            let mut fits = Fits {
+            let mut misfits = MisfitCounters {
                 held: &mut *held,
                 total: &mut *total,
                 dt: time - seg_last[seg],
             };
-            p.ops[o].eval::<u64, 1>(values, &p.args, &mut fits);
+            p.ops[o].eval::<u64, 1>(values, &p.args, &mut misfits);
         }
         rest[0] += plan.len() as u64;
         // Every misfit-counting op on the inputs' side is in the plan, so every such segment

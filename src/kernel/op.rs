@@ -15,7 +15,7 @@
 
 use super::word::{Elem, Int};
 use crate::component::{add::AddOp, shift::Dir, Add, Cmp, CmpOp, Ins, Mul, Primitive, Sat, Shift};
-use crate::format::{FitOutcome, Format, Overflow, Round};
+use crate::format::{Format, Limited, Overflow, Round};
 
 /// `L` lanes of one signal.
 pub type Word<E, const L: usize> = [E; L];
@@ -132,7 +132,7 @@ impl Rescale {
 /// How a rescaled integer goes into its output: clamped into `[min, max]` when it may lie
 /// outside (`clamp`), masked to the output's width (which wraps what does not fit).
 #[derive(Clone, Copy, Debug)]
-pub struct FitTo {
+pub struct Limits {
     /// Smallest integer that fits.
     pub min: i64,
     /// Largest integer that fits.
@@ -143,18 +143,18 @@ pub struct FitTo {
     pub clamp: bool,
 }
 
-impl FitTo {
+impl Limits {
     fn new(
         format: Format,
         (min, max): (i128, i128),
         overflow: Overflow,
         may_misfit: bool,
         bits: u32,
-    ) -> FitTo {
+    ) -> Limits {
         // Values reaching here fit `bits` bits, so clipping the bounds changes no comparison.
         let top = (1i128 << (bits - 1)) - 1;
         let clip = |v: i128| v.clamp(-top - 1, top) as i64;
-        FitTo {
+        Limits {
             min: clip(min),
             max: clip(max),
             mask: format.mask(),
@@ -214,7 +214,7 @@ impl Barrel {
 const MAX_AMOUNT: u64 = 192;
 
 /// A compiled combinational operation. Signal operands are indices into the value array;
-/// `fit` is the index of the operation's misfit counter when it can saturate, wrap or read
+/// `counter` is the index of the operation's misfit counter when it can saturate, wrap or read
 /// past an end (see [`super::range`]), `None` when it provably never does.
 #[derive(Clone, Debug)]
 pub enum Op {
@@ -247,7 +247,7 @@ pub enum Op {
         sa: u32,
         op: CmpOp,
     },
-    /// Aligned sum or difference, rescaled and fitted.
+    /// Aligned sum or difference, rescaled and limited.
     AddSub {
         a: u32,
         b: u32,
@@ -258,10 +258,10 @@ pub enum Op {
         sb: u32,
         sub: bool,
         rescale: Rescale,
-        fit_to: FitTo,
-        fit: Option<u32>,
+        limits: Limits,
+        counter: Option<u32>,
     },
-    /// Product, rescaled and fitted.
+    /// Product, rescaled and limited.
     Mul {
         a: u32,
         b: u32,
@@ -269,34 +269,34 @@ pub enum Op {
         ia: IntOf,
         ib: IntOf,
         rescale: Rescale,
-        fit_to: FitTo,
-        fit: Option<u32>,
+        limits: Limits,
+        counter: Option<u32>,
     },
-    /// One input rescaled and fitted: a saturating converter or a constant shift.
+    /// One input rescaled and limited: a saturating converter or a constant shift.
     Convert {
         a: u32,
         y: u32,
         ia: IntOf,
         rescale: Rescale,
-        fit_to: FitTo,
-        fit: Option<u32>,
+        limits: Limits,
+        counter: Option<u32>,
     },
-    /// A shift by a variable amount (signal `k`), rescaled and fitted.
+    /// A shift by a variable amount (signal `k`), rescaled and limited.
     Shift {
         a: u32,
         k: u32,
         y: u32,
         ia: IntOf,
         barrel: Barrel,
-        fit_to: FitTo,
-        fit: Option<u32>,
+        limits: Limits,
+        counter: Option<u32>,
     },
     /// `y = table[a]`, 0 past the end.
     Table {
         a: u32,
         y: u32,
         words: Box<[u64]>,
-        fit: Option<u32>,
+        counter: Option<u32>,
     },
     /// `y = sel ? b : a` (a two-input multiplexer with a 1-bit select).
     Mux2 { sel: u32, a: u32, b: u32, y: u32 },
@@ -305,7 +305,7 @@ pub enum Op {
         sel: u32,
         y: u32,
         inputs: (u32, u32),
-        fit: Option<u32>,
+        counter: Option<u32>,
     },
     /// Index of the first nonzero input of `args[inputs]`, else their number.
     Priority { y: u32, inputs: (u32, u32) },
@@ -314,7 +314,7 @@ pub enum Op {
         kind: Box<Wide>,
         inputs: (u32, u32),
         y: u32,
-        fit: Option<u32>,
+        counter: Option<u32>,
     },
 }
 
@@ -334,13 +334,13 @@ pub enum Wide {
 }
 
 impl Wide {
-    /// The component's code and fit for input codes `ins`.
+    /// The component's code and how it was limited, for input codes `ins`.
     #[inline]
-    pub fn eval(&self, ins: &[u64]) -> (u64, FitOutcome) {
+    pub fn eval(&self, ins: &[u64]) -> (u64, Limited) {
         match self {
             Wide::Add(c) => c.eval(ins[0], ins[1]),
             Wide::Mul(c) => c.eval(ins[0], ins[1]),
-            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), FitOutcome::Exact),
+            Wide::Cmp(c) => (c.eval(ins[0], ins[1]), Limited::Exact),
             Wide::Sat(c) => c.eval(ins[0]),
             Wide::Shift(c) => {
                 let ids: [u32; 2] = [0, 1];
@@ -376,12 +376,12 @@ fn push(args: &mut Vec<u32>, items: &[u32]) -> (u32, u32) {
     (start, args.len() as u32)
 }
 
-fn wide(args: &mut Vec<u32>, inputs: &[u32], y: u32, fit: Option<u32>, kind: Wide) -> Op {
+fn wide(args: &mut Vec<u32>, inputs: &[u32], y: u32, counter: Option<u32>, kind: Wide) -> Op {
     Op::Wide {
         kind: Box::new(kind),
         inputs: push(args, inputs),
         y,
-        fit,
+        counter,
     }
 }
 
@@ -391,7 +391,7 @@ pub struct Compile<'a> {
     /// Output signal.
     pub y: u32,
     /// The misfit counter to use, when the node can misfit and misfits are counted.
-    pub fit: Option<u32>,
+    pub counter: Option<u32>,
     /// Whether the node can misfit at all (the interval analysis's verdict).
     pub may_misfit: bool,
     /// The code of each signal driven by a constant (folded into the op).
@@ -406,15 +406,15 @@ pub struct Compile<'a> {
 pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>) -> Op {
     let Compile {
         y,
-        fit,
+        counter,
         may_misfit,
         constants,
         formats,
         bits,
     } = c;
     let constant = |s: u32| constants[s as usize];
-    let fit_to = |out: Format, bounds: (i128, i128), overflow: Overflow| {
-        FitTo::new(out, bounds, overflow, may_misfit, bits)
+    let limits = |out: Format, bounds: (i128, i128), overflow: Overflow| {
+        Limits::new(out, bounds, overflow, may_misfit, bits)
     };
     match kind {
         Primitive::Const(_) | Primitive::Reg(_) => {
@@ -446,7 +446,7 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 && aligned(ints(c.a), sa, bits).is_some()
                 && aligned(ints(c.b), sb, bits).is_some();
             if !fast {
-                return wide(args, inputs, y, fit, Wide::Cmp(c.clone()));
+                return wide(args, inputs, y, counter, Wide::Cmp(c.clone()));
             }
             let aligned = |f: Format, code: u64, s: u32| (f.int_of(code) << s) as i64;
             let mirrored = match c.op {
@@ -500,7 +500,7 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 && readable(c.b, bits)
                 && exact.is_some_and(|(lo, hi)| rescale.exact_on(lo, hi, bits));
             if !fast {
-                return wide(args, inputs, y, fit, Wide::Add(c.clone()));
+                return wide(args, inputs, y, counter, Wide::Add(c.clone()));
             }
             Op::AddSub {
                 a: inputs[0],
@@ -512,8 +512,8 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 sb,
                 sub: c.op == AddOp::Sub,
                 rescale,
-                fit_to: fit_to(c.out, ints(c.out), c.overflow),
-                fit,
+                limits: limits(c.out, ints(c.out), c.overflow),
+                counter,
             }
         }
         Primitive::Mul(c) => {
@@ -529,7 +529,7 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 && fits(lo, hi, bits)
                 && rescale.exact_on(lo, hi, bits);
             if !fast {
-                return wide(args, inputs, y, fit, Wide::Mul(c.clone()));
+                return wide(args, inputs, y, counter, Wide::Mul(c.clone()));
             }
             Op::Mul {
                 a: inputs[0],
@@ -538,23 +538,23 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 ia: IntOf::new(c.a, bits),
                 ib: IntOf::new(c.b, bits),
                 rescale,
-                fit_to: fit_to(c.out, ints(c.out), c.overflow),
-                fit,
+                limits: limits(c.out, ints(c.out), c.overflow),
+                counter,
             }
         }
         Primitive::Sat(c) => {
             let rescale = Rescale::new(c.a.frac, c.out.frac, c.round, bits);
             let (lo, hi) = ints(c.a);
             if !(readable(c.a, bits) && rescale.exact_on(lo, hi, bits)) {
-                return wide(args, inputs, y, fit, Wide::Sat(c.clone()));
+                return wide(args, inputs, y, counter, Wide::Sat(c.clone()));
             }
             Op::Convert {
                 a: inputs[0],
                 y,
                 ia: IntOf::new(c.a, bits),
                 rescale,
-                fit_to: fit_to(c.out, (c.min, c.max), Overflow::Saturate),
-                fit,
+                limits: limits(c.out, (c.min, c.max), Overflow::Saturate),
+                counter,
             }
         }
         Primitive::Shift(c) => match c.by {
@@ -567,15 +567,15 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                 let rescale = Rescale::new(from, c.out.frac, c.round, bits);
                 let (lo, hi) = ints(c.a);
                 if !(readable(c.a, bits) && rescale.exact_on(lo, hi, bits)) {
-                    return wide(args, inputs, y, fit, Wide::Shift(c.clone()));
+                    return wide(args, inputs, y, counter, Wide::Shift(c.clone()));
                 }
                 Op::Convert {
                     a: inputs[0],
                     y,
                     ia: IntOf::new(c.a, bits),
                     rescale,
-                    fit_to: fit_to(c.out, ints(c.out), c.overflow),
-                    fit,
+                    limits: limits(c.out, ints(c.out), c.overflow),
+                    counter,
                 }
             }
             None => match barrel(c, formats[inputs[1] as usize], bits) {
@@ -585,23 +585,23 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
                     y,
                     ia: IntOf::new(c.a, bits),
                     barrel,
-                    fit_to: fit_to(c.out, ints(c.out), c.overflow),
-                    fit,
+                    limits: limits(c.out, ints(c.out), c.overflow),
+                    counter,
                 },
-                None => wide(args, inputs, y, fit, Wide::Shift(c.clone())),
+                None => wide(args, inputs, y, counter, Wide::Shift(c.clone())),
             },
         },
         Primitive::Rom(c) => Op::Table {
             a: inputs[0],
             y,
             words: c.words.clone().into_boxed_slice(),
-            fit,
+            counter,
         },
         Primitive::Mux(_) if inputs[1..].iter().all(|&s| constant(s).is_some()) => Op::Table {
             a: inputs[0],
             y,
             words: inputs[1..].iter().map(|&s| constant(s).unwrap()).collect(),
-            fit,
+            counter,
         },
         Primitive::Mux(c) if c.count == 2 && !may_misfit => Op::Mux2 {
             sel: inputs[0],
@@ -613,7 +613,7 @@ pub fn compile(kind: &Primitive, inputs: &[u32], c: Compile, args: &mut Vec<u32>
             sel: inputs[0],
             y,
             inputs: push(args, &inputs[1..]),
-            fit,
+            counter,
         },
         Primitive::Priority(_) => Op::Priority {
             y,
@@ -649,7 +649,7 @@ fn barrel(c: &Shift, amount: Format, bits: u32) -> Option<Barrel> {
 /// misfits (`held`) and how many cycle-evaluations misfitted before (`total`). Evaluating an
 /// op `dt` time steps after its last evaluation first credits the held flag for those steps:
 /// a skipped evaluation would have seen the same inputs and misfitted the same way.
-pub struct Fits<'a, E: Elem, const L: usize> {
+pub struct MisfitCounters<'a, E: Elem, const L: usize> {
     /// Misfit flag of each counter's current output, per lane.
     pub held: &'a mut [Word<E, L>],
     /// Misfits counted so far, per lane.
@@ -658,7 +658,7 @@ pub struct Fits<'a, E: Elem, const L: usize> {
     pub dt: u64,
 }
 
-impl<E: Elem, const L: usize> Fits<'_, E, L> {
+impl<E: Elem, const L: usize> MisfitCounters<'_, E, L> {
     #[inline(always)]
     fn record(&mut self, slot: u32, flags: &Word<E, L>) {
         let (held, total) = (
@@ -680,46 +680,46 @@ pub fn select<E: Elem>(flag: E, yes: E, no: E) -> E {
     (yes & take) | (no & !take)
 }
 
-/// `t` rescaled lane by lane from `f`, then fitted into `y`, with misfit flags when counted:
+/// `t` rescaled lane by lane from `f`, then limited to `y`, with misfit flags when counted:
 /// each step its own loop over plain integers, so that each vectorises.
 #[inline(always)]
 fn arith<E: Elem, const L: usize>(
     f: impl Fn(usize) -> E::I,
     rescale: Rescale,
-    fit_to: FitTo,
-    fit: Option<u32>,
+    limits: Limits,
+    counter: Option<u32>,
     y: &mut Word<E, L>,
-    fits: &mut Fits<E, L>,
+    misfits: &mut MisfitCounters<E, L>,
 ) {
     let mut t = [E::I::default(); L];
     for l in 0..L {
         t[l] = rescale.apply(f(l));
     }
-    finish(&t, fit_to, fit, y, fits);
+    finish(&t, limits, counter, y, misfits);
 }
 
-/// Fits rescaled integers into their output, counting misfits when asked.
+/// Limits rescaled integers to their output, counting misfits when asked.
 #[inline(always)]
 fn finish<E: Elem, const L: usize>(
     t: &[E::I; L],
-    fit_to: FitTo,
-    fit: Option<u32>,
+    limits: Limits,
+    counter: Option<u32>,
     y: &mut Word<E, L>,
-    fits: &mut Fits<E, L>,
+    misfits: &mut MisfitCounters<E, L>,
 ) {
     let (min, max, mask) = (
-        E::I::of(fit_to.min),
-        E::I::of(fit_to.max),
-        E::of(fit_to.mask),
+        E::I::of(limits.min),
+        E::I::of(limits.max),
+        E::of(limits.mask),
     );
-    if let Some(slot) = fit {
+    if let Some(slot) = counter {
         let mut m = [E::ZERO; L];
         for l in 0..L {
             m[l] = E::bit((t[l] < min) | (t[l] > max));
         }
-        fits.record(slot, &m);
+        misfits.record(slot, &m);
     }
-    if fit_to.clamp {
+    if limits.clamp {
         for l in 0..L {
             y[l] = E::unsigned(t[l].max(min).min(max)) & mask;
         }
@@ -822,15 +822,15 @@ impl Op {
     }
 
     /// The op's misfit counter, if it has one.
-    pub fn fit(&self) -> Option<u32> {
+    pub fn counter(&self) -> Option<u32> {
         match self {
-            Op::AddSub { fit, .. }
-            | Op::Mul { fit, .. }
-            | Op::Convert { fit, .. }
-            | Op::Shift { fit, .. }
-            | Op::Table { fit, .. }
-            | Op::MuxN { fit, .. }
-            | Op::Wide { fit, .. } => *fit,
+            Op::AddSub { counter, .. }
+            | Op::Mul { counter, .. }
+            | Op::Convert { counter, .. }
+            | Op::Shift { counter, .. }
+            | Op::Table { counter, .. }
+            | Op::MuxN { counter, .. }
+            | Op::Wide { counter, .. } => *counter,
             Op::Slice { .. }
             | Op::Concat { .. }
             | Op::Cmp { .. }
@@ -864,7 +864,7 @@ impl Op {
         &self,
         v: &mut [Word<E, L>],
         args: &[u32],
-        fits: &mut Fits<E, L>,
+        misfits: &mut MisfitCounters<E, L>,
     ) {
         match self {
             Op::Slice { a, y, shift, mask } => {
@@ -928,18 +928,18 @@ impl Op {
                 sb,
                 sub,
                 rescale,
-                fit_to,
-                fit,
+                limits,
+                counter,
             } => {
                 let (ia, ib, sa, sb) = (*ia, *ib, *sa, *sb);
                 let (a, b) = (v[*a as usize], v[*b as usize]);
                 let out = &mut v[*y as usize];
                 if *sub {
                     let f = |l: usize| (ia.get(a[l]) << sa) - (ib.get(b[l]) << sb);
-                    arith(f, *rescale, *fit_to, *fit, out, fits);
+                    arith(f, *rescale, *limits, *counter, out, misfits);
                 } else {
                     let f = |l: usize| (ia.get(a[l]) << sa) + (ib.get(b[l]) << sb);
-                    arith(f, *rescale, *fit_to, *fit, out, fits);
+                    arith(f, *rescale, *limits, *counter, out, misfits);
                 }
             }
             Op::Mul {
@@ -949,26 +949,26 @@ impl Op {
                 ia,
                 ib,
                 rescale,
-                fit_to,
-                fit,
+                limits,
+                counter,
             } => {
                 let (ia, ib) = (*ia, *ib);
                 let (a, b) = (v[*a as usize], v[*b as usize]);
                 let f = |l: usize| ia.get(a[l]) * ib.get(b[l]);
-                arith(f, *rescale, *fit_to, *fit, &mut v[*y as usize], fits);
+                arith(f, *rescale, *limits, *counter, &mut v[*y as usize], misfits);
             }
             Op::Convert {
                 a,
                 y,
                 ia,
                 rescale,
-                fit_to,
-                fit,
+                limits,
+                counter,
             } => {
                 let ia = *ia;
                 let a = v[*a as usize];
                 let f = |l: usize| ia.get(a[l]);
-                arith(f, *rescale, *fit_to, *fit, &mut v[*y as usize], fits);
+                arith(f, *rescale, *limits, *counter, &mut v[*y as usize], misfits);
             }
             Op::Shift {
                 a,
@@ -976,15 +976,20 @@ impl Op {
                 y,
                 ia,
                 barrel,
-                fit_to,
-                fit,
+                limits,
+                counter,
             } => {
                 let (a, k) = (&v[*a as usize], &v[*k as usize]);
                 let mut t = [E::I::default(); L];
                 shift_lanes::<E, L>(*ia, *barrel, a, k, &mut t);
-                finish(&t, *fit_to, *fit, &mut v[*y as usize], fits);
+                finish(&t, *limits, *counter, &mut v[*y as usize], misfits);
             }
-            Op::Table { a, y, words, fit } => {
+            Op::Table {
+                a,
+                y,
+                words,
+                counter,
+            } => {
                 let addr = v[*a as usize];
                 let out = &mut v[*y as usize];
                 if L == 1 || words.len() > SMALL_TABLE {
@@ -1000,13 +1005,13 @@ impl Op {
                     }
                     *out = w;
                 }
-                if let Some(slot) = fit {
+                if let Some(slot) = counter {
                     let len = words.len() as u64;
                     let mut m = [E::ZERO; L];
                     for l in 0..L {
                         m[l] = E::bit(addr[l].get() >= len);
                     }
-                    fits.record(*slot, &m);
+                    misfits.record(*slot, &m);
                 }
             }
             Op::Mux2 { sel, a, b, y } => {
@@ -1021,7 +1026,7 @@ impl Op {
                 sel,
                 y,
                 inputs,
-                fit,
+                counter,
             } => {
                 let inputs = range(args, *inputs);
                 let s = v[*sel as usize];
@@ -1033,13 +1038,13 @@ impl Op {
                     }
                 }
                 v[*y as usize] = out;
-                if let Some(slot) = fit {
+                if let Some(slot) = counter {
                     let count = inputs.len() as u64;
                     let mut m = [E::ZERO; L];
                     for l in 0..L {
                         m[l] = E::bit(s[l].get() >= count);
                     }
-                    fits.record(*slot, &m);
+                    misfits.record(*slot, &m);
                 }
             }
             Op::Priority { y, inputs } => {
@@ -1057,7 +1062,7 @@ impl Op {
                 kind,
                 inputs,
                 y,
-                fit,
+                counter,
             } => {
                 let inputs = range(args, *inputs);
                 let mut out = [E::ZERO; L];
@@ -1069,11 +1074,11 @@ impl Op {
                     }
                     let (code, f) = kind.eval(&codes[..inputs.len()]);
                     out[l] = E::of(code);
-                    m[l] = E::bit(f != FitOutcome::Exact);
+                    m[l] = E::bit(f != Limited::Exact);
                 }
                 v[*y as usize] = out;
-                if let Some(slot) = fit {
-                    fits.record(*slot, &m);
+                if let Some(slot) = counter {
+                    misfits.record(*slot, &m);
                 }
             }
         }

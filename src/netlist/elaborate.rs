@@ -385,7 +385,7 @@ impl Elaborator {
                 let new_source = PipelineSource::find(&swap.pipeline)?;
                 let (old, _) = parse(&child_source.text()?, &child_source.display())?;
                 let (new, _) = parse(&new_source.text()?, &new_source.display())?;
-                let widenings = swap::fit(&swap, &old, &old.name, &new, &new.name)?;
+                let widenings = swap::widenings(&swap, &old, &old.name, &new, &new.name)?;
                 self.widen(index, ci, &swap.pipeline, &widenings)?;
                 swapped = Some((swap, old.name));
                 child_source = new_source;

@@ -11,7 +11,7 @@ use crate::range::Interval;
 /// Passes over the registers before the unsettled ones are widened to their format's range.
 const PASSES: usize = 8;
 
-/// For each node, whether it can ever produce a result other than `FitOutcome::Exact`.
+/// For each node, whether it can ever produce a result other than `Limited::Exact`.
 pub fn can_misfit(net: &Netlist) -> Vec<bool> {
     analyse(net, &[], None).1
 }

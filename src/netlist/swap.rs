@@ -63,7 +63,7 @@ pub struct Widening {
 
 /// Checks that `new` can replace `old` at instance `swap.instance`; the inputs that need a
 /// lossless widening. `old_name`/`new_name` name the two pipelines in errors.
-pub fn fit(
+pub fn widenings(
     swap: &InstanceSwap,
     old: &PipelineDesc,
     old_name: &str,

@@ -9,7 +9,7 @@ pub use run::{run, Outcome, ResultRow};
 
 use crate::component::{Ins, Primitive};
 use crate::error::Result;
-use crate::format::FitOutcome;
+use crate::format::Limited;
 use crate::netlist::{Netlist, NodeId, SignalId};
 
 /// Sees every settled cycle: waveform writers and recorders implement it.
@@ -34,7 +34,7 @@ impl Trace for NoTrace {
 
 /// How often each component had to saturate, wrap or read past its end.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct FitCounts {
+pub struct MisfitCounts {
     /// Results clamped to the format's range.
     pub saturated: u64,
     /// Results whose high bits were dropped.
@@ -48,7 +48,7 @@ pub struct Simulator<'n> {
     netlist: &'n Netlist,
     values: Vec<u64>,
     next: Vec<u64>,
-    fits: Vec<FitCounts>,
+    misfits: Vec<MisfitCounts>,
     cycle: u64,
 }
 
@@ -66,7 +66,7 @@ impl<'n> Simulator<'n> {
             netlist,
             values,
             next: vec![0; netlist.registers.len()],
-            fits: vec![FitCounts::default(); netlist.nodes.len()],
+            misfits: vec![MisfitCounts::default(); netlist.nodes.len()],
             cycle: 0,
         };
         sim.settle();
@@ -88,10 +88,10 @@ impl<'n> Simulator<'n> {
     pub fn settle(&mut self) {
         for &n in &self.netlist.comb_order {
             let node = &self.netlist.nodes[n];
-            let (code, fit) = node.kind.eval(Ins::new(&self.values, &node.inputs));
+            let (code, limited) = node.kind.eval(Ins::new(&self.values, &node.inputs));
             self.values[node.output as usize] = code;
-            if fit != FitOutcome::Exact {
-                count(&mut self.fits[n], fit);
+            if limited != Limited::Exact {
+                count(&mut self.misfits[n], limited);
             }
         }
     }
@@ -133,17 +133,17 @@ impl<'n> Simulator<'n> {
     }
 
     /// Saturations, wraps and unmapped reads of each node so far.
-    pub fn fits(&self, node: NodeId) -> FitCounts {
-        self.fits[node]
+    pub fn misfits(&self, node: NodeId) -> MisfitCounts {
+        self.misfits[node]
     }
 }
 
-fn count(counts: &mut FitCounts, fit: FitOutcome) {
-    match fit {
-        FitOutcome::Exact => {}
-        FitOutcome::Saturated => counts.saturated += 1,
-        FitOutcome::Wrapped => counts.wrapped += 1,
-        FitOutcome::Unmapped => counts.unmapped += 1,
+fn count(counts: &mut MisfitCounts, limited: Limited) {
+    match limited {
+        Limited::Exact => {}
+        Limited::Saturated => counts.saturated += 1,
+        Limited::Wrapped => counts.wrapped += 1,
+        Limited::Unmapped => counts.unmapped += 1,
     }
 }
 
@@ -184,6 +184,6 @@ mod tests {
         assert_eq!(seen, [20, 20, 28, 31, 31]);
         assert_eq!(sim.cycle(), 5);
         let next = net.nodes.iter().position(|n| n.name == "next").unwrap();
-        assert!(sim.fits(next).saturated >= 2);
+        assert!(sim.misfits(next).saturated >= 2);
     }
 }

@@ -8,9 +8,9 @@
 //! from cycle `hi` to cycle `rows − 1 + lo`, and each row exactly once when `lo = hi` (a balanced
 //! pipeline). Components fed by constants alone are counted once.
 
-use super::FitCounts;
+use super::MisfitCounts;
 use crate::component::Primitive;
-use crate::format::FitOutcome;
+use crate::format::Limited;
 use crate::netlist::{Driver, Netlist, NodeId};
 
 /// One evaluation that did not fit its format.
@@ -19,7 +19,7 @@ pub struct FirstMisfit {
     /// The input codes of the row it computed on, in [`Netlist::inputs`] order.
     pub inputs: Vec<u64>,
     /// How it did not fit.
-    pub fit: FitOutcome,
+    pub how: Limited,
 }
 
 /// What runs saw of every component (indexed like [`Netlist::nodes`]).
@@ -28,7 +28,7 @@ pub struct Observed {
     /// Smallest and largest output integer (`Format::int_of` of the code) while live.
     pub range: Vec<Option<(i128, i128)>>,
     /// Saturations, wraps and unmapped reads while live.
-    pub fits: Vec<FitCounts>,
+    pub misfits: Vec<MisfitCounts>,
     /// A misfit of each component that had one: the first seen in a run; across merged runs,
     /// the one whose inputs have the smallest key.
     pub first_misfit: Vec<Option<FirstMisfit>>,
@@ -40,7 +40,7 @@ impl Observed {
         let n = netlist.nodes.len();
         Observed {
             range: vec![None; n],
-            fits: vec![FitCounts::default(); n],
+            misfits: vec![MisfitCounts::default(); n],
             first_misfit: vec![None; n],
         }
     }
@@ -54,7 +54,7 @@ impl Observed {
                 (x, None) | (None, x) => x,
             };
         }
-        for (mine, theirs) in self.fits.iter_mut().zip(other.fits) {
+        for (mine, theirs) in self.misfits.iter_mut().zip(other.misfits) {
             mine.saturated += theirs.saturated;
             mine.wrapped += theirs.wrapped;
             mine.unmapped += theirs.unmapped;
@@ -116,7 +116,7 @@ pub struct Observer<'n> {
     /// Live window of each combinational node (cycles), `None` when fed by constants alone.
     window: Vec<Option<(u64, u64)>>,
     counted_constant: Vec<bool>,
-    before: Vec<FitCounts>,
+    before: Vec<MisfitCounts>,
     rows: u64,
 }
 
@@ -132,15 +132,15 @@ impl<'n> Observer<'n> {
             netlist,
             window,
             counted_constant: vec![false; netlist.nodes.len()],
-            before: vec![FitCounts::default(); netlist.nodes.len()],
+            before: vec![MisfitCounts::default(); netlist.nodes.len()],
             rows,
         }
     }
 
-    /// Takes the fit counts before the cycle's settle (the simulator's counters are cumulative).
+    /// Takes the misfit counts before the cycle's settle (the simulator's counters are cumulative).
     pub fn before_settle(&mut self, sim: &super::Simulator) {
         for &n in &self.netlist.comb_order {
-            self.before[n] = sim.fits(n);
+            self.before[n] = sim.misfits(n);
         }
     }
 
@@ -175,19 +175,19 @@ impl<'n> Observer<'n> {
             let int = format.int_of(sim.value(node.output));
             let r = &mut seen.range[n];
             *r = Some(r.map_or((int, int), |(lo, hi)| (lo.min(int), hi.max(int))));
-            let now = sim.fits(n);
+            let now = sim.misfits(n);
             let was = self.before[n];
             if now == was {
                 continue;
             }
-            let fit = if now.wrapped > was.wrapped {
-                FitOutcome::Wrapped
+            let how = if now.wrapped > was.wrapped {
+                Limited::Wrapped
             } else if now.unmapped > was.unmapped {
-                FitOutcome::Unmapped
+                Limited::Unmapped
             } else {
-                FitOutcome::Saturated
+                Limited::Saturated
             };
-            let f = &mut seen.fits[n];
+            let f = &mut seen.misfits[n];
             f.saturated += now.saturated - was.saturated;
             f.wrapped += now.wrapped - was.wrapped;
             f.unmapped += now.unmapped - was.unmapped;
@@ -197,7 +197,7 @@ impl<'n> Observer<'n> {
                     .get(row * inputs..(row + 1) * inputs)
                     .map(<[u64]>::to_vec)
                     .unwrap_or_default();
-                seen.first_misfit[n] = Some(FirstMisfit { inputs, fit });
+                seen.first_misfit[n] = Some(FirstMisfit { inputs, how });
             }
         }
     }

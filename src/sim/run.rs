@@ -1,7 +1,7 @@
 //! Runs a stimulus through a pipeline: one row enters per clock with its valid bit, and each
 //! result is matched to its input by order, so latency is measured, not assumed.
 
-use super::{FitCounts, Simulator, Trace};
+use super::{MisfitCounts, Simulator, Trace};
 use crate::error::{Error, Result};
 use crate::netlist::Netlist;
 use crate::stimulus::Stimulus;
@@ -28,7 +28,7 @@ pub struct Outcome {
     /// Cycles simulated.
     pub cycles: u64,
     /// Saturations, wraps and unmapped reads per node.
-    pub fits: Vec<FitCounts>,
+    pub misfits: Vec<MisfitCounts>,
 }
 
 impl Outcome {
@@ -112,6 +112,6 @@ pub fn run(
     Ok(Outcome {
         results,
         cycles,
-        fits: (0..netlist.nodes.len()).map(|n| sim.fits(n)).collect(),
+        misfits: (0..netlist.nodes.len()).map(|n| sim.misfits(n)).collect(),
     })
 }

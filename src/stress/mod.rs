@@ -22,7 +22,7 @@ pub mod widths;
 
 use crate::accuracy::{self, Backend, SliceView, SliceVisitor};
 use crate::error::{Error, Result};
-use crate::format::{FitOutcome, Format};
+use crate::format::{Format, Limited};
 use crate::netlist::Netlist;
 use crate::reference::{Function, Targets};
 use crate::sim::observe::{observed_nodes, Observed};
@@ -533,9 +533,9 @@ fn fill_signals(
     for n in observed_nodes(net) {
         let node = &net.nodes[n];
         let format = node.kind.format();
-        let fits = seen.fits[n];
-        report.overflow_events += fits.wrapped + fits.unmapped;
-        report.saturations += fits.saturated;
+        let misfits = seen.misfits[n];
+        report.overflow_events += misfits.wrapped + misfits.unmapped;
+        report.saturations += misfits.saturated;
         let range = seen.range[n];
         report.signals.push(SignalReport {
             name: node.name.clone(),
@@ -546,9 +546,9 @@ fn fill_signals(
             format_min: format.min_real(),
             format_max: format.max_real(),
             headroom_bits: range.map(|(lo, hi)| headroom(format, lo, hi)),
-            saturated: fits.saturated,
-            wrapped: fits.wrapped,
-            unmapped: fits.unmapped,
+            saturated: misfits.saturated,
+            wrapped: misfits.wrapped,
+            unmapped: misfits.unmapped,
             first_event: seen.first_misfit[n].as_ref().map(|m| {
                 let reals: Vec<f64> = net
                     .inputs
@@ -556,9 +556,9 @@ fn fill_signals(
                     .zip(&m.inputs)
                     .map(|(p, &c)| p.format.real_of(c))
                     .collect();
-                let how = match m.fit {
-                    FitOutcome::Wrapped => "wrapped",
-                    FitOutcome::Unmapped => "read past the end",
+                let how = match m.how {
+                    Limited::Wrapped => "wrapped",
+                    Limited::Unmapped => "read past the end",
                     _ => "saturated",
                 };
                 (point_of(&reals), how.to_string())

@@ -1,13 +1,11 @@
 //! Shared by the tests that run external HDL tools on glint's Verilog: finding the tools,
-//! stimulus with edge values, a generated testbench, and the comparison with glint's simulator.
+//! a generated testbench, and the comparison with glint's simulator.
 #![allow(dead_code)] // each test file uses its own part
-
-pub mod random;
 
 use glint::export::verilog;
 use glint::netlist::Netlist;
 use glint::sim::{self, NoTrace, Simulator};
-use glint::stimulus::{self, SplitMix64, Stimulus};
+use glint::stimulus::Stimulus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -78,7 +76,8 @@ pub fn awkward_names(dir: &Path) -> Netlist {
     )
 }
 
-pub use crate::common::{temp_dir as scratch, tool};
+#[allow(unused_imports)] // each test file uses its own part
+pub use super::{temp_dir as scratch, tool};
 
 /// Runs a command, panicking with its output unless it succeeds; returns stdout and stderr.
 pub fn run(cmd: &mut Command) -> (String, String) {
@@ -93,58 +92,6 @@ pub fn run(cmd: &mut Command) -> (String, String) {
         out.status
     );
     (stdout, stderr)
-}
-
-/// A stimulus of about `rows` rows: every edge code of every input (the other inputs random),
-/// the ends of every input against each other's edge codes, then random rows; about one row in
-/// ten is a bubble (`in_valid` low) so that enables are exercised.
-pub fn edge_stimulus(net: &Netlist, rows: usize, seed: u64) -> Stimulus {
-    let random = stimulus::random(net, rows, seed);
-    let edges: Vec<Vec<u64>> = net
-        .inputs
-        .iter()
-        .map(|p| crate::common::edge_codes(net, p.format, p.min, p.max))
-        .collect();
-    let mut codes: Vec<Vec<u64>> = Vec::new();
-    let mut rng = SplitMix64::new(seed ^ 0x5eed);
-    for (p, list) in edges.iter().enumerate() {
-        for &e in list {
-            let mut row = random.rows[rng.next_u64() as usize % rows].codes.clone();
-            row[p] = e;
-            codes.push(row);
-        }
-    }
-    // Pairs of edges for a few inputs; a pipeline with many (a shading pipeline's 25) would
-    // make tens of thousands of rows, so it gets each input's edges on their own.
-    if (2..=4).contains(&net.inputs.len()) {
-        for (p, list) in edges.iter().enumerate() {
-            for q in 0..net.inputs.len() {
-                if q == p {
-                    continue;
-                }
-                let ends = [edges[q][0], *edges[q].last().unwrap()];
-                for &e in list {
-                    for &end in &ends {
-                        let mut row = random.rows[rng.next_u64() as usize % rows].codes.clone();
-                        row[p] = e;
-                        row[q] = end;
-                        codes.push(row);
-                    }
-                }
-            }
-        }
-    }
-    for r in &random.rows {
-        if codes.len() >= rows {
-            break;
-        }
-        codes.push(r.codes.clone());
-    }
-    let mut s = stimulus::from_codes(net, codes);
-    for row in s.rows.iter_mut() {
-        row.valid = !rng.next_u64().is_multiple_of(10);
-    }
-    s
 }
 
 /// Hexadecimal of a row of fields (code, width), most significant first.
