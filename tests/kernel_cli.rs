@@ -163,6 +163,93 @@ fn bench_reports_every_rate_as_json() {
         );
     }
     assert!(json["verilator_cycles_per_s"].is_null());
+    // Exactly the keys docs/json.md lists, at the top, in `ratios` and in `measurements`.
+    let keys =
+        |v: &serde_json::Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
+    let sorted = |list: &[&str]| {
+        let mut list: Vec<String> = list.iter().map(|k| k.to_string()).collect();
+        list.sort();
+        list
+    };
+    assert_eq!(
+        keys(&json),
+        sorted(&[
+            "pipeline",
+            "rows",
+            "reps",
+            "threads",
+            "lanes",
+            "backend",
+            "jit_compile_ms",
+            "cycles_per_s",
+            "end_to_end_rows_per_s",
+            "end_to_end_csv_rows_per_s",
+            "lane_results_per_s",
+            "lane_results_per_s_one_thread",
+            "vcd_cycles_per_s",
+            "vcd_bytes_per_cycle",
+            "vcd_registers_cycles_per_s",
+            "vcd_registers_bytes_per_cycle",
+            "fst_cycles_per_s",
+            "fst_bytes_per_cycle",
+            "functional_results_per_s",
+            "functional_results_per_s_one_thread",
+            "plain_results_per_s",
+            "plain_results_per_s_one_thread",
+            "reference_cycles_per_s",
+            "verilator_cycles_per_s",
+            "verilator_vcd_cycles_per_s",
+            "verilator_vcd_bytes_per_cycle",
+            "verilator",
+            "baselines",
+            "ratios",
+            "measurements",
+        ])
+    );
+    assert_eq!(
+        keys(&json["ratios"]),
+        sorted(&[
+            "single_lane_vs_reference",
+            "end_to_end_vs_single_lane",
+            "lanes_vs_single_lane",
+            "vcd_vs_no_vcd",
+            "fst_vs_vcd",
+            "fst_bytes_vs_vcd",
+            "lanes_vs_ceiling",
+            "lanes_vs_ceiling_one_thread",
+            "ceiling",
+            "single_lane_vs_verilator",
+            "lanes_vs_verilator",
+            "lanes_one_thread_vs_verilator",
+            "vcd_vs_verilator_vcd",
+            "vcd_bytes_vs_verilator",
+            "vcd_registers_vs_verilator_vcd",
+            "vcd_registers_bytes_vs_verilator",
+        ])
+    );
+    assert_eq!(
+        keys(&json["measurements"]),
+        sorted(&[
+            "cycles_per_s",
+            "end_to_end_rows_per_s",
+            "end_to_end_csv_rows_per_s",
+            "lane_results_per_s",
+            "lane_results_per_s_one_thread",
+            "vcd_cycles_per_s",
+            "vcd_registers_cycles_per_s",
+            "fst_cycles_per_s",
+            "functional_results_per_s",
+            "plain_results_per_s",
+        ])
+    );
+    assert_eq!(
+        keys(&json["baselines"][0]),
+        sorted(&["name", "cycles_per_s"])
+    );
+    assert_eq!(
+        keys(&json["baselines"][0]["cycles_per_s"]),
+        sorted(&["median", "reps"])
+    );
     assert_eq!(
         json["measurements"]["cycles_per_s"]["reps"]
             .as_array()

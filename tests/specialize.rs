@@ -441,6 +441,27 @@ fn the_command_writes_a_pipeline_every_command_accepts() {
     assert_eq!(json["before"]["rom_bits"], 11264);
     assert_eq!(json["after"]["rom_bits"], 3632);
     assert_eq!(json["check"]["mismatches"], 0);
+    let keys: Vec<&str> = json
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "after",
+            "before",
+            "check",
+            "constraints",
+            "file",
+            "notes",
+            "output",
+            "pipeline",
+            "scene"
+        ]
+    );
+    assert!(json["scene"].is_null());
     ok(&glint(&dir, &["check", "s.ron"]));
     let report = ok(&glint(
         &dir,
