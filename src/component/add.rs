@@ -1,5 +1,5 @@
-//! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and fitted
-//! into its output format.
+//! Adder/subtractor: the exact sum or difference of two fixed-point inputs, rounded and limited
+//! to its output format.
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
 use crate::cost;
@@ -66,7 +66,7 @@ impl Add {
         self.a.frac.max(self.b.frac)
     }
 
-    /// The result's code and how it fitted.
+    /// The result's code and how it was limited to its format.
     #[inline]
     pub fn eval(&self, a: u64, b: u64) -> (u64, Limited) {
         let frac = self.exact_frac();

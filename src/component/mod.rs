@@ -92,7 +92,7 @@ macro_rules! primitives {
             }
 
             /// The combinational function: the output code for these inputs, and how it
-            /// fitted. A register's function is its next state.
+            /// was limited. A register's function is its next state.
             #[inline]
             pub fn eval(&self, ins: Ins) -> (u64, Limited) {
                 match self {
@@ -358,7 +358,7 @@ pub trait Component {
     fn format(&self) -> Format;
     /// The output port's name (`y`; a register's is `q`).
     fn output_port(&self) -> &'static str;
-    /// The combinational function: the output code for these inputs, and how it fitted (a
+    /// The combinational function: the output code for these inputs, and how it was limited (a
     /// register's function is its next state, applied by the simulators, so it has none).
     fn eval(&self, ins: Ins) -> (u64, Limited);
     /// The count its misfits go to, `None` when it never misfits.

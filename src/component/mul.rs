@@ -1,4 +1,4 @@
-//! Multiplier: the exact product of two fixed-point inputs, rounded and fitted into its output
+//! Multiplier: the exact product of two fixed-point inputs, rounded and limited to its output
 //! format.
 
 use super::{expect_intermediate, Component, Describe, Env, Fault, Ins, Misfit, Primitive, Source};
@@ -76,7 +76,7 @@ impl Describe for MulDesc {
 }
 
 impl Mul {
-    /// The product's code and how it fitted.
+    /// The product's code and how it was limited to its format.
     #[inline]
     pub fn eval(&self, a: u64, b: u64) -> (u64, Limited) {
         let product = self.a.int_of(a) * self.b.int_of(b);

@@ -137,7 +137,7 @@ impl Describe for ShiftDesc {
 }
 
 impl Shift {
-    /// The shifted value's code and how it fitted.
+    /// The shifted value's code and how it was limited to its format.
     #[inline]
     pub fn eval(&self, ins: Ins) -> (u64, Limited) {
         // Past 192 places every bit of any format is gone; clamping keeps the arithmetic in range.
