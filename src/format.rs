@@ -190,7 +190,14 @@ impl Format {
     /// The real value of a code (nearest `f64` when the code has more than 53 significant bits).
     #[inline]
     pub fn real_of(self, code: u64) -> f64 {
-        self.int_of(code) as f64 * pow2(-self.frac)
+        // The integer fits 64 bits: converted from `i64`/`u64`, it rounds as from `i128`.
+        let int = if self.signed {
+            let shift = 64 - self.width;
+            (((code << shift) as i64) >> shift) as f64
+        } else {
+            code as f64
+        };
+        int * pow2(-self.frac)
     }
 
     /// The code nearest to a real value (ties round up). Out of range is an error unless
@@ -200,7 +207,7 @@ impl Format {
             return Err(RealError::NotANumber);
         }
         // `as` saturates: ±∞ and values beyond i128 land outside every format's range.
-        let int = round_half_up(value * pow2(self.frac)) as i128;
+        let int = round_half_up_int(value * pow2(self.frac));
         self.code_in_range(int, saturate)
     }
 
@@ -268,7 +275,12 @@ impl fmt::Display for RealError {
 /// `2^e` as an `f64`, exact for every exponent glint uses.
 #[inline]
 pub fn pow2(e: i32) -> f64 {
-    f64::powi(2.0, e)
+    if (-1022..=1023).contains(&e) {
+        // A normal power of two: its exponent bits, the same value `powi` computes exactly.
+        f64::from_bits(((e + 1023) as u64) << 52)
+    } else {
+        f64::powi(2.0, e)
+    }
 }
 
 /// Nearest integer, ties toward +∞, without the rounding error of `floor(x + 0.5)`.
@@ -278,6 +290,20 @@ pub fn round_half_up(x: f64) -> f64 {
         floor + 1.0
     } else {
         floor
+    }
+}
+
+/// `round_half_up(x) as i128`, through 64-bit integers where `x` is well inside their range.
+#[inline]
+pub(crate) fn round_half_up_int(x: f64) -> i128 {
+    const LIMIT: f64 = (1u64 << 52) as f64;
+    if x.abs() < LIMIT {
+        // `x as i64` truncates toward zero: one below it is the floor of a negative fraction.
+        let trunc = x as i64;
+        let floor = trunc - (trunc as f64 > x) as i64;
+        (floor + (x - floor as f64 >= 0.5) as i64) as i128
+    } else {
+        round_half_up(x) as i128
     }
 }
 
@@ -311,29 +337,60 @@ fn exact_decimal(int: i128, frac: i32, text: &mut Vec<u8>) {
     } else {
         (1u128 << frac) - 1
     };
-    let mut rest = magnitude & mask;
+    let rest = magnitude & mask;
     if negative && magnitude != 0 {
         text.push(b'-');
     }
-    text.extend_from_slice(digits.format(whole).as_bytes());
+    match u64::try_from(whole) {
+        Ok(whole) => text.extend_from_slice(digits.format(whole).as_bytes()),
+        Err(_) => text.extend_from_slice(digits.format(whole).as_bytes()),
+    }
     if rest != 0 {
         text.push(b'.');
-        if frac <= 60 {
-            // rest·10 < 2^64: the digits in u64 arithmetic.
-            let (mut rest, mask) = (rest as u64, mask as u64);
-            while rest != 0 {
-                rest *= 10;
-                text.push(b'0' + (rest >> frac) as u8);
-                rest &= mask;
-            }
-        } else {
-            // rest < 2^frac ≤ 2^64, so rest·10 fits in u128.
-            while rest != 0 {
-                rest *= 10;
-                text.push(b'0' + (rest >> frac) as u8);
-                rest &= mask;
-            }
-        }
+        fraction_digits(rest, frac, text);
+    }
+}
+
+/// `5^k` for every `k` whose `10^k` fits a `u128`.
+const POW5: [u128; 39] = {
+    let mut p = [1u128; 39];
+    let mut k = 1;
+    while k < 39 {
+        p[k] = p[k - 1] * 5;
+        k += 1;
+    }
+    p
+};
+
+/// Appends the decimal digits of `rest / 2^frac` (`0 < rest < 2^frac`) after the point, up to
+/// the last non-zero one: `rest · 5^frac` written on `frac` digits, for `frac` up to 38.
+fn fraction_digits(rest: u128, frac: u32, text: &mut Vec<u8>) {
+    let mut buffer = itoa::Buffer::new();
+    let digits = if frac <= 19 {
+        // rest·5^frac < 10^frac ≤ 10^19 < 2^64.
+        buffer.format(rest as u64 * POW5[frac as usize] as u64)
+    } else if frac <= 38 {
+        buffer.format(rest * POW5[frac as usize])
+    } else {
+        return long_fraction_digits(rest, frac, text);
+    };
+    let at = text.len();
+    text.resize(at + frac as usize - digits.len(), b'0');
+    text.extend_from_slice(digits.trim_end_matches('0').as_bytes());
+}
+
+/// [`fraction_digits`] one digit at a time, for any `frac` (`rest · 10` fits a `u128` since
+/// `rest < 2^frac ≤ 2^64`).
+fn long_fraction_digits(mut rest: u128, frac: u32, text: &mut Vec<u8>) {
+    let mask = if frac >= 128 {
+        u128::MAX
+    } else {
+        (1u128 << frac) - 1
+    };
+    while rest != 0 {
+        rest *= 10;
+        text.push(b'0' + (rest >> frac) as u8);
+        rest &= mask;
     }
 }
 
@@ -551,6 +608,49 @@ mod tests {
             "beyond 2^64 − 1"
         );
         assert_eq!(f("u64.0").code_of_real(1.9e19, true), Ok(u64::MAX));
+    }
+
+    #[test]
+    fn fast_paths_give_the_values_of_the_general_ones() {
+        for e in -1100..=1100 {
+            assert_eq!(pow2(e).to_bits(), f64::powi(2.0, e).to_bits(), "2^{e}");
+        }
+        let mut rng = crate::stimulus::SplitMix64::new(11);
+        for _ in 0..200_000 {
+            let signed = rng.next_u64() & 1 == 1;
+            let width = 1 + (rng.next_u64() % 64) as u32;
+            let frac = (rng.next_u64() % 129) as i32 - 64;
+            let format = Format::new(signed, width, frac).unwrap();
+            let code = rng.next_u64() & format.mask();
+            let want = format.int_of(code) as f64 * f64::powi(2.0, -frac);
+            assert_eq!(
+                format.real_of(code).to_bits(),
+                want.to_bits(),
+                "{format} {code}"
+            );
+            // Reals near codes, halfway between them and anywhere, of either sign.
+            let scale = f64::powi(2.0, frac);
+            let x = match rng.next_u64() % 4 {
+                0 => format.real_of(code),
+                1 => (format.int_of(code) as f64 + 0.5) / scale,
+                2 => -(format.int_of(code) as f64 + 0.5) / scale,
+                _ => f64::from_bits(rng.next_u64()),
+            };
+            if x.is_nan() {
+                continue;
+            }
+            let want = format.code_in_range(round_half_up(x * scale) as i128, true);
+            assert_eq!(format.code_of_real(x, true), want, "{format} {x:e}");
+            // Fraction digits against the digit-by-digit loop.
+            let frac = 1 + (rng.next_u64() % 64) as u32;
+            let rest = (rng.next_u64() as u128) >> (64 - frac);
+            if rest != 0 {
+                let (mut fast, mut slow) = (Vec::new(), Vec::new());
+                fraction_digits(rest, frac, &mut fast);
+                long_fraction_digits(rest, frac, &mut slow);
+                assert_eq!(fast, slow, "{rest} / 2^{frac}");
+            }
+        }
     }
 
     #[test]

@@ -391,11 +391,12 @@ impl SplitMix64 {
 /// the integers in range).
 pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
     let mut rng = SplitMix64::new(seed);
+    let draw = RandomDraw::new(netlist);
     let mut stimulus = Stimulus::default();
     for _ in 0..rows {
         let mut codes = Vec::with_capacity(netlist.inputs.len());
         let mut reals = Vec::with_capacity(netlist.inputs.len());
-        random_row(netlist, &mut rng, &mut codes, &mut reals);
+        draw.row(&mut rng, &mut codes, &mut reals);
         stimulus.rows.push(Row {
             codes,
             reals,
@@ -405,25 +406,110 @@ pub fn random(netlist: &Netlist, rows: usize, seed: u64) -> Stimulus {
     stimulus
 }
 
-/// Draws the next row of [`random`]'s stream from `rng`, appending its codes and reals.
-pub fn random_row(
-    netlist: &Netlist,
-    rng: &mut SplitMix64,
-    codes: &mut Vec<u64>,
-    reals: &mut Vec<f64>,
-) {
-    for (p, port) in netlist.inputs.iter().enumerate() {
-        let u = rng.next_f64();
-        let value = if port.format.frac <= 0 {
-            let (lo, hi) = (port.min.ceil(), port.max.floor());
-            (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
+/// The input ports' ranges and formats, prepared for drawing random rows: each value and its
+/// code as `code_of` gives it (clamped into the range), without its general checks.
+#[derive(Clone, Debug)]
+pub struct RandomDraw {
+    ports: Vec<PortDraw>,
+}
+
+/// One input port, prepared for [`RandomDraw`].
+#[derive(Clone, Copy, Debug)]
+struct PortDraw {
+    /// An integer port (no fraction bits): draws the integers in `[lo, hi]`.
+    integer: bool,
+    lo: f64,
+    hi: f64,
+    /// `hi − lo + 1` for an integer port, `max − min` otherwise.
+    span: f64,
+    min: f64,
+    max: f64,
+    format: crate::format::Format,
+    /// `2^frac`.
+    scale: f64,
+    min_int: i128,
+    max_int: i128,
+    mask: u64,
+}
+
+/// Below this, an `f64` converts to `i64`/`u64` and back exactly.
+const EXACT_INT: f64 = (1u64 << 52) as f64;
+
+impl RandomDraw {
+    /// The draw of `netlist`'s input ports.
+    pub fn new(netlist: &Netlist) -> RandomDraw {
+        let ports = netlist
+            .inputs
+            .iter()
+            .map(|port| {
+                let integer = port.format.frac <= 0;
+                let (lo, hi) = (port.min.ceil(), port.max.floor());
+                PortDraw {
+                    integer,
+                    lo,
+                    hi,
+                    span: if integer {
+                        hi - lo + 1.0
+                    } else {
+                        port.max - port.min
+                    },
+                    min: port.min,
+                    max: port.max,
+                    format: port.format,
+                    scale: crate::format::pow2(port.format.frac),
+                    min_int: port.format.min_int(),
+                    max_int: port.format.max_int(),
+                    mask: port.format.mask(),
+                }
+            })
+            .collect();
+        RandomDraw { ports }
+    }
+
+    /// Appends one row's codes and reals, drawn from `rng`: the rows of [`random`].
+    #[inline]
+    pub fn row(&self, rng: &mut SplitMix64, codes: &mut Vec<u64>, reals: &mut Vec<f64>) {
+        for p in &self.ports {
+            let value = p.value(rng.next_f64());
+            codes.push(p.code(value));
+            reals.push(value);
+        }
+    }
+}
+
+impl PortDraw {
+    /// The value drawn from `u` in [0, 1): uniform over the range, or over its integers.
+    #[inline]
+    fn value(&self, u: f64) -> f64 {
+        if self.integer {
+            // Truncating a positive `u · span` is flooring it.
+            let x = u * self.span;
+            let floor = if x > 0.0 && x < EXACT_INT {
+                (x as u64) as f64
+            } else {
+                x.floor()
+            };
+            (self.lo + floor).min(self.hi)
         } else {
-            port.min + u * (port.max - port.min)
-        };
-        let (code, _) =
-            code_of(netlist, p, value, None, true).expect("a value inside the range has a code");
-        codes.push(code);
-        reals.push(value);
+            self.min + u * self.span
+        }
+    }
+
+    /// The code of `value` as `code_of(…, None, true)` gives it.
+    #[inline]
+    fn code(&self, value: f64) -> u64 {
+        let v = value.clamp(self.min, self.max);
+        let int = crate::format::round_half_up_int(v * self.scale);
+        let code = (int.clamp(self.min_int, self.max_int) as u64) & self.mask;
+        // Rounding to nearest may step just past a range bound that is not a code itself.
+        let real = self.format.real_of(code);
+        if real < self.min {
+            (code + 1) & self.mask
+        } else if real > self.max {
+            (code - 1) & self.mask
+        } else {
+            code
+        }
     }
 }
 
@@ -445,4 +531,65 @@ pub fn from_codes(netlist: &Netlist, rows: impl IntoIterator<Item = Vec<u64>>) -
         })
         .collect();
     Stimulus { rows, clamped: 0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A value of port `p` from `u` and its code, as drawn before [`RandomDraw`]: through the
+    /// general `code_of`.
+    fn general(net: &Netlist, p: usize, u: f64) -> (f64, u64) {
+        let port = &net.inputs[p];
+        let value = if port.format.frac <= 0 {
+            let (lo, hi) = (port.min.ceil(), port.max.floor());
+            (lo + (u * (hi - lo + 1.0)).floor()).min(hi)
+        } else {
+            port.min + u * (port.max - port.min)
+        };
+        (value, code_of(net, p, value, None, true).unwrap().0)
+    }
+
+    #[test]
+    fn random_draws_give_the_general_values_and_codes() {
+        for name in [
+            "fig2_cosn",
+            "fig5_exp2",
+            "fig2_onepct",
+            "cosn_visual",
+            "shade_blinn",
+        ] {
+            let net = crate::netlist::load(name).unwrap();
+            let draw = RandomDraw::new(&net);
+            let mut rng = SplitMix64::new(17);
+            for i in 0..100_000 {
+                for (p, d) in draw.ports.iter().enumerate() {
+                    let u = match i {
+                        0 => 0.0,
+                        1 => 1.0 - f64::EPSILON / 2.0,
+                        _ => rng.next_f64(),
+                    };
+                    let (value, code) = general(&net, p, u);
+                    assert_eq!(
+                        d.value(u).to_bits(),
+                        value.to_bits(),
+                        "{name} port {p} u {u}"
+                    );
+                    assert_eq!(d.code(value), code, "{name} port {p} value {value}");
+                    // Halfway between codes, and outside the range.
+                    let lsb = d.format.lsb();
+                    let port = &net.inputs[p];
+                    for v in [
+                        value + lsb / 2.0,
+                        value - lsb / 2.0,
+                        port.min - lsb * u,
+                        port.max + lsb * u,
+                    ] {
+                        let want = code_of(&net, p, v, None, true).unwrap().0;
+                        assert_eq!(d.code(v), want, "{name} port {p} value {v}");
+                    }
+                }
+            }
+        }
+    }
 }

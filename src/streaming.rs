@@ -13,8 +13,10 @@ use crate::netlist::Netlist;
 use crate::output::csv::{write_f64, write_header};
 use crate::sim::{FitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
+use std::collections::VecDeque;
 use std::io::{BufRead, Read, Write};
 use std::path::Path;
+use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 
 /// Rows per chunk fed to the kernel.
 pub const CHUNK_ROWS: usize = 1 << 14;
@@ -26,7 +28,7 @@ pub const MAX_LINE_BYTES: usize = 1 << 16;
 const CSV_BLOCK: usize = 1 << 16;
 
 /// Where a streaming run's rows come from.
-pub trait RowSource {
+pub trait RowSource: Send {
     /// Appends up to `max` rows: codes and valid bits to `chunk`, the real values as given to
     /// `reals` (one per input port, in [`Netlist::inputs`] order). Returns the rows appended,
     /// 0 when none are left.
@@ -38,28 +40,28 @@ pub trait RowSource {
 }
 
 /// [`stimulus::random`]'s rows, drawn as they are needed.
-pub struct RandomRows<'n> {
-    net: &'n Netlist,
+pub struct RandomRows {
+    draw: stimulus::RandomDraw,
     rng: SplitMix64,
     left: usize,
 }
 
-impl<'n> RandomRows<'n> {
+impl RandomRows {
     /// `rows` rows from `seed`, the same as `stimulus::random(net, rows, seed)`.
-    pub fn new(net: &'n Netlist, rows: usize, seed: u64) -> RandomRows<'n> {
+    pub fn new(net: &Netlist, rows: usize, seed: u64) -> RandomRows {
         RandomRows {
-            net,
+            draw: stimulus::RandomDraw::new(net),
             rng: SplitMix64::new(seed),
             left: rows,
         }
     }
 }
 
-impl RowSource for RandomRows<'_> {
+impl RowSource for RandomRows {
     fn fill(&mut self, max: usize, chunk: &mut Stream, reals: &mut Vec<f64>) -> Result<usize> {
         let rows = max.min(self.left);
         for _ in 0..rows {
-            stimulus::random_row(self.net, &mut self.rng, &mut chunk.codes, reals);
+            self.draw.row(&mut self.rng, &mut chunk.codes, reals);
             chunk.valid.push(true);
         }
         self.left -= rows;
@@ -182,7 +184,7 @@ impl<'n, R: BufRead> CsvRows<'n, R> {
     }
 }
 
-impl<R: BufRead> RowSource for CsvRows<'_, R> {
+impl<R: BufRead + Send> RowSource for CsvRows<'_, R> {
     fn fill(&mut self, max: usize, chunk: &mut Stream, reals: &mut Vec<f64>) -> Result<usize> {
         let width = self.net.inputs.len();
         for appended in 0..max {
@@ -333,18 +335,118 @@ impl Measure {
     }
 }
 
-/// The kernel's feed: rows from a source, results into the measure and the CSV.
-struct SimFeed<'a> {
-    net: &'a Netlist,
-    source: &'a mut dyn RowSource,
-    chunk_rows: usize,
-    /// Valid rows fed whose results have not come out: row index, codes, reals.
-    pending_rows: Vec<usize>,
-    pending_codes: Vec<u64>,
-    pending_reals: Vec<f64>,
-    /// Pending rows whose results have been taken (dropped at the next chunk).
-    taken: usize,
+/// A chunk of rows as the source gave them: the kernel's codes and valid bits, and the reals.
+#[derive(Default)]
+struct Rows {
+    /// Index of the chunk's first row in the stream.
+    first: usize,
+    stream: Stream,
     reals: Vec<f64>,
+}
+
+/// What the kernel's thread hands the measuring thread, in the order it happens.
+enum Message {
+    /// Rows fed to the kernel (their copy: the kernel keeps its own).
+    Rows(Rows),
+    /// Results delivered: their cycles and output codes, for the oldest valid rows pending.
+    Results { cycles: Vec<u64>, outputs: Vec<u64> },
+    /// The run ended well: write the rest of the table.
+    Done,
+}
+
+/// Chunks drawn ahead of the kernel (and messages queued for the measuring thread): enough to
+/// keep every thread busy, few enough to bound the memory.
+const QUEUED: usize = 2;
+
+/// The kernel's feed: chunks from the drawing thread, results to the measuring thread.
+struct SimFeed {
+    rows: Receiver<Result<Rows>>,
+    /// Whether the measuring thread needs the rows' codes (for the table).
+    codes: bool,
+    measure: SyncSender<Message>,
+    /// Emptied result buffers, back from the measuring thread.
+    spare_results: Receiver<(Vec<u64>, Vec<u64>)>,
+}
+
+/// The measuring thread stopped early (on an error it reports itself).
+fn measuring_stopped() -> Error {
+    Error::new("the results could not be written")
+}
+
+impl Feed for SimFeed {
+    fn next_chunk(&mut self, chunk: &mut Stream) -> Result<bool> {
+        // The drawing thread only stops early on an error, which it sends first.
+        let Ok(rows) = self.rows.recv() else {
+            return Ok(false);
+        };
+        let mut rows = rows?;
+        if rows.stream.valid.is_empty() {
+            return Ok(false);
+        }
+        // The kernel's chunk comes in empty: it takes the drawn codes and gives its buffers
+        // to the copy the measuring thread receives (the valid bits, and the codes for the
+        // table).
+        std::mem::swap(chunk, &mut rows.stream);
+        if self.codes {
+            rows.stream.codes.extend_from_slice(&chunk.codes);
+        }
+        rows.stream.valid.extend_from_slice(&chunk.valid);
+        self.measure
+            .send(Message::Rows(rows))
+            .map_err(|_| measuring_stopped())?;
+        Ok(true)
+    }
+
+    fn take_results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()> {
+        if out_cycles.is_empty() {
+            return Ok(());
+        }
+        let (mut cycles, mut codes) = self.spare_results.try_recv().unwrap_or_default();
+        cycles.extend_from_slice(out_cycles);
+        codes.extend_from_slice(outputs);
+        self.measure
+            .send(Message::Results {
+                cycles,
+                outputs: codes,
+            })
+            .map_err(|_| measuring_stopped())
+    }
+}
+
+/// Draws chunks from `source` until it has none left (an empty chunk) or fails.
+fn draw(
+    source: &mut dyn RowSource,
+    chunk_rows: usize,
+    to_kernel: SyncSender<Result<Rows>>,
+    spare: Receiver<Rows>,
+) {
+    let mut first = 0;
+    loop {
+        let mut rows = spare.try_recv().unwrap_or_default();
+        rows.stream.codes.clear();
+        rows.stream.valid.clear();
+        rows.reals.clear();
+        rows.first = first;
+        let drawn = source.fill(chunk_rows, &mut rows.stream, &mut rows.reals);
+        let last = !matches!(drawn, Ok(n) if n > 0);
+        first += *drawn.as_ref().unwrap_or(&0);
+        if to_kernel.send(drawn.map(|_| rows)).is_err() || last {
+            return;
+        }
+    }
+}
+
+/// The measuring thread's state: the chunks whose valid rows still wait for their results,
+/// the figures, the table.
+struct Measuring<'a> {
+    net: &'a Netlist,
+    width: usize,
+    /// Chunks fed whose valid rows have not all had their results, oldest first.
+    chunks: VecDeque<Rows>,
+    /// The next row of the oldest chunk to look at for a result.
+    next: usize,
+    /// Chunks whose rows all had their results, back to the drawing thread.
+    spare_rows: Sender<Rows>,
     rows: usize,
     valid_rows: usize,
     measure: Measure,
@@ -353,7 +455,7 @@ struct SimFeed<'a> {
 
 /// The results CSV, formatted into a buffer handed over in blocks.
 struct CsvOut<'w> {
-    out: &'w mut dyn Write,
+    out: &'w mut (dyn Write + Send),
     path: &'w Path,
     buf: Vec<u8>,
 }
@@ -368,46 +470,77 @@ fn write_code(code: u64, buf: &mut Vec<u8>) {
     buf.extend_from_slice(itoa::Buffer::new().format(code).as_bytes());
 }
 
-impl Feed for SimFeed<'_> {
-    fn next_chunk(&mut self, chunk: &mut Stream) -> Result<bool> {
-        let width = self.net.inputs.len();
-        self.pending_rows.drain(..self.taken);
-        self.pending_codes.drain(..self.taken * width);
-        self.pending_reals.drain(..self.taken * width);
-        self.taken = 0;
-        self.reals.clear();
-        let rows = self.source.fill(self.chunk_rows, chunk, &mut self.reals)?;
-        if self.rows == 0 && rows > 0 {
-            self.measure.first_row(&self.reals[..width]);
-        }
-        for (i, &valid) in chunk.valid.iter().enumerate() {
-            if valid {
-                self.pending_rows.push(self.rows + i);
-                self.pending_codes
-                    .extend_from_slice(&chunk.codes[i * width..(i + 1) * width]);
-                self.pending_reals
-                    .extend_from_slice(&self.reals[i * width..(i + 1) * width]);
-                self.valid_rows += 1;
+impl Measuring<'_> {
+    /// Takes the messages until the kernel's thread is done; ends the table when it says so.
+    /// Emptied result buffers go back to the kernel's thread (`spare_results`).
+    fn run(
+        &mut self,
+        messages: Receiver<Message>,
+        spare_results: Sender<(Vec<u64>, Vec<u64>)>,
+    ) -> Result<()> {
+        for message in messages {
+            match message {
+                Message::Rows(rows) => self.rows(rows),
+                Message::Results {
+                    mut cycles,
+                    mut outputs,
+                } => {
+                    self.results(&cycles, &outputs)?;
+                    cycles.clear();
+                    outputs.clear();
+                    // The kernel's thread may have finished: the buffers are then dropped.
+                    let _ = spare_results.send((cycles, outputs));
+                }
+                Message::Done => {
+                    if let Some(csv) = &mut self.csv {
+                        let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
+                        written.map_err(|e| csv.error(e))?;
+                    }
+                }
             }
         }
-        self.rows += rows;
-        Ok(rows > 0)
+        Ok(())
     }
 
-    fn take_results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()> {
+    fn rows(&mut self, rows: Rows) {
+        let valid = &rows.stream.valid;
+        if self.rows == 0 && !valid.is_empty() {
+            self.measure.first_row(&rows.reals[..self.width]);
+        }
+        self.rows += valid.len();
+        self.valid_rows += valid.iter().filter(|&&v| v).count();
+        self.chunks.push_back(rows);
+    }
+
+    fn results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()> {
         let net = self.net;
-        let width = net.inputs.len();
+        let width = self.width;
         let n_out = net.outputs.len();
         for (k, &out_cycle) in out_cycles.iter().enumerate() {
-            let at = self.taken + k;
-            let row = self.pending_rows[at];
-            let codes = &self.pending_codes[at * width..(at + 1) * width];
-            let reals = &self.pending_reals[at * width..(at + 1) * width];
+            // Result `k` belongs to the next valid row fed.
+            let chunk = loop {
+                let chunk = &self.chunks[0];
+                match chunk.stream.valid.get(self.next) {
+                    Some(true) => break chunk,
+                    Some(false) => self.next += 1,
+                    None => {
+                        let done = self.chunks.pop_front().expect("a chunk");
+                        // The drawing thread may have finished: the chunk is then dropped.
+                        let _ = self.spare_rows.send(done);
+                        self.next = 0;
+                    }
+                }
+            };
+            let at = self.next;
+            self.next += 1;
+            let row = chunk.first + at;
+            let reals = &chunk.reals[at * width..(at + 1) * width];
             let outs = &outputs[k * n_out..(k + 1) * n_out];
             let exact = self
                 .measure
                 .add(net, row, row as u64, out_cycle, reals, outs);
             if let Some(csv) = &mut self.csv {
+                let codes = &chunk.stream.codes[at * width..(at + 1) * width];
                 let buf = &mut csv.buf;
                 let ports = net
                     .inputs
@@ -433,20 +566,24 @@ impl Feed for SimFeed<'_> {
                 }
             }
         }
-        self.taken += out_cycles.len();
         Ok(())
     }
 }
 
 /// Simulates the rows of `source` on the kernel, writing the results table to `csv` (the
 /// writer, and the path that names it in errors) and every
-/// cycle to `trace` as they come; the run's figures. Holds [`CHUNK_ROWS`] rows and the results in
-/// flight at a time.
+/// cycle to `trace` as they come; the run's figures. Holds a few chunks of [`CHUNK_ROWS`] rows
+/// and the results in flight at a time.
+///
+/// Three threads work in a pipeline: one draws (or reads) the rows, the calling thread
+/// simulates them (and writes the waveform), one measures the results against the exact
+/// function and writes the table. Each takes its input in order, so the bytes and figures are
+/// the same whatever the threads' timing.
 pub fn run(
     program: &Program,
     net: &Netlist,
     source: &mut dyn RowSource,
-    csv: Option<(&mut dyn Write, &Path)>,
+    csv: Option<(&mut (dyn Write + Send), &Path)>,
     trace: Option<&mut dyn Trace>,
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
@@ -459,31 +596,52 @@ pub fn run(
         }
         None => None,
     };
-    let mut feed = SimFeed {
+    let (to_kernel, rows) = sync_channel(QUEUED);
+    let (spare_rows, spare_rows_rx) = channel();
+    let (to_measure, messages) = sync_channel(QUEUED);
+    let (spare_results_tx, spare_results) = channel();
+    let codes = csv.is_some();
+    let mut measuring = Measuring {
         net,
-        source,
-        chunk_rows: CHUNK_ROWS,
-        pending_rows: Vec::new(),
-        pending_codes: Vec::new(),
-        pending_reals: Vec::new(),
-        taken: 0,
-        reals: Vec::new(),
+        width: net.inputs.len(),
+        chunks: VecDeque::new(),
+        next: 0,
+        spare_rows,
         rows: 0,
         valid_rows: 0,
         measure: Measure::new(net),
         csv,
     };
-    let run = program.run_feed(&mut feed, trace, progress, options)?;
-    if let Some(csv) = &mut feed.csv {
-        let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
-        written.map_err(|e| csv.error(e))?;
-    }
+    let (ran, measured) = std::thread::scope(|s| {
+        s.spawn(|| draw(source, CHUNK_ROWS, to_kernel, spare_rows_rx));
+        let measuring = s.spawn(|| measuring.run(messages, spare_results_tx));
+        let mut feed = SimFeed {
+            rows,
+            codes,
+            measure: to_measure,
+            spare_results,
+        };
+        let ran = program.run_feed(&mut feed, trace, progress, options);
+        if ran.is_ok() {
+            // The measuring thread may have stopped on an error, which it returns.
+            let _ = feed.measure.send(Message::Done);
+        }
+        // Dropping the feed's ends stops the other threads.
+        drop(feed);
+        let measured = measuring
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (ran, measured)
+    });
+    // An error writing the table came first: the kernel's thread stops when it sees it.
+    measured?;
+    let run = ran?;
     Ok(Totals {
-        rows: feed.rows,
-        valid_rows: feed.valid_rows,
-        clamped: feed.source.clamped(),
+        rows: measuring.rows,
+        valid_rows: measuring.valid_rows,
+        clamped: source.clamped(),
         cycles: run.cycles,
         fits: run.fits,
-        ..feed.measure.into_totals()
+        ..measuring.measure.into_totals()
     })
 }

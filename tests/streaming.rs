@@ -35,7 +35,10 @@ fn streamed(net: &Netlist, source: &mut dyn RowSource, traced: bool) -> (Vec<u8>
     let program = Program::new(net);
     let mut wave = Vec::new();
     let mut table = Vec::new();
-    let csv = Some((&mut table as &mut dyn std::io::Write, Path::new("t.csv")));
+    let csv = Some((
+        &mut table as &mut (dyn std::io::Write + Send),
+        Path::new("t.csv"),
+    ));
     let totals = if traced {
         let mut trace = VcdTrace::new(&mut wave, net, "w.vcd").unwrap();
         streaming::run(

@@ -242,7 +242,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
             let mut source = crate::streaming::RandomRows::new(net, plan.rows, plan.seed);
             let mut sink = Counter::default();
             let csv = csv.then_some((
-                &mut sink as &mut dyn Write,
+                &mut sink as &mut (dyn Write + Send),
                 std::path::Path::new("bench.csv"),
             ));
             crate::streaming::run(

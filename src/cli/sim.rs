@@ -174,7 +174,7 @@ pub fn run(args: SimArgs) -> Result<()> {
             let csv_arg = csv_file
                 .as_mut()
                 .zip(csv_path.as_deref())
-                .map(|(f, p)| (f as &mut dyn Write, p));
+                .map(|(f, p)| (f as &mut (dyn Write + Send), p));
             let totals = match (&args.stimulus, &in_memory) {
                 (_, Some(stimulus)) => {
                     let mut source = StimulusRows::new(stimulus);
