@@ -194,6 +194,9 @@ impl Format {
         let int = if self.signed {
             let shift = 64 - self.width;
             (((code << shift) as i64) >> shift) as f64
+        } else if self.width < 64 {
+            // Below 2^63: the same value, in one instruction.
+            (code as i64) as f64
         } else {
             code as f64
         };
@@ -276,10 +279,27 @@ impl fmt::Display for RealError {
 #[inline]
 pub fn pow2(e: i32) -> f64 {
     if (-1022..=1023).contains(&e) {
-        // A normal power of two: its exponent bits, the same value `powi` computes exactly.
+        // A normal power of two: its exponent bits, the value `f64::powi(2.0, e)` computes.
         f64::from_bits(((e + 1023) as u64) << 52)
     } else {
-        f64::powi(2.0, e)
+        // `powi`'s squarings, written out so that the compiler does not call it for every
+        // exponent: 2^|e| (∞ beyond 2^1023), then its reciprocal for a negative `e`.
+        let (mut base, mut n, mut power) = (2.0f64, e.unsigned_abs(), 1.0f64);
+        loop {
+            if n & 1 == 1 {
+                power *= base;
+            }
+            n >>= 1;
+            if n == 0 {
+                break;
+            }
+            base *= base;
+        }
+        if e < 0 {
+            1.0 / power
+        } else {
+            power
+        }
     }
 }
 
@@ -376,7 +396,10 @@ fn fraction_digits(rest: u128, frac: u32, text: &mut Vec<u8>) {
     };
     let at = text.len();
     text.resize(at + frac as usize - digits.len(), b'0');
-    text.extend_from_slice(digits.trim_end_matches('0').as_bytes());
+    // Up to the last non-zero digit (there is one: rest ≠ 0).
+    let digits = digits.as_bytes();
+    let end = digits.iter().rposition(|&d| d != b'0').map_or(0, |i| i + 1);
+    text.extend_from_slice(&digits[..end]);
 }
 
 /// [`fraction_digits`] one digit at a time, for any `frac` (`rest · 10` fits a `u128` since
@@ -612,7 +635,7 @@ mod tests {
 
     #[test]
     fn fast_paths_give_the_values_of_the_general_ones() {
-        for e in -1100..=1100 {
+        for e in (-1100..=1100).chain([-5000, 5000]) {
             assert_eq!(pow2(e).to_bits(), f64::powi(2.0, e).to_bits(), "2^{e}");
         }
         let mut rng = crate::stimulus::SplitMix64::new(11);

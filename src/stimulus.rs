@@ -383,7 +383,8 @@ impl SplitMix64 {
 
     /// A uniform real in [0, 1).
     pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * crate::format::pow2(-53)
+        // Below 2^53: converted exactly, from `i64` as from `u64`.
+        ((self.next_u64() >> 11) as i64) as f64 * crate::format::pow2(-53)
     }
 }
 
@@ -429,6 +430,8 @@ struct PortDraw {
     scale: f64,
     min_int: i128,
     max_int: i128,
+    /// The format's integers fit an `i64` (at most 63 bits).
+    narrow: bool,
     mask: u64,
 }
 
@@ -459,6 +462,7 @@ impl RandomDraw {
                     scale: crate::format::pow2(port.format.frac),
                     min_int: port.format.min_int(),
                     max_int: port.format.max_int(),
+                    narrow: port.format.width < 64,
                     mask: port.format.mask(),
                 }
             })
@@ -485,7 +489,7 @@ impl PortDraw {
             // Truncating a positive `u · span` is flooring it.
             let x = u * self.span;
             let floor = if x > 0.0 && x < EXACT_INT {
-                (x as u64) as f64
+                (x as i64) as f64
             } else {
                 x.floor()
             };
@@ -499,8 +503,17 @@ impl PortDraw {
     #[inline]
     fn code(&self, value: f64) -> u64 {
         let v = value.clamp(self.min, self.max);
-        let int = crate::format::round_half_up_int(v * self.scale);
-        let code = (int.clamp(self.min_int, self.max_int) as u64) & self.mask;
+        let x = v * self.scale;
+        let code = if self.narrow && x.abs() < EXACT_INT {
+            // In 64-bit integers: `round_half_up_int`'s fast path, clamped alike.
+            let trunc = x as i64;
+            let floor = trunc - (trunc as f64 > x) as i64;
+            let int = floor + (x - floor as f64 >= 0.5) as i64;
+            (int.clamp(self.min_int as i64, self.max_int as i64) as u64) & self.mask
+        } else {
+            let int = crate::format::round_half_up_int(x);
+            (int.clamp(self.min_int, self.max_int) as u64) & self.mask
+        };
         // Rounding to nearest may step just past a range bound that is not a code itself.
         let real = self.format.real_of(code);
         if real < self.min {

@@ -107,11 +107,11 @@ pub fn write_f64(x: f64, out: &mut Vec<u8>) {
         out.push(b'0');
     } else if point <= 0 {
         out.extend_from_slice(b"0.");
-        out.extend(std::iter::repeat_n(b'0', (-point) as usize));
+        out.resize(out.len() + (-point) as usize, b'0');
         out.extend_from_slice(digits);
     } else if point as usize >= digits.len() {
         out.extend_from_slice(digits);
-        out.extend(std::iter::repeat_n(b'0', point as usize - digits.len()));
+        out.resize(out.len() + point as usize - digits.len(), b'0');
     } else {
         out.extend_from_slice(&digits[..point as usize]);
         out.push(b'.');
