@@ -383,14 +383,20 @@ impl Feed for SimFeed {
         if rows.stream.valid.is_empty() {
             return Ok(false);
         }
-        // The kernel's chunk comes in empty: it takes the drawn codes and gives its buffers
-        // to the copy the measuring thread receives (the valid bits, and the codes for the
-        // table).
-        std::mem::swap(chunk, &mut rows.stream);
-        if self.codes {
-            rows.stream.codes.extend_from_slice(&chunk.codes);
+        if chunk.valid.is_empty() {
+            // The native loop's chunk comes in empty: it takes the drawn codes and gives its
+            // buffers to the copy the measuring thread receives (the valid bits, and the codes
+            // for the table).
+            std::mem::swap(chunk, &mut rows.stream);
+            if self.codes {
+                rows.stream.codes.extend_from_slice(&chunk.codes);
+            }
+            rows.stream.valid.extend_from_slice(&chunk.valid);
+        } else {
+            // The lane engine gathers every chunk into one stream.
+            chunk.codes.extend_from_slice(&rows.stream.codes);
+            chunk.valid.extend_from_slice(&rows.stream.valid);
         }
-        rows.stream.valid.extend_from_slice(&chunk.valid);
         self.measure
             .send(Message::Rows(rows))
             .map_err(|_| measuring_stopped())?;

@@ -221,3 +221,72 @@ fn a_stream_is_not_capped_at_2_pow_24_rows() {
     );
     assert!(!out.status.success());
 }
+
+/// Takes `left` bytes, then fails every write.
+struct FailingWriter {
+    left: usize,
+}
+
+impl std::io::Write for FailingWriter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if buf.len() > self.left {
+            return Err(std::io::Error::other("disk full"));
+        }
+        self.left -= buf.len();
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_failing_table_stops_the_run_with_its_error() {
+    // The table is written by another thread than the kernel's: its error still ends the run
+    // (whatever the rows left), names the file, and nothing waits forever.
+    let net = netlist::load("fig2_cosn").unwrap();
+    let program = Program::new(&net);
+    for left in [0, 100_000, 5_000_000] {
+        let mut out = FailingWriter { left };
+        let mut rows = RandomRows::new(&net, 20 * CHUNK_ROWS, 3);
+        let err = streaming::run(
+            &program,
+            &net,
+            &mut rows,
+            Some((&mut out, Path::new("full.csv"))),
+            None,
+            None,
+            Default::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("full.csv") && err.contains("disk full"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn the_lane_engine_streams_the_same_bytes() {
+    // The lane engine takes every chunk before the results: the measuring thread holds them.
+    let net = netlist::load("fig2_cosn").unwrap();
+    let s = bursty(&net, 2 * CHUNK_ROWS + 5, 8);
+    let program = Program::new(&net);
+    let mut table = Vec::new();
+    let lanes = Options {
+        backend: glint::kernel::Backend::Lanes,
+        ..Options::default()
+    };
+    let totals = streaming::run(
+        &program,
+        &net,
+        &mut StimulusRows::new(&s),
+        Some((&mut table, Path::new("t.csv"))),
+        None,
+        None,
+        lanes,
+    )
+    .unwrap();
+    assert_same(in_memory(&net, &s, false), (table, Vec::new(), totals));
+}

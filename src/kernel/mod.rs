@@ -171,7 +171,8 @@ impl Stream {
 /// A stream fed to a run chunk by chunk, its results taken as they come out: a run of any
 /// length then holds one chunk of rows and the results of that chunk at a time.
 pub trait Feed {
-    /// Appends the next rows to `chunk` (handed over empty); `Ok(false)` when no rows are left.
+    /// Appends the next rows to `chunk` (handed over empty, or holding every row fed before
+    /// where the lane engine gathers the whole stream); `Ok(false)` when no rows are left.
     /// An error ends the run with it.
     fn next_chunk(&mut self, chunk: &mut Stream) -> Result<bool>;
     /// Takes the results delivered since the last call, in order: result `k` belongs to the
