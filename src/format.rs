@@ -638,13 +638,20 @@ mod tests {
         for e in (-1100..=1100).chain([-5000, 5000]) {
             assert_eq!(pow2(e).to_bits(), f64::powi(2.0, e).to_bits(), "2^{e}");
         }
-        let mut rng = crate::stimulus::SplitMix64::new(11);
+        // A 64-bit xorshift: this module is below the stimulus generators.
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
         for _ in 0..200_000 {
-            let signed = rng.next_u64() & 1 == 1;
-            let width = 1 + (rng.next_u64() % 64) as u32;
-            let frac = (rng.next_u64() % 129) as i32 - 64;
+            let signed = next() & 1 == 1;
+            let width = 1 + (next() % 64) as u32;
+            let frac = (next() % 129) as i32 - 64;
             let format = Format::new(signed, width, frac).unwrap();
-            let code = rng.next_u64() & format.mask();
+            let code = next() & format.mask();
             let want = format.int_of(code) as f64 * f64::powi(2.0, -frac);
             assert_eq!(
                 format.real_of(code).to_bits(),
@@ -653,11 +660,11 @@ mod tests {
             );
             // Reals near codes, halfway between them and anywhere, of either sign.
             let scale = f64::powi(2.0, frac);
-            let x = match rng.next_u64() % 4 {
+            let x = match next() % 4 {
                 0 => format.real_of(code),
                 1 => (format.int_of(code) as f64 + 0.5) / scale,
                 2 => -(format.int_of(code) as f64 + 0.5) / scale,
-                _ => f64::from_bits(rng.next_u64()),
+                _ => f64::from_bits(next()),
             };
             if x.is_nan() {
                 continue;
@@ -665,8 +672,8 @@ mod tests {
             let want = format.code_in_range(round_half_up(x * scale) as i128, true);
             assert_eq!(format.code_of_real(x, true), want, "{format} {x:e}");
             // Fraction digits against the digit-by-digit loop.
-            let frac = 1 + (rng.next_u64() % 64) as u32;
-            let rest = (rng.next_u64() as u128) >> (64 - frac);
+            let frac = 1 + (next() % 64) as u32;
+            let rest = (next() as u128) >> (64 - frac);
             if rest != 0 {
                 let (mut fast, mut slow) = (Vec::new(), Vec::new());
                 fraction_digits(rest, frac, &mut fast);
