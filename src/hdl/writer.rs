@@ -162,7 +162,7 @@ impl Writer {
         let _ = writeln!(self.body, "    assign {lhs} = {rhs};");
     }
 
-    /// Emits `dest = fit(rescale(src))`: `src` holds a `width`-bit two's complement integer with
+    /// Emits `dest = limit(rescale(src))`: `src` holds a `width`-bit two's complement integer with
     /// `from_frac` fraction bits; the result is `out`'s code, rounded and limited as asked.
     /// This is `Format::requantize` (or `Sat::eval` with a clamp range) in gates.
     pub(crate) fn requantize(
@@ -211,11 +211,11 @@ impl Writer {
         } else {
             src.to_string()
         };
-        self.fit(dest, &q, out, limit);
+        self.limit(dest, &q, out, limit);
     }
 
     /// Emits `dest = out's code of the integer on q`, limited as asked.
-    pub(crate) fn fit(&mut self, dest: &str, q: &str, out: Format, limit: Limit) {
+    pub(crate) fn limit(&mut self, dest: &str, q: &str, out: Format, limit: Limit) {
         let wq = self.width(q);
         let w = out.width;
         let (qmin, qmax) = int_range(wq);
