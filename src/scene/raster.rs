@@ -95,14 +95,14 @@ impl Edges {
     /// covered.
     fn at(&self, p: [f64; 2]) -> Option<[f64; 3]> {
         let mut w = [0.0; 3];
-        for i in 0..3 {
+        for (i, value) in w.iter_mut().enumerate() {
             let (o, d) = (self.origin[i], self.direction[i]);
             let raw = d[0] * (p[1] - o[1]) - d[1] * (p[0] - o[0]);
             let e = if self.reversed[i] { -raw } else { raw };
             if !(e > 0.0 || (e == 0.0 && self.top_left[i])) {
                 return None;
             }
-            w[i] = e;
+            *value = e;
         }
         if self.flipped {
             w.swap(1, 2);
