@@ -333,3 +333,25 @@ fn output_folders_are_created_when_missing() {
     assert!(err.contains("file/roms: cannot create the folder"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_output_quietly() {
+    // `glint … | head`: the pipe is closed before glint writes; Rust ignores SIGPIPE, so the
+    // write fails with EPIPE, which must not be a panic.
+    for args in [
+        &["report", "shade_blinn", "--no-yosys", "--json"][..],
+        &["report", "shade_blinn", "--no-yosys"][..],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_glint"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?} {stderr}", out.status);
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+    }
+}

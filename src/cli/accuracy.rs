@@ -2,7 +2,7 @@
 //! monotonicity, the paper's claims beside glint's measurements, and plots.
 
 use super::sim::Backend;
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::accuracy::claims::{claims, Claim};
 use crate::accuracy::{
     self, plot, KernelBackend, LanesBackend, Options, Report, SimBackend, Worst,
@@ -73,9 +73,9 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
             bar.finish_and_clear();
         }
         if args.json {
-            print_json(&ClaimsJson { claims: &rows });
+            print_json(&ClaimsJson { claims: &rows })?;
         } else {
-            print!("{}", claims_text(&rows));
+            print_text(&claims_text(&rows))?;
         }
         return Ok(());
     }
@@ -118,8 +118,7 @@ pub fn run(args: AccuracyArgs) -> Result<()> {
         Some(dir) => plot::write_all(dir, &net, &report)?,
         None => Vec::new(),
     };
-    emit(&net, &args, &report, &written);
-    Ok(())
+    print_report(&net, &args, &report, &written)
 }
 
 /// What `glint accuracy` sweeps.
@@ -133,11 +132,16 @@ fn sweep_options(args: &AccuracyArgs) -> Options {
 }
 
 /// Prints the report as a table or as JSON.
-fn emit(net: &netlist::Netlist, args: &AccuracyArgs, report: &Report, written: &[PathBuf]) {
+fn print_report(
+    net: &netlist::Netlist,
+    args: &AccuracyArgs,
+    report: &Report,
+    written: &[PathBuf],
+) -> Result<()> {
     if args.json {
-        print_json(&report_json(net, report, written));
+        print_json(&report_json(net, report, written))
     } else {
-        print!("{}", report_text(net, report, written));
+        print_text(&report_text(net, report, written))
     }
 }
 
@@ -149,7 +153,7 @@ pub fn merge(args: AccuracyArgs, parts: &Parts) -> Result<()> {
     }
     let planned = accuracy::plan(&net, &sweep_options(&args))?;
     let report = planned.report(parts.data(planned.units())?);
-    emit(&net, &args, &report, &[]);
+    print_report(&net, &args, &report, &[])?;
     Ok(())
 }
 
@@ -512,9 +516,9 @@ fn run_shade(net: &crate::netlist::Netlist, args: &AccuracyArgs) -> Result<()> {
         print_json(&ShadeJson {
             holds: report.holds(),
             shade: &report,
-        });
+        })?;
     } else {
-        print!("{}", shade_text(&report));
+        print_text(&shade_text(&report))?;
     }
     if report.holds() {
         Ok(())

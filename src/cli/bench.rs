@@ -1,7 +1,7 @@
 //! `glint bench`: the kernel's speeds on one pipeline, against the reference simulator and the
 //! bare arithmetic, measured in the same run.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::bench::{self, verilator, Baseline, Plan, Rate, Report};
 use crate::builtin;
 use crate::error::{Error, Result};
@@ -133,9 +133,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     let output = BenchOutput::of(&report);
     if args.json {
-        print_json(&output);
+        print_json(&output)?;
     } else {
-        print!("{}", text(&output));
+        print_text(&text(&output))?;
     }
     Ok(())
 }
@@ -150,7 +150,7 @@ fn run_scene(args: &BenchArgs, scene: &str) -> Result<()> {
     let scene = crate::scene::load(scene)?;
     let report = bench::scene::run(&net, &scene, args.reps)?;
     if args.json {
-        print_json(&serde_json::to_value(&report).expect("a report serialises"));
+        print_json(&serde_json::to_value(&report).expect("a report serialises"))?;
         return Ok(());
     }
     let rows: Vec<Vec<String>> = report
@@ -170,7 +170,7 @@ fn run_scene(args: &BenchArgs, scene: &str) -> Result<()> {
             ]
         })
         .collect();
-    print!(
+    print_text(&format!(
         "glint bench --scene {}: {} ({} × {}, {} covered, {} background), median of {} runs, \
          front end {:.4} s{}\n\n{}",
         report.scene,
@@ -197,8 +197,7 @@ fn run_scene(args: &BenchArgs, scene: &str) -> Result<()> {
             ],
             &rows
         )
-    );
-    Ok(())
+    ))
 }
 
 /// The fastest way to the same bits without simulating: the hand-written function where the

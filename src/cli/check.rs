@@ -1,6 +1,6 @@
 //! `glint check` and `glint list`.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::builtin;
 use crate::error::Result;
 use crate::netlist::{self, Driver};
@@ -228,9 +228,9 @@ impl PipelineList {
 pub fn run(args: CheckArgs) -> Result<()> {
     let report = CheckReport::of(&netlist::load_swapped(&args.pipeline, &args.instance)?);
     if args.json {
-        print_json(&report);
+        print_json(&report)?;
     } else {
-        print!("{}", report.text());
+        print_text(&report.text())?;
     }
     Ok(())
 }
@@ -248,9 +248,9 @@ pub fn list(args: ListArgs) -> Result<()> {
     }
     let report = PipelineList { pipelines };
     if args.json {
-        print_json(&report);
+        print_json(&report)?;
     } else {
-        print!("{}", report.text());
+        print_text(&report.text())?;
     }
     Ok(())
 }

@@ -111,9 +111,9 @@ fn export_roms(args: RomArgs) -> Result<()> {
         roms,
     };
     if args.json {
-        super::print_json(&report);
+        super::print_json(&report)?;
     } else {
-        print!("{}", report.text());
+        super::print_text(&report.text())?;
     }
     Ok(())
 }

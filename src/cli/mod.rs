@@ -77,12 +77,25 @@ pub fn run(cli: Cli) -> Result<()> {
 
 /// Prints a report as the single JSON object on stdout. It goes through a `serde_json::Value`,
 /// whose objects keep their keys sorted, so the bytes do not depend on field order.
-fn print_json(report: &impl serde::Serialize) {
+fn print_json(report: &impl serde::Serialize) -> Result<()> {
     let value = serde_json::to_value(report).expect("reports serialise");
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&value).expect("JSON values serialise")
-    );
+    let mut text = serde_json::to_string_pretty(&value).expect("JSON values serialise");
+    text.push('\n');
+    print_text(&text)
+}
+
+/// Writes `text` on stdout. A reader that has closed the pipe (`glint … | head`) wants no more,
+/// which ends the output quietly, as with other command-line tools; any other failure is an
+/// error.
+fn print_text(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(crate::error::Error::new(format!("writing the output: {e}")).in_file("stdout"))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Formats rows as a left-aligned text table with a header row.

@@ -1,7 +1,7 @@
 //! `glint render`: a scene through a shading pipeline on the compiled kernel, beside the exact
 //! image; PNGs, the error heat map, ꟻLIP, the pixel stream as a stimulus, a window's waveform.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::error::{Error, Result};
 use crate::format::Format;
 use crate::kernel::{Options, Program};
@@ -328,17 +328,14 @@ fn render_command(args: &RenderArgs, merging: Option<&Parts>) -> Result<()> {
             .collect(),
     };
     if args.json {
-        print_json(&serde_json::to_value(&summary).expect("a summary serialises"));
+        print_json(&serde_json::to_value(&summary).expect("a summary serialises"))?;
     } else {
         let mut written = vec![out.display().to_string()];
         written.extend(paths[1..].iter().map(|p| p.display().to_string()));
         if let Some(v) = &args.vcd {
             written.push(v.with_extension("gtkw").display().to_string());
         }
-        print!(
-            "{}",
-            text(&summary, &scene.name, &scene.file, &net, &written)
-        );
+        print_text(&text(&summary, &scene.name, &scene.file, &net, &written))?;
     }
     Ok(())
 }

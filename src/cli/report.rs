@@ -1,7 +1,7 @@
 //! `glint report`: area, latency and timing, like a synthesis report, with Yosys's figures
 //! beside the model's when Yosys is installed.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::builtin;
 use crate::error::{Error, Result};
 use crate::netlist;
@@ -82,14 +82,14 @@ pub fn run(args: ReportArgs) -> Result<()> {
         if compare {
             print_json(&CompareJson {
                 variants: variants.iter().map(variant_json).collect(),
-            });
+            })?;
         } else {
-            print_json(&variant_json(&variants[0]));
+            print_json(&variant_json(&variants[0]))?;
         }
     } else if compare {
-        print!("{}", compare_text(&variants));
+        print_text(&compare_text(&variants))?;
     } else {
-        print!("{}", variant_text(&variants[0]));
+        print_text(&variant_text(&variants[0]))?;
     }
     Ok(())
 }

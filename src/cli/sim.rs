@@ -1,6 +1,6 @@
 //! `glint sim`: simulate a pipeline on a stimulus, write results and a waveform, summarise.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::builtin;
 use crate::error::{Error, Result};
 use crate::kernel::{self, Options, Program};
@@ -268,9 +268,9 @@ pub fn run(args: SimArgs) -> Result<()> {
     };
     let report = summary.report();
     if args.json {
-        print_json(&report);
+        print_json(&report)?;
     } else {
-        print!("{}", report.text());
+        print_text(&report.text())?;
     }
     Ok(())
 }

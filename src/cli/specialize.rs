@@ -1,6 +1,6 @@
 //! `glint specialize`: the pipeline a set of input constraints needs, written as a pipeline file.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::error::{Error, Result};
 use crate::output::atomic;
 use crate::report::{self, Report, DEFAULT_GATE_DELAY_PS};
@@ -201,9 +201,9 @@ pub fn run(args: SpecializeArgs) -> Result<()> {
             }),
     };
     if args.json {
-        print_json(&output);
+        print_json(&output)?;
     } else {
-        print!("{}", text(&output));
+        print_text(&text(&output))?;
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! checked for range, fixed points, monotonicity, internal overflow and its declared accuracy,
 //! with the smallest widths that still meet it. Exits non-zero when a check fails.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::accuracy::SimBackend;
 use crate::builtin;
 use crate::error::{Error, Result};
@@ -143,9 +143,9 @@ fn finish(args: &StressArgs, net: &Netlist, report: Report) -> Result<()> {
         b.finish_and_clear();
     }
     if args.json {
-        print_json(&report_json(&report));
+        print_json(&report_json(&report))?;
     } else {
-        print!("{}", report_text(&report));
+        print_text(&report_text(&report))?;
     }
     if report.passed() {
         Ok(())

@@ -1,7 +1,7 @@
 //! `glint sweep`: error against gates and against run time over a design space and the
 //! reference methods, with the Pareto fronts.
 
-use super::{print_json, table};
+use super::{print_json, print_text, table};
 use crate::accuracy::{KernelBackend, Worst};
 use crate::error::{Error, Pos, Result};
 use crate::output::atomic;
@@ -161,7 +161,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     let result = sweep::run(&designs, &plan, &KernelBackend, Some(&bar));
     bar.finish_and_clear();
-    emit(&args, &designs, &result?)
+    write_outputs(&args, &designs, &result?)
 }
 
 /// `glint merge` of `glint sweep --shard` parts: the points timed (unless `--no-timing`) and
@@ -187,11 +187,11 @@ pub fn merge(args: SweepArgs, parts: &Parts) -> Result<()> {
     let bar = progress_bar();
     let result = sweep::merged(&designs, &plan, measured, Some(&bar));
     bar.finish_and_clear();
-    emit(&args, &designs, &result?)
+    write_outputs(&args, &designs, &result?)
 }
 
 /// Writes the pipelines and the plot asked for, and prints the report.
-fn emit(args: &SweepArgs, designs: &[Design], sweep: &Sweep) -> Result<()> {
+fn write_outputs(args: &SweepArgs, designs: &[Design], sweep: &Sweep) -> Result<()> {
     let mut written = Vec::new();
     if let Some(dir) = &args.write_pipelines {
         for (i, d) in designs.iter().enumerate() {
@@ -206,9 +206,9 @@ fn emit(args: &SweepArgs, designs: &[Design], sweep: &Sweep) -> Result<()> {
         written.push(path.clone());
     }
     if args.json {
-        print_json(&to_json(&args.space, sweep, &written));
+        print_json(&to_json(&args.space, sweep, &written))?;
     } else {
-        print!("{}", text(&args.space, sweep, &written));
+        print_text(&text(&args.space, sweep, &written))?;
     }
     Ok(())
 }

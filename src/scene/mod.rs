@@ -136,6 +136,20 @@ struct Hit {
     material: u32,
 }
 
+impl Hit {
+    /// The sample of pixel (x, y) whose nearest surface this is.
+    fn sample(&self, scene: &Scene, x: usize, y: usize) -> Sample {
+        Sample {
+            x: x as u32,
+            y: y as u32,
+            normal: self.normal,
+            to_light: scene.to_light,
+            to_eye: math::scale(scene.camera.ray(x, y), -1.0),
+            material: self.material,
+        }
+    }
+}
+
 /// Rows rasterised together (the unit of parallel work).
 const BAND_ROWS: usize = 8;
 
@@ -267,14 +281,7 @@ pub fn front_end(scene: &Scene) -> Frame {
         for y in rows {
             for x in x0..x1 {
                 if let Some(hit) = hits[at(x, y)] {
-                    samples.push(Sample {
-                        x: x as u32,
-                        y: y as u32,
-                        normal: hit.normal,
-                        to_light: scene.to_light,
-                        to_eye: math::scale(cam.ray(x, y), -1.0),
-                        material: hit.material,
-                    });
+                    samples.push(hit.sample(scene, x, y));
                 }
             }
         }
@@ -321,14 +328,7 @@ mod tests {
                     }
                 }
                 if let Some(hit) = best {
-                    out.push(Sample {
-                        x: x as u32,
-                        y: y as u32,
-                        normal: hit.normal,
-                        to_light: scene.to_light,
-                        to_eye: math::scale(cam.ray(x, y), -1.0),
-                        material: hit.material,
-                    });
+                    out.push(hit.sample(scene, x, y));
                 }
             }
         }
