@@ -11,7 +11,7 @@ use crate::output::window::Window;
 use crate::output::{csv, gtkw, scope::WaveOptions, wave::WaveFormat};
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus::{self, Stimulus};
-use crate::streaming::{self, CsvRows, RandomRows, StimulusRows, Totals};
+use crate::streaming::{self, CsvRows, RandomRows, RowSource, StimulusRows, Totals};
 use clap::Args;
 use serde::Serialize;
 use std::io::Write;
@@ -175,52 +175,30 @@ pub fn run(args: SimArgs) -> Result<()> {
                 .as_mut()
                 .zip(csv_path.as_deref())
                 .map(|(f, p)| (f as &mut (dyn Write + Send), p));
-            let totals = match (&args.stimulus, &in_memory) {
-                (_, Some(stimulus)) => {
-                    let mut source = StimulusRows::new(stimulus);
-                    streaming::run(
-                        &program,
-                        &net,
-                        &mut source,
-                        csv_arg,
-                        trace,
-                        bar.as_ref(),
-                        args.backend.kernel_options(),
-                    )?
-                }
+            let mut source: Box<dyn RowSource + '_> = match (&args.stimulus, &in_memory) {
+                (_, Some(stimulus)) => Box::new(StimulusRows::new(stimulus)),
                 (Some(path), None) => {
                     let file = std::fs::File::open(path)
                         .map_err(|e| Error::io(path, "read the stimulus", e))?;
                     let reader = std::io::BufReader::with_capacity(1 << 16, file);
-                    let mut source = CsvRows::open(
+                    Box::new(CsvRows::open(
                         reader,
                         &path.display().to_string(),
                         &net,
                         csv_options(&args),
-                    )?;
-                    streaming::run(
-                        &program,
-                        &net,
-                        &mut source,
-                        csv_arg,
-                        trace,
-                        bar.as_ref(),
-                        args.backend.kernel_options(),
-                    )?
+                    )?)
                 }
-                (None, None) => {
-                    let mut source = RandomRows::new(&net, rows, args.seed);
-                    streaming::run(
-                        &program,
-                        &net,
-                        &mut source,
-                        csv_arg,
-                        trace,
-                        bar.as_ref(),
-                        args.backend.kernel_options(),
-                    )?
-                }
+                (None, None) => Box::new(RandomRows::new(&net, rows, args.seed)),
             };
+            let totals = streaming::run(
+                &program,
+                &net,
+                source.as_mut(),
+                csv_arg,
+                trace,
+                bar.as_ref(),
+                args.backend.kernel_options(),
+            )?;
             if let Some(bar) = bar {
                 bar.finish_and_clear();
             }

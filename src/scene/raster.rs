@@ -170,8 +170,7 @@ impl Projected {
         width: usize,
         cover: &mut dyn FnMut(usize, usize, f64, Vec3),
     ) {
-        let (Some((first, last)), Some((top, bottom))) =
-            (self.columns(width), self.rows(usize::MAX))
+        let (Some((first, last)), Some((top, bottom))) = (self.columns(width), self.rows(rows.end))
         else {
             return;
         };
