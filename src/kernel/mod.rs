@@ -665,8 +665,16 @@ fn clock_order(net: &Netlist, group_of_signal: &[u64]) -> (Vec<RegOp>, bool) {
         .filter(|&i| pending_readers[i] == 0)
         .rev()
         .collect();
-    let mut order = Vec::new();
-    while let Some(i) = ready.pop() {
+    // Among the registers ready, one with the last one's enable first, so that registers
+    // sharing an enable (a stage) come in runs the native code tests the enable of once.
+    let mut order: Vec<RegOp> = Vec::new();
+    while !ready.is_empty() {
+        let last_en = order.last().map(|r| r.en);
+        let pick = ready
+            .iter()
+            .rposition(|&i| Some(regs[i].en) == last_en)
+            .unwrap_or(ready.len() - 1);
+        let i = ready.remove(pick);
         order.push(regs[i]);
         for &j in &read_by[i] {
             pending_readers[j] -= 1;

@@ -5,9 +5,9 @@
 //! does both with the row applied before and its result taken after, one cycle per row, with
 //! no call per cycle (see [`StepFn`]).
 //!
-//! The words are laid out as the signals, a spare word, each misfit counter's held flag, each
-//! counter's total, each segment's last evaluation time, the count of ops evaluated and a
-//! scratch word (see [`Layout`]). The cycle loop around the function (bubbles, the drain,
+//! The words are laid out as the signals, a spare word, each misfit counter's held flag, total
+//! and time of its last change, the count of ops evaluated and a scratch word (see
+//! [`Layout`]). The cycle loop around the function (bubbles, the drain,
 //! tracing, the bubble fast-forward, errors) follows [`super::engine`] step for step: the same
 //! skipping, the same misfit credits, the same errors at the same cycles; the tests hold both
 //! to the reference simulator on every signal of every cycle.
@@ -33,14 +33,17 @@ use std::time::Instant;
 const I64: cranelift_codegen::ir::Type = types::I64;
 
 /// Where each kind of word lives in the value array.
+///
+/// A misfit counter is kept as its held flag (whether the op's current output misfits), the
+/// time steps it misfitted before the flag last rose (`total`) and the time it last changed
+/// (`since`): its count at time `t` is `total + held · (t − since)`. The code touches the
+/// total and the time only when the flag changes, which it seldom does.
 #[derive(Clone, Copy, Debug)]
 struct Layout {
     signals: usize,
-    /// First held flag; the totals follow the held flags.
+    /// First held flag; the totals follow the held flags, the times follow the totals.
     held: usize,
     counters: usize,
-    /// First segment's last evaluation time.
-    seg_last: usize,
     /// Ops evaluated so far.
     ops_evaluated: usize,
     /// A word the wide ops' helper writes its misfit flag to.
@@ -50,16 +53,21 @@ struct Layout {
 }
 
 impl Layout {
+    /// Counter `c`'s held flag, total and time of its last change.
+    fn counter(&self, c: u32) -> (usize, usize, usize) {
+        let c = c as usize;
+        let held = self.held + c;
+        (held, held + self.counters, held + 2 * self.counters)
+    }
+
     fn new(p: &Program) -> Layout {
         let held = p.signals + 1;
         let counters = p.counters.len();
-        let seg_last = held + 2 * counters;
-        let ops_evaluated = seg_last + p.segments.len();
+        let ops_evaluated = held + 3 * counters;
         Layout {
             signals: p.signals,
             held,
             counters,
-            seg_last,
             ops_evaluated,
             scratch: ops_evaluated + 1,
             len: ops_evaluated + 2,
@@ -259,27 +267,41 @@ impl Emitter<'_, '_> {
         }
     }
 
-    /// Credits counter `c`'s held flag for `dt` steps and holds `misfit` (0 or 1).
-    fn record(&mut self, l: &Layout, c: Option<u32>, misfit: Value, dt: Value) {
-        if let Some(c) = c {
-            let (held, total) = (l.held + c as usize, l.held + l.counters + c as usize);
-            let h = self.word(held);
-            let t = self.word(total);
-            let credit = self.b.ins().imul(h, dt);
-            let t = self.b.ins().iadd(t, credit);
-            self.set_word(total, t);
-            self.set_word(held, misfit);
-        }
+    /// Holds `misfit` (0 or 1) in counter `c` at time `time`: where the flag changes (a cold
+    /// path), the stretch it held ends in the total.
+    fn record(&mut self, l: &Layout, c: Option<u32>, misfit: Value, time: Value) {
+        let Some(c) = c else { return };
+        let (held, total, since) = l.counter(c);
+        let h = self.word(held);
+        let moved = self.b.ins().bxor(h, misfit);
+        let (change, after) = (self.b.create_block(), self.b.create_block());
+        self.b.set_cold_block(change);
+        self.b.ins().brif(moved, change, &[], after, &[]);
+        self.b.switch_to_block(change);
+        let t = self.word(total);
+        let from = self.word(since);
+        let stretch = self.b.ins().isub(time, from);
+        let stretch = self.b.ins().imul(h, stretch);
+        let t = self.b.ins().iadd(t, stretch);
+        self.set_word(total, t);
+        self.set_word(since, time);
+        self.set_word(held, misfit);
+        self.b.ins().jump(after, &[]);
+        self.b.switch_to_block(after);
     }
 
     /// Limits `t` into `y` as [`Limits::code64`] does, counting a misfit in `c`.
-    fn limit(&mut self, l: &Layout, y: u32, t: Value, f: Limits, c: Option<u32>, dt: Value) {
+    fn limit(&mut self, l: &Layout, y: u32, t: Value, f: Limits, c: Option<u32>, time: Value) {
         if c.is_some() {
-            let lo = self.b.ins().icmp_imm_s(IntCC::SignedLessThan, t, f.min);
-            let hi = self.b.ins().icmp_imm_s(IntCC::SignedGreaterThan, t, f.max);
-            let m = self.b.ins().bor(lo, hi);
+            // Outside [min, max] exactly where `t − min` exceeds `max − min` unsigned.
+            let above = self.b.ins().iadd_imm_s(t, f.min.wrapping_neg());
+            let span = f.max.wrapping_sub(f.min);
+            let m = self
+                .b
+                .ins()
+                .icmp_imm_s(IntCC::UnsignedGreaterThan, above, span);
             let m = self.b.ins().uextend(I64, m);
-            self.record(l, c, m, dt);
+            self.record(l, c, m, time);
         }
         let t = if f.clamp {
             let (min, max) = (self.konst(f.min), self.konst(f.max));
@@ -345,7 +367,7 @@ struct Owned {
 }
 
 /// Emits one op.
-fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: &mut Owned) {
+fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned: &mut Owned) {
     match op {
         Op::Slice { a, y, shift, mask } => {
             let x = e.get(*a);
@@ -420,7 +442,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
                 e.b.ins().iadd(x, z)
             };
             let t = e.rescale(t, *rescale);
-            e.limit(l, *y, t, *limits, *counter, dt);
+            e.limit(l, *y, t, *limits, *counter, time);
         }
         Op::Mul {
             a,
@@ -436,7 +458,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             let z = e.int(*b, *ib);
             let t = e.b.ins().imul(x, z);
             let t = e.rescale(t, *rescale);
-            e.limit(l, *y, t, *limits, *counter, dt);
+            e.limit(l, *y, t, *limits, *counter, time);
         }
         Op::Convert {
             a,
@@ -448,7 +470,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
         } => {
             let x = e.int(*a, *ia);
             let t = e.rescale(x, *rescale);
-            e.limit(l, *y, t, *limits, *counter, dt);
+            e.limit(l, *y, t, *limits, *counter, time);
         }
         Op::Shift {
             a,
@@ -462,7 +484,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             let x = e.int(*a, *ia);
             let amount = e.get(*k);
             let t = e.barrel(x, amount, *barrel);
-            e.limit(l, *y, t, *limits, *counter, dt);
+            e.limit(l, *y, t, *limits, *counter, time);
         }
         Op::Table {
             a,
@@ -474,25 +496,21 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             let out = if words.is_empty() {
                 e.konst(0)
             } else {
-                let table: Box<[u64]> = words.clone();
+                // One word past the end, 0: an address past the end reads it.
+                let table: Box<[u64]> = words.iter().copied().chain([0]).collect();
                 let base = e.konst(table.as_ptr() as i64);
                 owned.tables.push(table);
-                let inside =
-                    e.b.ins()
-                        .icmp_imm_s(IntCC::UnsignedLessThan, addr, words.len() as i64);
-                let zero = e.konst(0);
-                let index = e.b.ins().select(inside, addr, zero);
+                let end = e.konst(words.len() as i64);
+                let index = e.b.ins().umin(addr, end);
                 let offset = e.b.ins().ishl_imm_s(index, 3);
                 let at = e.b.ins().iadd(base, offset);
-                let w =
-                    e.b.ins()
-                        .load(I64, MemFlagsData::trusted().with_readonly(), at, 0);
-                e.b.ins().select(inside, w, zero)
+                e.b.ins()
+                    .load(I64, MemFlagsData::trusted().with_readonly(), at, 0)
             };
             if counter.is_some() {
                 let n = e.konst(words.len() as i64);
                 let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, addr, n);
-                e.record(l, *counter, past, dt);
+                e.record(l, *counter, past, time);
             }
             e.set(*y, out);
         }
@@ -519,7 +537,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             if counter.is_some() {
                 let n = e.konst(inputs.len() as i64);
                 let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, s, n);
-                e.record(l, *counter, past, dt);
+                e.record(l, *counter, past, time);
             }
             e.set(*y, out);
         }
@@ -559,11 +577,100 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, dt: Value, owned: 
             let code = e.b.inst_results(call)[0];
             if counter.is_some() {
                 let m = e.word(l.scratch);
-                e.record(l, *counter, m, dt);
+                e.record(l, *counter, m, time);
             }
             e.set(*y, code);
         }
     }
+}
+
+/// Per source group among `regs`, the OR of every register's `next ^ q`: the groups that
+/// changed, as bits.
+fn changed_groups(e: &mut Emitter, moved: Vec<(u64, Value)>) -> Value {
+    let mut changed = e.konst(0);
+    for (group, m) in moved {
+        let any = e.b.ins().icmp_imm_s(IntCC::NotEqual, m, 0);
+        let any = e.b.ins().uextend(I64, any);
+        let bits = e.b.ins().ishl_imm_s(any, group.trailing_zeros() as i64);
+        changed = e.b.ins().bor(changed, bits);
+    }
+    changed
+}
+
+/// ORs `diff` into `group`'s entry of `moved`.
+fn note_move(e: &mut Emitter, moved: &mut Vec<(u64, Value)>, group: u64, diff: Value) {
+    match moved.iter_mut().find(|(g, _)| *g == group) {
+        Some((_, m)) => *m = e.b.ins().bor(*m, diff),
+        None => moved.push((group, diff)),
+    }
+}
+
+/// The clock edge of registers that read one another in a loop: every next state first, then
+/// every store. Returns the source groups that changed.
+fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
+    let mut moved = Vec::new();
+    let mut next = Vec::with_capacity(p.regs.len());
+    for r in &p.regs {
+        let q = e.get(r.q);
+        let d = e.get(r.d);
+        let n = match r.en {
+            Some(en) => {
+                let en = e.get(en);
+                e.b.ins().select(en, d, q)
+            }
+            None => d,
+        };
+        let diff = e.b.ins().bxor(n, q);
+        note_move(e, &mut moved, r.group, diff);
+        next.push(n);
+    }
+    let changed = changed_groups(e, moved);
+    for (r, n) in p.regs.iter().zip(next) {
+        e.set(r.q, n);
+    }
+    changed
+}
+
+/// The clock edge in the program's order, in which each register is written after every
+/// register that reads it has read; each run of registers sharing an enable is loaded only
+/// when the enable is high. Returns the source groups that changed.
+fn clock_in_order(e: &mut Emitter, p: &Program) -> Value {
+    let mut changed = e.konst(0);
+    for run in p.regs.chunk_by(|a, b| a.en == b.en) {
+        let enable = run[0].en.map(|en| {
+            let en = e.get(en);
+            let (load, join) = (e.b.create_block(), e.b.create_block());
+            let bits = e.b.append_block_param(join, I64);
+            let zero = e.konst(0);
+            e.b.ins().brif(en, load, &[], join, &[zero.into()]);
+            e.b.switch_to_block(load);
+            (join, bits, e.known.clone())
+        });
+        let mut moved = Vec::new();
+        for r in run {
+            let q = e.get(r.q);
+            let d = e.get(r.d);
+            let diff = e.b.ins().bxor(d, q);
+            note_move(e, &mut moved, r.group, diff);
+            e.set(r.q, d);
+        }
+        let bits = changed_groups(e, moved);
+        let bits = match enable {
+            Some((join, joined, known)) => {
+                e.b.ins().jump(join, &[bits.into()]);
+                e.b.switch_to_block(join);
+                // What the run loaded or stored is not known past it.
+                e.known = known;
+                for r in run {
+                    e.known.remove(&r.q);
+                }
+                joined
+            }
+            None => bits,
+        };
+        changed = e.b.ins().bor(changed, bits);
+    }
+    changed
 }
 
 /// Flags for the code generator: optimised for speed, no frame pointers to keep.
@@ -695,13 +802,20 @@ impl Native {
                 b.use_var(time_var),
                 b.use_var(all_var),
             );
+            // With `all`, every group counts as changed.
+            let every = b.ins().ineg(all);
+            let changed = b.ins().bor(changed, every);
             let mut count = b.ins().iconst(I64, 0);
-            for (s, seg) in p.segments.iter().enumerate() {
+            for seg in &p.segments {
                 let body = b.create_block();
                 let next = b.create_block();
                 let after = b.append_block_param(next, I64);
-                let stale = b.ins().band_imm_s(changed, seg.sources as i64);
-                let stale = b.ins().bor(stale, all);
+                // A segment of no source (constants only) is evaluated only with `all`.
+                let stale = if seg.sources == 0 {
+                    all
+                } else {
+                    b.ins().band_imm_s(changed, seg.sources as i64)
+                };
                 b.ins().brif(stale, body, &[], next, &[count.into()]);
                 b.switch_to_block(body);
                 let mut e = Emitter {
@@ -710,17 +824,9 @@ impl Native {
                     known: HashMap::new(),
                     call_conv,
                 };
-                let ops = &p.ops[seg.ops.clone()];
-                let dt = if ops.iter().any(|op| op.counter().is_some()) {
-                    let last = e.word(layout.seg_last + s);
-                    e.b.ins().isub(time, last)
-                } else {
-                    time
-                };
-                for op in ops {
-                    emit_op(&mut e, p, &layout, op, dt, &mut owned);
+                for op in &p.ops[seg.ops.clone()] {
+                    emit_op(&mut e, p, &layout, op, time, &mut owned);
                 }
-                e.set_word(layout.seg_last + s, time);
                 let n = b.ins().iadd_imm_s(count, seg.ops.len() as i64);
                 b.ins().jump(next, &[n.into()]);
                 b.switch_to_block(next);
@@ -778,8 +884,7 @@ impl Native {
             }
             b.ins().jump(clock_blk, &[]);
 
-            // The clock edge: every next state first, then every store, so the order of the
-            // registers does not matter (nor whether they read one another in a loop).
+            // The clock edge.
             b.switch_to_block(clock_blk);
             let mut e = Emitter {
                 b: &mut b,
@@ -787,37 +892,11 @@ impl Native {
                 known: HashMap::new(),
                 call_conv,
             };
-            // Per source group, the OR of every register's `next ^ q`.
-            let mut moved: Vec<(u64, Value)> = Vec::new();
-            let mut next = Vec::with_capacity(p.regs.len());
-            for r in &p.regs {
-                let q = e.get(r.q);
-                let d = e.get(r.d);
-                let n = match r.en {
-                    Some(en) => {
-                        let en = e.get(en);
-                        e.b.ins().select(en, d, q)
-                    }
-                    None => d,
-                };
-                let diff = e.b.ins().bxor(n, q);
-                match moved.iter_mut().find(|(g, _)| *g == r.group) {
-                    Some((_, m)) => *m = e.b.ins().bor(*m, diff),
-                    None => moved.push((r.group, diff)),
-                }
-                next.push(n);
-            }
-            let mut changed = e.konst(0);
-            for (group, m) in moved {
-                let any = e.b.ins().icmp_imm_s(IntCC::NotEqual, m, 0);
-                let group = e.konst(group as i64);
-                let zero = e.konst(0);
-                let bits = e.b.ins().select(any, group, zero);
-                changed = e.b.ins().bor(changed, bits);
-            }
-            for (r, n) in p.regs.iter().zip(next) {
-                e.set_word(r.q as usize, n);
-            }
+            let changed = if p.two_phase {
+                clock_two_phase(&mut e, p)
+            } else {
+                clock_in_order(&mut e, p)
+            };
             let (clocked, again) = (b.create_block(), b.create_block());
             let is_clock = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_CLOCK as i64);
             b.ins().brif(is_clock, clocked, &[], again, &[]);
@@ -852,6 +931,7 @@ impl Native {
             b.finalize(module.target_config());
         }
         module.define_function(step_id, &mut ctx).ok()?;
+
         module.clear_context(&mut ctx);
         module.finalize_definitions().ok()?;
         // SAFETY: the function was compiled with this signature.
@@ -916,10 +996,6 @@ impl State<'_> {
         unsafe { (self.n.step)(self.v.as_mut_ptr(), &mut ctl, MODE_CLOCK) }
     }
 
-    fn seg_last(&self, seg: usize) -> u64 {
-        self.v[self.n.layout.seg_last + seg]
-    }
-
     fn ops_evaluated(&self) -> u64 {
         self.v[self.n.layout.ops_evaluated]
     }
@@ -927,9 +1003,9 @@ impl State<'_> {
     /// Misfit counts at time `time`, as if the run ended there.
     fn misfits_at(&self, p: &Program, time: u64) -> Vec<crate::sim::MisfitCounts> {
         let l = self.n.layout;
-        p.misfit_counts((0..l.counters).map(|c| {
-            let dt = time - self.seg_last(p.counter_segment[c]);
-            self.v[l.held + l.counters + c] + self.v[l.held + c] * dt
+        p.misfit_counts((0..l.counters as u32).map(|c| {
+            let (held, total, since) = l.counter(c);
+            self.v[total] + self.v[held] * (time - self.v[since])
         }))
     }
 }
@@ -1155,31 +1231,34 @@ fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, at: usize, cycle: u
     let (front, rest) = s.v.split_at_mut(l.held);
     let (held, rest) = rest.split_at_mut(l.counters);
     let (total, rest) = rest.split_at_mut(l.counters);
-    let (seg_last, rest) = rest.split_at_mut(p.segments.len());
+    let (since, rest) = rest.split_at_mut(l.counters);
     let (values, _) = front[..l.signals].as_chunks_mut::<1>();
     let (held, _) = held.as_chunks_mut::<1>();
-    let (total, _) = total.as_chunks_mut::<1>();
+    // The lane ops credit each held flag for `dt` steps before setting it; with none they only
+    // set it, and a flag that changed ends its stretch here as the native code does.
+    let mut no_credit = vec![[0u64; 1]; l.counters];
     for c in cycle..cycle + k {
         let row = at + (c - cycle) as usize;
         for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
             values[signal as usize][0] = stream.codes[row * width + port] & mask;
         }
         let time = c + 1;
-        for &(seg, o) in plan {
+        for &(_, o) in plan {
+            let op = &p.ops[o];
+            let counter = op.counter().map(|c| (c as usize, held[c as usize][0]));
             let mut misfits = MisfitCounters {
                 held: &mut *held,
-                total: &mut *total,
-                dt: time - seg_last[seg],
+                total: &mut no_credit,
+                dt: 0,
             };
-            p.ops[o].eval::<u64, 1>(values, &p.args, &mut misfits);
-        }
-        rest[0] += plan.len() as u64;
-        // Every misfit-counting op on the inputs' side is in the plan, so every such segment
-        // has now been counted up to `time`.
-        for (seg, info) in p.segments.iter().enumerate() {
-            if info.sources & INPUT_GROUP != 0 {
-                seg_last[seg] = time;
+            op.eval::<u64, 1>(values, &p.args, &mut misfits);
+            if let Some((c, before)) = counter {
+                if held[c][0] != before {
+                    total[c] += before * (time - since[c]);
+                    since[c] = time;
+                }
             }
         }
+        rest[0] += plan.len() as u64;
     }
 }
