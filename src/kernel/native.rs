@@ -673,10 +673,13 @@ fn clock_in_order(e: &mut Emitter, p: &Program) -> Value {
     changed
 }
 
-/// Flags for the code generator: optimised for speed, no frame pointers to keep.
+/// Flags for the code generator: optimised for speed, not verified.
 fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
     let mut flags = settings::builder();
     flags.set("opt_level", "speed").ok()?;
+    // The IR is built by this file alone and checked by the tests against the reference
+    // simulator; verifying it on every compile took a third of the compile time.
+    flags.set("enable_verifier", "false").ok()?;
     flags.set("use_colocated_libcalls", "false").ok()?;
     flags.set("is_pic", "false").ok()?;
     let builder = cranelift_native::builder().ok()?;
