@@ -1,6 +1,8 @@
 //! Output files that are never half-written: data goes to a temporary file beside the target,
 //! which is renamed over it only when complete. Dropping an uncommitted file removes the
-//! temporary, so an error mid-run leaves the previous file untouched.
+//! temporary, so an error mid-run leaves the previous file untouched. A target that exists and
+//! is not a regular file (`/dev/null`, a pipe) is written directly: renaming over it would
+//! replace the device with a file.
 
 use crate::error::{Error, Result};
 use std::fs::File;
@@ -10,7 +12,8 @@ use std::path::{Path, PathBuf};
 /// A file being written; it appears at its path only on [`AtomicFile::commit`].
 pub struct AtomicFile {
     target: PathBuf,
-    temp: PathBuf,
+    /// The temporary file, or `None` for a target written directly.
+    temp: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
 }
 
@@ -28,6 +31,24 @@ impl AtomicFile {
                     .in_file(target.display().to_string()),
             );
         }
+        if let Ok(meta) = std::fs::metadata(target) {
+            if meta.is_dir() {
+                return Err(
+                    Error::new("is a folder, not a file").in_file(target.display().to_string())
+                );
+            }
+            if !meta.is_file() {
+                let file = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(target)
+                    .map_err(|e| Error::io(target, "write", e))?;
+                return Ok(AtomicFile {
+                    target: target.to_path_buf(),
+                    temp: None,
+                    writer: Some(BufWriter::with_capacity(1 << 16, file)),
+                });
+            }
+        }
         let name = target
             .file_name()
             .ok_or_else(|| Error::new("not a file name").in_file(target.display().to_string()))?;
@@ -37,6 +58,7 @@ impl AtomicFile {
             std::process::id()
         ));
         let file = File::create(&temp).map_err(|e| Error::io(target, "write", e))?;
+        let temp = Some(temp);
         Ok(AtomicFile {
             target: target.to_path_buf(),
             temp,
@@ -49,16 +71,19 @@ impl AtomicFile {
         &self.target
     }
 
-    /// Flushes, syncs and renames the file into place.
+    /// Flushes, syncs and renames the file into place (a target written directly: flushes).
     pub fn commit(mut self) -> Result<()> {
         let writer = self.writer.take().expect("committed once");
         let file = writer
             .into_inner()
             .map_err(|e| Error::io(&self.target, "write", e.into_error()))?;
+        let Some(temp) = self.temp.take() else {
+            return Ok(());
+        };
         file.sync_all()
             .map_err(|e| Error::io(&self.target, "write", e))?;
         drop(file);
-        std::fs::rename(&self.temp, &self.target).map_err(|e| Error::io(&self.target, "replace", e))
+        std::fs::rename(&temp, &self.target).map_err(|e| Error::io(&self.target, "replace", e))
     }
 }
 
@@ -86,8 +111,8 @@ impl Seek for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            let _ = std::fs::remove_file(&self.temp);
+        if let (Some(_), Some(temp)) = (self.writer.take(), &self.temp) {
+            let _ = std::fs::remove_file(temp);
         }
     }
 }
@@ -142,5 +167,33 @@ mod tests {
         let under_file = ensure_dir(&target.join("sub")).unwrap_err().to_string();
         assert!(under_file.contains("out.txt/sub"), "{under_file}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A device is written, not replaced: renaming a temporary over `/dev/null` would leave a
+    /// regular file in its place.
+    #[cfg(unix)]
+    #[test]
+    fn devices_are_written_in_place() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        write(null, b"results").unwrap();
+        assert!(std::fs::metadata(null)
+            .unwrap()
+            .file_type()
+            .is_char_device());
+        let full = Path::new("/dev/full");
+        if std::fs::metadata(full).is_ok_and(|m| m.file_type().is_char_device()) {
+            let err = write(full, &[0; 1 << 17]).unwrap_err().to_string();
+            assert!(err.contains("/dev/full"), "{err}");
+            assert!(std::fs::metadata(full)
+                .unwrap()
+                .file_type()
+                .is_char_device());
+        }
+        let folder = AtomicFile::create(Path::new("/tmp"))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(folder.contains("is a folder"), "{folder}");
     }
 }
