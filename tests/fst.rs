@@ -61,6 +61,19 @@ fn read(path: &Path) -> Changes {
     out
 }
 
+/// `changes` without the unknown values an FST holds from 0 up to a window's first cycle (a
+/// VCD has no value before its first dump, which a reader takes as unknown as well).
+fn known(mut changes: Changes) -> Changes {
+    for (_, c) in changes.values_mut() {
+        if c.first()
+            .is_some_and(|(t, bits)| *t == 0 && bits.bytes().all(|b| b == b'x'))
+        {
+            c.remove(0);
+        }
+    }
+    changes
+}
+
 fn same(what: &str, got: &Changes, want: &Changes) {
     let names = |c: &Changes| c.keys().cloned().collect::<Vec<_>>();
     assert_eq!(names(got), names(want), "{what}: the variables");
@@ -181,6 +194,26 @@ fn glint_sim_and_render_choose_fst_by_the_extension() {
         "glint sim",
         &read(&dir.join("w.fst")),
         &read(&dir.join("w.vcd")),
+    );
+    // A window of cycles: the FST's first values come at its first cycle, not at 0.
+    for wave in ["p.vcd", "p.fst"] {
+        let args = [
+            "sim",
+            "--random",
+            "300",
+            "--vcd",
+            wave,
+            "--from-cycle",
+            "40",
+            "--to-cycle",
+            "90",
+        ];
+        ok(&glint(&dir, &args));
+    }
+    same(
+        "glint sim --from-cycle",
+        &known(read(&dir.join("p.fst"))),
+        &read(&dir.join("p.vcd")),
     );
     let view = std::fs::read_to_string(dir.join("w.gtkw")).unwrap();
     assert!(

@@ -166,6 +166,58 @@ fn merge_refuses_parts_that_do_not_belong_together() {
     assert!(e.contains("shading pipeline"), "{e}");
 }
 
+/// Runs `args` (glint's arguments, none of them special to the shell) as `n` parts with GNU
+/// Parallel in `dir`, each a separate process writing `part{K}.json`, and merges the parts in
+/// reverse order; the merge's run. Parallel's own exit status is 0: a part's run exits 0
+/// whatever its checks find.
+fn through_parallel(parallel: &Path, dir: &Path, args: &[&str], n: usize) -> Output {
+    for a in args {
+        assert!(
+            a.chars()
+                .all(|c| c.is_ascii_alphanumeric() || ",._-/".contains(c)),
+            "{a}"
+        );
+    }
+    let command = format!(
+        "{} {} --shard {{}}/{n} --part part{{}}.json",
+        env!("CARGO_BIN_EXE_glint"),
+        args.join(" ")
+    );
+    let mut run = std::process::Command::new(parallel);
+    run.current_dir(dir)
+        .args(["--will-cite", "--halt", "now,fail=1", &command, ":::"]);
+    run.args((1..=n).map(|k| k.to_string()));
+    let out = run.output().unwrap();
+    assert!(
+        out.status.success(),
+        "parallel: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let parts: Vec<String> = (1..=n).rev().map(|k| format!("part{k}.json")).collect();
+    let mut merge = vec!["merge"];
+    merge.extend(parts.iter().map(String::as_str));
+    let merged = glint(dir, &merge);
+    for part in &parts {
+        std::fs::remove_file(dir.join(part)).unwrap();
+    }
+    merged
+}
+
+/// The merge printed exactly the unsharded run's bytes and exits with its status.
+fn same_run(what: &str, whole: &Output, merged: &Output) {
+    assert_eq!(
+        String::from_utf8_lossy(&merged.stdout),
+        String::from_utf8_lossy(&whole.stdout),
+        "{what}: stdout"
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&merged.stderr),
+        String::from_utf8_lossy(&whole.stderr),
+        "{what}: stderr"
+    );
+    assert_eq!(merged.status.code(), whole.status.code(), "{what}: status");
+}
+
 #[test]
 fn gnu_parallel_runs_the_parts() {
     let Some(parallel) = common::tool("parallel") else {
@@ -173,44 +225,72 @@ fn gnu_parallel_runs_the_parts() {
     };
     let dir = temp_dir("shard-parallel");
     let ns = n_values(40);
-    let bin = env!("CARGO_BIN_EXE_glint");
-    let out = std::process::Command::new(parallel)
-        .current_dir(&dir)
-        .args([
-            "--will-cite",
-            "--halt",
-            "now,fail=1",
-            &format!(
-                "{bin} accuracy fig2_paper --n {ns} --json --shard {{}}/4 --part part{{}}.json"
-            ),
-            ":::",
-            "1",
-            "2",
-            "3",
-            "4",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let args = ["accuracy", "fig2_paper", "--n", &ns, "--json"];
+    let whole = glint(&dir, &args);
+    ok(&whole);
+    same_run(
+        "accuracy",
+        &whole,
+        &through_parallel(&parallel, &dir, &args, 4),
     );
-    let whole = ok(&glint(
-        &dir,
-        &["accuracy", "fig2_paper", "--n", &ns, "--json"],
-    ));
-    let merged = ok(&glint(
-        &dir,
-        &[
-            "merge",
-            "part1.json",
-            "part2.json",
-            "part3.json",
-            "part4.json",
-        ],
-    ));
-    assert_eq!(whole, merged);
+}
+
+#[test]
+fn gnu_parallel_runs_stress_and_sweep_parts() {
+    let Some(parallel) = common::tool("parallel") else {
+        return;
+    };
+    let dir = temp_dir("shard-parallel-stress-sweep");
+    // fig2_paper fails its checks, so both the unsharded run and the merge exit non-zero; 41
+    // values of n are 3 chunks, so the fourth part is empty.
+    let ns = n_values(40);
+    let stress = [
+        "stress",
+        "fig2_paper",
+        "--n",
+        &ns,
+        "--limit",
+        "20000",
+        "--no-widths",
+        "--json",
+    ];
+    let whole = glint(&dir, &stress);
+    assert_eq!(whole.status.code(), Some(1), "fig2_paper fails its checks");
+    same_run(
+        "stress",
+        &whole,
+        &through_parallel(&parallel, &dir, &stress, 4),
+    );
+    // The width search runs in the merge.
+    let stress = ["stress", "fig5_exp2", "--limit", "2000"];
+    let whole = glint(&dir, &stress);
+    ok(&whole);
+    same_run(
+        "stress with widths",
+        &whole,
+        &through_parallel(&parallel, &dir, &stress, 2),
+    );
+    // The sweep's files are written by the merge, byte for byte the unsharded run's.
+    let sweep = [
+        "sweep",
+        "--space",
+        "quick",
+        "--n",
+        "1",
+        "--no-timing",
+        "--json",
+        "--plot",
+        "sweep.svg",
+        "--write-pipelines",
+        "pipes",
+    ];
+    let whole = glint(&dir, &sweep);
+    ok(&whole);
+    let want = take_sweep_files(&dir);
+    let merged = through_parallel(&parallel, &dir, &sweep, 3);
+    same_run("sweep", &whole, &merged);
+    assert_eq!(take_sweep_files(&dir), want, "the sweep's files");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Runs `args` unsharded in `dir` once, then, for each N of `counts`, as N shards written to

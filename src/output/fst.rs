@@ -1,19 +1,24 @@
-//! FST waveforms (GTKWave's compressed format) through the `fst-writer` crate: the same scopes,
-//! names, widths and values as the VCD of [`super::vcd`] (the scope tree is [`super::scope`]'s),
-//! a port that is another component's output stored once as an FST alias.
+//! FST waveforms (GTKWave's compressed format): the same scopes, names, widths and values as
+//! the VCD of [`super::vcd`] (the scope tree is [`super::scope`]'s), a port that is another
+//! component's output stored once as an FST alias.
 //!
 //! Times are in nanoseconds, one clock period [`PERIOD_NS`]: at 10·c the clock rises and cycle
 //! c's values appear, at 10·c + 5 it falls, and the last time is 10·N after N cycles, as in the
 //! VCD. There is no date, so the same run gives the same bytes.
 //!
-//! How glint drives the writer, for speed: it compares each signal with its last value itself
-//! (the writer's own comparison is switched off) and hands over a change as the ASCII digits of
-//! the variable's full width (a shorter value would be widened through a fresh allocation). The
-//! value changes are gathered in memory and written as one compressed section each time they
-//! pass [`SECTION_BYTES`], so memory stays bounded. The writer asks the output for its position
-//! before every signal of a section; `std::io::BufWriter` answers by flushing its buffer and
-//! asking the OS, one system call per signal, so the output goes through [`Positioned`], which
-//! keeps the position and the recent bytes itself.
+//! The `fst-writer` crate writes the header, the hierarchy and the geometry; glint writes the
+//! value-change sections itself, in the layout that crate writes (`VcDataDynamicAlias2` blocks:
+//! the frame of every value at the section's start, each signal's changes, LZ4-compressed where
+//! that is shorter, the offsets, the zlib-compressed time table), and fills in the header's end
+//! time and counts at the end. The crate's own value-change writer took each change as ASCII
+//! digits, checked and packed them one character at a time into linked lists that it walked
+//! twice per section: 0.13 to 0.33 of the VCD's speed. Here the simulating thread compares
+//! each signal with its last value and appends a change as its code packed straight into
+//! bytes to that signal's own buffer; each time the changes pass [`SECTION_BYTES`] the section
+//! goes to a thread of its own that compresses it while the next is gathered, so memory stays
+//! bounded and the bytes are the same whatever the threads' timing. The output goes through
+//! [`Positioned`], which keeps its position and the recent bytes itself (the crate asks for
+//! the position often, and `std::io::BufWriter` answers by flushing and asking the OS).
 
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::component::Primitive;
@@ -21,37 +26,67 @@ use crate::error::{Error, Result};
 use crate::netlist::{Driver, Netlist};
 use crate::sim::Trace;
 use fst_writer::{
-    FstBodyWriter, FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
+    FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
     FstVarDirection, FstVarType, FstWriteError,
 };
 use std::io::{Seek, SeekFrom, Write};
+use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
 
-/// Value-change bytes gathered before they are compressed and written as one section. The
-/// writer keeps each signal's changes as a list linked backwards through one buffer and walks
-/// every list twice to write a section: a buffer that stays in the cache walks fast (16 MiB
-/// sections spent a sixth of the time there, 1 MiB ones a tenth), and sections of 1 MiB take
-/// 6 % more bytes.
-pub const SECTION_BYTES: usize = 1 << 20;
+/// Value-change bytes gathered before they are compressed and written as one section (each
+/// section also carries a frame of every value, under a kilobyte for fig2_cosn). Small enough
+/// that the last section, compressed after the run, is a short wait, and that a section stays
+/// in the cache; sections of 1 MiB take 4 % fewer bytes.
+pub const SECTION_BYTES: usize = 1 << 18;
 
 /// Bytes [`Positioned`] holds before handing them to the output.
 const BUFFER: usize = 1 << 20;
 
-/// One traced signal: where its value is, its width, its FST handle, its last written value.
+/// The block type of a value-change section with dynamic aliases (the FST format's
+/// `FST_BL_VCDATA_DYN_ALIAS2`).
+const VALUE_CHANGE_BLOCK: u8 = 8;
+
+/// A signal's changes shorter than this are stored as they are (as the crate does).
+const MIN_COMPRESSED: usize = 32;
+
+/// Bytes of a signal's changes tried before the whole is compressed ([`lz4`]).
+const SAMPLE: usize = 4096;
+
+/// zlib level of the time table (the crate's).
+const TIME_TABLE_LEVEL: u8 = 3;
+
+/// Where the header's end time is, and the scope count that the variable count, the signal
+/// count and the section count follow (big-endian u64s).
+const HEADER_END_TIME: u64 = 17;
+const HEADER_COUNTS: u64 = 41;
+
+/// One traced signal: where its value is, its width, its FST handle (0 is the clock), where its
+/// digits start in the frame, its last written value and the section's time index then.
 struct Var {
     signal: usize,
     width: u32,
-    id: FstSignalId,
+    handle: usize,
+    frame: usize,
     previous: u64,
+    last: u32,
 }
 
 /// Writes a netlist's waveform as FST as it is simulated.
 pub struct FstTrace<W: Write + Seek> {
-    body: Option<FstBodyWriter<Positioned<W>>>,
-    clk: FstSignalId,
+    out: Positioned<W>,
+    section: Section,
+    encoder: Encoder,
+    /// The last time of the sections written.
+    end_time: u64,
     /// Every traced signal once, constants first (written once, at the first cycle).
     vars: Vec<Var>,
     constants: usize,
     started: bool,
+    finished: bool,
+    /// Scopes and variables declared, for the header.
+    scopes: u64,
+    var_count: u64,
+    sections: u64,
     error_name: String,
 }
 
@@ -78,37 +113,62 @@ impl<W: Write + Seek> FstTrace<W> {
             date: String::new(),
             file_type: FstFileType::Verilog,
         };
-        let mut header = FstHeaderWriter::new(Positioned::new(out), &info).map_err(error)?;
-        header
-            .scope(&netlist.name, "", FstScopeType::Module)
-            .map_err(error)?;
-        let clk = declare(&mut header, "clk", 1, None).map_err(error)?;
-        let mut ids = vec![None; netlist.signals.len()];
-        declare_scope(&mut header, &root, netlist, &mut ids).map_err(error)?;
-        header.up_scope().map_err(error)?;
-        let mut body = header.finish().map_err(error)?;
-        body.set_deduplicate(false);
+        let mut out = Positioned::new(out);
+        let mut declared = Declared {
+            ids: vec![None; netlist.signals.len()],
+            widths: Vec::new(),
+            scopes: 1,
+            vars: 0,
+        };
+        {
+            let mut header = FstHeaderWriter::new(&mut out, &info).map_err(error)?;
+            header
+                .scope(&netlist.name, "", FstScopeType::Module)
+                .map_err(error)?;
+            declared.var(&mut header, "clk", 1, None).map_err(error)?;
+            declare_scope(&mut header, &root, netlist, &mut declared).map_err(error)?;
+            header.up_scope().map_err(error)?;
+            // The hierarchy and the geometry; the crate's value-change writer is not used.
+            header.finish().map_err(error)?;
+        }
+        let mut frames = vec![0; declared.widths.len() + 1];
+        for (h, w) in declared.widths.iter().enumerate() {
+            frames[h + 1] = frames[h] + *w as usize;
+        }
         let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
-        let mut vars: Vec<Var> = ids
+        let mut vars: Vec<Var> = declared
+            .ids
             .iter()
             .enumerate()
             .filter_map(|(s, id)| {
-                id.map(|id| Var {
+                id.map(|(_, handle)| Var {
                     signal: s,
                     width: netlist.signals[s].format.width,
-                    id,
+                    handle,
+                    frame: frames[handle],
                     previous: 0,
+                    last: 0,
                 })
             })
             .collect();
         vars.sort_by_key(|v| !constant(v.signal));
         let constants = vars.iter().take_while(|v| constant(v.signal)).count();
         Ok(FstTrace {
-            body: Some(body),
-            clk,
+            out,
+            section: Section {
+                gathered: Gathered::new(declared.widths.len(), frames[declared.widths.len()]),
+                clk_last: 0,
+                pending: 0,
+            },
+            encoder: Encoder::new(),
+            end_time: 0,
             vars,
             constants,
             started: false,
+            finished: false,
+            scopes: declared.scopes,
+            var_count: declared.vars,
+            sections: 0,
             error_name: name.to_string(),
         })
     }
@@ -122,38 +182,60 @@ fn write_error(name: &str, e: FstWriteError) -> Error {
     Error::new(format!("cannot write the waveform: {detail}")).in_file(name.to_string())
 }
 
-/// Declares a variable of `width` bits, a new signal or an alias of one.
-fn declare<W: Write + Seek>(
-    header: &mut FstHeaderWriter<W>,
-    name: &str,
-    width: u32,
-    alias: Option<FstSignalId>,
-) -> fst_writer::Result<FstSignalId> {
-    header.var(
-        name,
-        FstSignalType::bit_vec(width),
-        FstVarType::Wire,
-        FstVarDirection::Implicit,
-        alias,
-    )
+/// What the header declares: each signal's FST id and handle, each handle's width (handle 0 is
+/// the clock), the scopes and variables.
+struct Declared {
+    ids: Vec<Option<(FstSignalId, usize)>>,
+    widths: Vec<u32>,
+    scopes: u64,
+    vars: u64,
+}
+
+impl Declared {
+    /// Declares a variable of `width` bits, a new signal or an alias of `alias`; its handle.
+    fn var<W: Write + Seek>(
+        &mut self,
+        header: &mut FstHeaderWriter<W>,
+        name: &str,
+        width: u32,
+        alias: Option<(FstSignalId, usize)>,
+    ) -> fst_writer::Result<(FstSignalId, usize)> {
+        let id = header.var(
+            name,
+            FstSignalType::bit_vec(width),
+            FstVarType::Wire,
+            FstVarDirection::Implicit,
+            alias.map(|a| a.0),
+        )?;
+        self.vars += 1;
+        Ok(match alias {
+            Some(a) => a,
+            None => {
+                self.widths.push(width);
+                (id, self.widths.len() - 1)
+            }
+        })
+    }
 }
 
 /// Declares a scope's variables (a signal seen before as an alias of its first variable) and
-/// its sub-scopes, recording each signal's handle in `ids`.
+/// its sub-scopes.
 fn declare_scope<W: Write + Seek>(
     header: &mut FstHeaderWriter<W>,
     scope: &Scope,
     netlist: &Netlist,
-    ids: &mut [Option<FstSignalId>],
+    declared: &mut Declared,
 ) -> fst_writer::Result<()> {
     for (name, signal) in &scope.vars {
         let s = *signal as usize;
         let width = netlist.signals[s].format.width;
-        ids[s] = Some(declare(header, name, width, ids[s])?);
+        let id = declared.var(header, name, width, declared.ids[s])?;
+        declared.ids[s] = Some(id);
     }
     for (name, child) in &scope.children {
         header.scope(name, "", FstScopeType::Module)?;
-        declare_scope(header, child, netlist, ids)?;
+        declared.scopes += 1;
+        declare_scope(header, child, netlist, declared)?;
         header.up_scope()?;
     }
     Ok(())
@@ -170,47 +252,405 @@ fn digits_of(code: u64, width: u32, digits: &mut [u8; 64]) -> &[u8] {
     &digits[64 - width as usize..]
 }
 
+/// Appends `value` as an FST variable-length integer (7 bits a byte, least significant first).
+#[inline]
+fn varint(out: &mut Vec<u8>, mut value: u64) {
+    while value >= 0x80 {
+        out.push(value as u8 | 0x80);
+        value >>= 7;
+    }
+    out.push(value as u8);
+}
+
+/// Appends `value` as a signed variable-length integer (two's complement, 7 bits a byte).
+fn signed_varint(out: &mut Vec<u8>, mut value: i64) {
+    loop {
+        let byte = (value & 0x7f) as u8;
+        value >>= 7;
+        if (value == 0 && byte & 0x40 == 0) || (value == -1 && byte & 0x40 != 0) {
+            out.push(byte);
+            return;
+        }
+        out.push(byte | 0x80);
+    }
+}
+
+/// The value changes of one section: the frame (every value at the section's start, as
+/// digits), the time table, each signal's changes.
+struct Gathered {
+    start_time: u64,
+    /// The last time of the table (the start time while it is empty).
+    end_time: u64,
+    frame: Vec<u8>,
+    /// Times, each the difference from the one before (the first from 0).
+    times: Vec<u8>,
+    entries: u32,
+    /// Per handle: its changes, each the time-table index since its previous change (and for
+    /// one bit its value) as an integer, then a vector's bits packed most significant first.
+    changes: Vec<Vec<u8>>,
+}
+
+impl Gathered {
+    /// Empty, for `handles` signals and a frame of `frame` digits.
+    fn new(handles: usize, frame: usize) -> Gathered {
+        Gathered {
+            start_time: 0,
+            end_time: 0,
+            frame: vec![b'x'; frame],
+            times: Vec::new(),
+            entries: 0,
+            changes: vec![Vec::new(); handles],
+        }
+    }
+
+    /// Empties it for the section that starts at `time`.
+    fn restart(&mut self, time: u64) {
+        self.start_time = time;
+        self.end_time = time;
+        self.times.clear();
+        self.entries = 0;
+        for c in &mut self.changes {
+            c.clear();
+        }
+    }
+
+    /// The section as `fst-writer` writes it, in `b`.
+    fn encode(&self, b: &mut Vec<u8>) {
+        b.clear();
+        b.push(VALUE_CHANGE_BLOCK);
+        // Section length (from here) and memory needed, filled in below.
+        b.extend_from_slice(&0u64.to_be_bytes());
+        b.extend_from_slice(&self.start_time.to_be_bytes());
+        b.extend_from_slice(&self.end_time.to_be_bytes());
+        b.extend_from_slice(&0u64.to_be_bytes());
+        // The frame, uncompressed.
+        varint(b, self.frame.len() as u64);
+        varint(b, self.frame.len() as u64);
+        varint(b, self.changes.len() as u64);
+        b.extend_from_slice(&self.frame);
+        // Each signal's changes, LZ4 where that is shorter, and the offsets table: a run of
+        // signals without changes as a count, the others as the distance from the one before.
+        varint(b, self.changes.len() as u64);
+        b.push(b'4');
+        let mut previous = b.len() - 1;
+        let mut offsets = Vec::new();
+        let mut zeros = 0u64;
+        let mut memory = 0u64;
+        for data in &self.changes {
+            if data.is_empty() {
+                zeros += 1;
+                continue;
+            }
+            if zeros > 0 {
+                varint(&mut offsets, zeros << 1);
+                zeros = 0;
+            }
+            let start = b.len();
+            memory += data.len() as u64;
+            let compressed = lz4(data);
+            match compressed {
+                Some(c) => {
+                    varint(b, data.len() as u64);
+                    b.extend_from_slice(&c);
+                }
+                None => {
+                    varint(b, 0);
+                    b.extend_from_slice(data);
+                }
+            }
+            signed_varint(&mut offsets, (((start - previous) as i64) << 1) | 1);
+            previous = start;
+        }
+        if zeros > 0 {
+            varint(&mut offsets, zeros << 1);
+        }
+        b.extend_from_slice(&offsets);
+        b.extend_from_slice(&(offsets.len() as u64).to_be_bytes());
+        // The time table, compressed where that is shorter, then its lengths and entries.
+        let compressed = miniz_oxide::deflate::compress_to_vec_zlib(&self.times, TIME_TABLE_LEVEL);
+        let table = if compressed.len() < self.times.len() {
+            &compressed
+        } else {
+            &self.times
+        };
+        b.extend_from_slice(table);
+        b.extend_from_slice(&(self.times.len() as u64).to_be_bytes());
+        b.extend_from_slice(&(table.len() as u64).to_be_bytes());
+        b.extend_from_slice(&u64::from(self.entries).to_be_bytes());
+        let len = (b.len() - 1) as u64;
+        b[1..9].copy_from_slice(&len.to_be_bytes());
+        b[25..33].copy_from_slice(&memory.to_be_bytes());
+    }
+}
+
+/// `data` compressed with LZ4, when that is shorter. Changes that do not compress (a signal
+/// of random values) are the slowest to try, so a long run of them is tried on its first
+/// [`SAMPLE`] bytes first: unless those shrink by an eighth the whole is stored as it is.
+fn lz4(data: &[u8]) -> Option<Vec<u8>> {
+    if data.len() < MIN_COMPRESSED {
+        return None;
+    }
+    if data.len() >= 4 * SAMPLE && 8 * lz4_flex::compress(&data[..SAMPLE]).len() > 7 * SAMPLE {
+        return None;
+    }
+    Some(lz4_flex::compress(data)).filter(|c| c.len() < data.len())
+}
+
+/// The section being gathered, and what it needs that is not written.
+struct Section {
+    gathered: Gathered,
+    /// The time-table index of the clock's last change (each variable keeps its own).
+    clk_last: u32,
+    /// Bytes of changes gathered.
+    pending: usize,
+}
+
+impl Section {
+    /// Starts the table's next time, later than the last; its index.
+    #[inline]
+    fn time(&mut self, time: u64) -> u32 {
+        let g = &mut self.gathered;
+        let from = if g.entries == 0 { 0 } else { g.end_time };
+        varint(&mut g.times, time - from);
+        g.end_time = time;
+        g.entries += 1;
+        g.entries - 1
+    }
+
+    /// Records the clock's level at time index `index`.
+    #[inline]
+    fn clock(&mut self, index: u32, level: u64) {
+        let out = &mut self.gathered.changes[0];
+        self.pending += record(out, &mut self.clk_last, index, 1, level);
+    }
+}
+
+/// Appends to `out` that a signal of `width` bits, which last changed at time index `last`,
+/// takes `value` at time index `index`: the index's difference (and for one bit the value) as
+/// an integer, then a vector's bits packed most significant first. The bytes appended.
+#[inline(always)]
+fn record(out: &mut Vec<u8>, last: &mut u32, index: u32, width: u32, value: u64) -> usize {
+    let delta = u64::from(index - *last);
+    *last = index;
+    let head = if width == 1 {
+        (delta << 2) | ((value & 1) << 1)
+    } else {
+        delta << 1
+    };
+    if head >= 0x80 {
+        return record_long(out, head, width, value);
+    }
+    if width == 1 {
+        out.push(head as u8);
+        return 1;
+    }
+    // The integer is one byte (the signal changed within the last 63 times): it and the bits
+    // go in one word, appended whole and cut back to the bytes that count (cheaper than a
+    // copy of any length).
+    let mut word = [0u8; 16];
+    word[0] = head as u8;
+    word[1..9].copy_from_slice(&(value << (64 - width)).to_be_bytes());
+    let n = 1 + (width as usize).div_ceil(8);
+    let len = out.len();
+    out.extend_from_slice(&word);
+    out.truncate(len + n);
+    n
+}
+
+/// [`record`] of a change whose integer takes more than one byte.
+#[cold]
+fn record_long(out: &mut Vec<u8>, head: u64, width: u32, value: u64) -> usize {
+    let len = out.len();
+    varint(out, head);
+    if width > 1 {
+        let bytes = (width as usize).div_ceil(8);
+        out.extend_from_slice(&(value << (64 - width)).to_be_bytes()[..bytes]);
+    }
+    out.len() - len
+}
+
+/// Encodes and compresses the sections on a thread of its own while the next is gathered,
+/// handing back each one's bytes in order and its buffers for reuse.
+struct Encoder {
+    sections: Option<SyncSender<Gathered>>,
+    encoded: Receiver<Vec<u8>>,
+    spare: Receiver<Gathered>,
+    worker: Option<JoinHandle<()>>,
+    /// Sections sent and not yet written.
+    in_flight: usize,
+}
+
+impl Encoder {
+    fn new() -> Encoder {
+        let (sections, to_encode) = sync_channel::<Gathered>(1);
+        let (done, encoded) = channel();
+        let (give_back, spare) = channel();
+        let worker = std::thread::spawn(move || {
+            for gathered in to_encode {
+                let mut bytes = Vec::with_capacity(SECTION_BYTES);
+                gathered.encode(&mut bytes);
+                if done.send(bytes).is_err() || give_back.send(gathered).is_err() {
+                    return;
+                }
+            }
+        });
+        Encoder {
+            sections: Some(sections),
+            encoded,
+            spare,
+            worker: Some(worker),
+            in_flight: 0,
+        }
+    }
+
+    /// The buffers of a section already encoded, if one is back.
+    fn spare(&mut self) -> Option<Gathered> {
+        self.spare.try_recv().ok()
+    }
+
+    /// Hands `gathered` over to be encoded (waiting while another is queued) and writes to
+    /// `out` the sections already encoded.
+    fn send(&mut self, gathered: Gathered, out: &mut impl Write) -> std::io::Result<()> {
+        let sent = self.sections.as_ref().map(|s| s.send(gathered));
+        if sent.is_none_or(|s| s.is_err()) {
+            self.stopped();
+        }
+        self.in_flight += 1;
+        while let Ok(bytes) = self.encoded.try_recv() {
+            self.in_flight -= 1;
+            out.write_all(&bytes)?;
+        }
+        Ok(())
+    }
+
+    /// Writes every section still being encoded to `out`, and ends the thread.
+    fn finish(&mut self, out: &mut impl Write) -> std::io::Result<()> {
+        self.sections = None;
+        while self.in_flight > 0 {
+            match self.encoded.recv() {
+                Ok(bytes) => out.write_all(&bytes)?,
+                Err(_) => self.stopped(),
+            }
+            self.in_flight -= 1;
+        }
+        if let Some(worker) = self.worker.take() {
+            worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        }
+        Ok(())
+    }
+
+    /// The thread stopped before its work was done: it panicked, and so does this.
+    fn stopped(&mut self) -> ! {
+        let worker = self.worker.take().expect("the encoder's thread");
+        match worker.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => panic!("the FST encoder's thread stopped early"),
+        }
+    }
+}
+
 impl<W: Write + Seek> Trace for FstTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
         self.write_cycle(cycle, values)
-            .map_err(|e| write_error(&self.error_name, e))
+            .map_err(|e| write_error(&self.error_name, e.into()))
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
-        let Some(mut body) = self.body.take() else {
+        if self.finished {
             return Ok(());
-        };
-        let written = body
-            .time_change(cycles * PERIOD_NS)
-            .and_then(|()| body.finish())
-            .and_then(|mut out| out.flush().map_err(FstWriteError::from));
-        written.map_err(|e| write_error(&self.error_name, e))
+        }
+        self.finished = true;
+        let end = cycles * PERIOD_NS;
+        if end > self.section.gathered.end_time {
+            self.section.time(end);
+        }
+        self.write_section()
+            .and_then(|()| self.encoder.finish(&mut self.out))
+            .and_then(|()| self.write_counts())
+            .map_err(|e| write_error(&self.error_name, e.into()))
     }
 }
 
 impl<W: Write + Seek> FstTrace<W> {
-    fn write_cycle(&mut self, cycle: u64, values: &[u64]) -> fst_writer::Result<()> {
-        let mut digits = [0u8; 64];
-        let (clk, started, constants) = (self.clk, self.started, self.constants);
-        let first = if started { constants } else { 0 };
-        let body = self.body.as_mut().expect("not finished");
-        // A section ends only right before a new time.
-        if started && body.size() >= SECTION_BYTES {
-            body.flush()?;
-        }
-        body.time_change(cycle * PERIOD_NS)?;
-        body.signal_change(clk, b"1")?;
-        for var in &mut self.vars[first..] {
-            let v = values[var.signal];
-            if !started || v != var.previous {
-                var.previous = v;
-                body.signal_change(var.id, digits_of(v, var.width, &mut digits))?;
+    fn write_cycle(&mut self, cycle: u64, values: &[u64]) -> std::io::Result<()> {
+        let time = cycle * PERIOD_NS;
+        let section = &mut self.section;
+        if !self.started && time == section.gathered.start_time {
+            // The first values of the run are the first section's frame.
+            let frame = &mut section.gathered.frame;
+            frame[0] = b'1';
+            let mut digits = [0u8; 64];
+            for var in &mut self.vars {
+                var.previous = values[var.signal];
+                let d = digits_of(var.previous, var.width, &mut digits);
+                frame[var.frame..var.frame + d.len()].copy_from_slice(d);
+            }
+        } else {
+            // A section ends only right before a new time.
+            if self.started && section.pending >= SECTION_BYTES {
+                self.write_section()?;
+            }
+            let section = &mut self.section;
+            let index = section.time(time);
+            section.clock(index, 1);
+            let first = if self.started { self.constants } else { 0 };
+            for var in &mut self.vars[first..] {
+                let v = values[var.signal];
+                if !self.started || v != var.previous {
+                    var.previous = v;
+                    let out = &mut section.gathered.changes[var.handle];
+                    section.pending += record(out, &mut var.last, index, var.width, v);
+                }
             }
         }
-        body.time_change(cycle * PERIOD_NS + PERIOD_NS / 2)?;
-        body.signal_change(clk, b"0")?;
         self.started = true;
+        let section = &mut self.section;
+        let index = section.time(time + PERIOD_NS / 2);
+        section.clock(index, 0);
         Ok(())
+    }
+
+    /// Hands the section gathered over to be written and starts the next from the values now.
+    fn write_section(&mut self) -> std::io::Result<()> {
+        let g = &self.section.gathered;
+        let end = g.end_time;
+        let next = self
+            .encoder
+            .spare()
+            .unwrap_or_else(|| Gathered::new(g.changes.len(), g.frame.len()));
+        let full = std::mem::replace(&mut self.section.gathered, next);
+        self.encoder.send(full, &mut self.out)?;
+        self.sections += 1;
+        self.end_time = end;
+        let section = &mut self.section;
+        section.gathered.restart(end);
+        section.clk_last = 0;
+        section.pending = 0;
+        let frame = &mut section.gathered.frame;
+        // The clock is low between cycles.
+        frame[0] = b'0';
+        let mut digits = [0u8; 64];
+        for var in &mut self.vars {
+            var.last = 0;
+            let d = digits_of(var.previous, var.width, &mut digits);
+            frame[var.frame..var.frame + d.len()].copy_from_slice(d);
+        }
+        Ok(())
+    }
+
+    /// Fills in the header's end time and counts, then writes everything out.
+    fn write_counts(&mut self) -> std::io::Result<()> {
+        let out = &mut self.out;
+        out.seek(SeekFrom::Start(HEADER_END_TIME))?;
+        out.write_all(&self.end_time.to_be_bytes())?;
+        out.seek(SeekFrom::Start(HEADER_COUNTS))?;
+        let handles = self.section.gathered.changes.len() as u64;
+        for count in [self.scopes, self.var_count, handles, self.sections] {
+            out.write_all(&count.to_be_bytes())?;
+        }
+        out.flush()
     }
 }
 
@@ -301,6 +741,50 @@ impl<W: Write + Seek> Seek for Positioned<W> {
 mod tests {
     use super::*;
     use std::io::Cursor;
+
+    #[test]
+    fn changes_are_packed_as_the_crate_packs_digits() {
+        let mut out = Vec::new();
+        let mut last = 0;
+        // A bit: (delta << 2) | (value << 1), one byte while the delta is under 32.
+        assert_eq!(record(&mut out, &mut last, 3, 1, 1), 1);
+        assert_eq!(out, [(3 << 2) | 2]);
+        // A vector: delta << 1, then the bits most significant first, the last byte padded.
+        out.clear();
+        assert_eq!(record(&mut out, &mut last, 4, 12, 0xA5C), 3);
+        assert_eq!(out, [1 << 1, 0xA5, 0xC0]);
+        out.clear();
+        assert_eq!(record(&mut out, &mut last, 5, 64, 1 << 63 | 1), 9);
+        assert_eq!(out, [2, 0x80, 0, 0, 0, 0, 0, 0, 1]);
+        // Far apart: the integer takes two bytes.
+        out.clear();
+        assert_eq!(record(&mut out, &mut last, 5 + 200, 1, 0), 2);
+        assert_eq!(out, [0xa0, 0x06]);
+        out.clear();
+        assert_eq!(record(&mut out, &mut last, 205 + 100, 9, 0x1FF), 4);
+        assert_eq!(out, [0xc8, 0x01, 0xFF, 0x80]);
+        assert_eq!(last, 305);
+    }
+
+    #[test]
+    fn integers_are_written_as_the_crate_writes_them() {
+        let mut out = Vec::new();
+        for v in [0, 1, 127, 128, 300, u64::MAX] {
+            varint(&mut out, v);
+        }
+        assert_eq!(
+            out,
+            [
+                0, 1, 127, 0x80, 1, 0xac, 2, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff,
+                1
+            ]
+        );
+        out.clear();
+        for v in [0, 63, 64, -1, -64, -65, 8191] {
+            signed_varint(&mut out, v);
+        }
+        assert_eq!(out, [0, 63, 0xc0, 0, 0x7f, 0x40, 0xbf, 0x7f, 0xff, 0x3f]);
+    }
 
     #[test]
     fn digits_cover_the_full_width() {
