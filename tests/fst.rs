@@ -121,7 +121,7 @@ fn write_both(net: &Netlist, stim: &Stimulus, vcd: &Path, fst: &Path) -> u64 {
 #[test]
 fn fst_holds_every_value_of_the_vcd() {
     let dir = temp_dir("fst-values");
-    // fig2_cosn long enough for several sections of value changes.
+    // fig2_cosn long enough for a second section (a section is 1 MiB of value changes).
     for (name, rows) in [
         ("fig2_cosn", 40_000),
         ("fig5_exp2", 400),

@@ -30,14 +30,13 @@ use fst_writer::{
     FstVarDirection, FstVarType, FstWriteError,
 };
 use std::io::{Seek, SeekFrom, Write};
-use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender};
+use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 
 /// Value-change bytes gathered before they are compressed and written as one section (each
-/// section also carries a frame of every value, under a kilobyte for fig2_cosn). Small enough
-/// that the last section, compressed after the run, is a short wait, and that a section stays
-/// in the cache; sections of 1 MiB take 4 % fewer bytes.
-pub const SECTION_BYTES: usize = 1 << 18;
+/// section also carries a frame of every value, under a kilobyte for fig2_cosn). Sections of
+/// 256 KiB take 4 % more bytes, and more time to compress (LZ4 clears its table each time).
+pub const SECTION_BYTES: usize = 1 << 20;
 
 /// Bytes [`Positioned`] holds before handing them to the output.
 const BUFFER: usize = 1 << 20;
@@ -49,8 +48,12 @@ const VALUE_CHANGE_BLOCK: u8 = 8;
 /// A signal's changes shorter than this are stored as they are (as the crate does).
 const MIN_COMPRESSED: usize = 32;
 
+/// Sections handed to the encoding thread and not yet written, at most: the simulation waits
+/// only when the thread is that far behind.
+const IN_FLIGHT: usize = 4;
+
 /// Bytes of a signal's changes tried before the whole is compressed ([`lz4`]).
-const SAMPLE: usize = 4096;
+const SAMPLE: usize = 1024;
 
 /// zlib level of the time table (the crate's).
 const TIME_TABLE_LEVEL: u8 = 3;
@@ -383,9 +386,10 @@ impl Gathered {
     }
 }
 
-/// `data` compressed with LZ4, when that is shorter. Changes that do not compress (a signal
-/// of random values) are the slowest to try, so a long run of them is tried on its first
-/// [`SAMPLE`] bytes first: unless those shrink by an eighth the whole is stored as it is.
+/// `data` compressed with LZ4, when that is shorter. Compressing takes more time than all
+/// the rest of the FST's writing, and most of it goes on changes that hardly shrink (a signal
+/// of random values), so a long run of changes is tried on its first [`SAMPLE`] bytes first:
+/// unless those shrink by an eighth the whole is stored as it is.
 fn lz4(data: &[u8]) -> Option<Vec<u8>> {
     if data.len() < MIN_COMPRESSED {
         return None;
@@ -472,7 +476,7 @@ fn record_long(out: &mut Vec<u8>, head: u64, width: u32, value: u64) -> usize {
 /// Encodes and compresses the sections on a thread of its own while the next is gathered,
 /// handing back each one's bytes in order and its buffers for reuse.
 struct Encoder {
-    sections: Option<SyncSender<Gathered>>,
+    sections: Option<Sender<Gathered>>,
     encoded: Receiver<Vec<u8>>,
     spare: Receiver<Gathered>,
     worker: Option<JoinHandle<()>>,
@@ -482,7 +486,7 @@ struct Encoder {
 
 impl Encoder {
     fn new() -> Encoder {
-        let (sections, to_encode) = sync_channel::<Gathered>(1);
+        let (sections, to_encode) = channel::<Gathered>();
         let (done, encoded) = channel();
         let (give_back, spare) = channel();
         let worker = std::thread::spawn(move || {
@@ -508,31 +512,44 @@ impl Encoder {
         self.spare.try_recv().ok()
     }
 
-    /// Hands `gathered` over to be encoded (waiting while another is queued) and writes to
-    /// `out` the sections already encoded.
+    /// Writes to `out` the sections already encoded (waiting while [`IN_FLIGHT`] are not) and
+    /// hands `gathered` over to be encoded.
     fn send(&mut self, gathered: Gathered, out: &mut impl Write) -> std::io::Result<()> {
+        while let Ok(bytes) = self.encoded.try_recv() {
+            self.in_flight -= 1;
+            out.write_all(&bytes)?;
+        }
+        while self.in_flight >= IN_FLIGHT {
+            self.write_next(out)?;
+        }
         let sent = self.sections.as_ref().map(|s| s.send(gathered));
         if sent.is_none_or(|s| s.is_err()) {
             self.stopped();
         }
         self.in_flight += 1;
-        while let Ok(bytes) = self.encoded.try_recv() {
-            self.in_flight -= 1;
-            out.write_all(&bytes)?;
-        }
         Ok(())
     }
 
-    /// Writes every section still being encoded to `out`, and ends the thread.
-    fn finish(&mut self, out: &mut impl Write) -> std::io::Result<()> {
-        self.sections = None;
-        while self.in_flight > 0 {
-            match self.encoded.recv() {
-                Ok(bytes) => out.write_all(&bytes)?,
-                Err(_) => self.stopped(),
-            }
-            self.in_flight -= 1;
+    /// Waits for the next section encoded and writes it to `out`.
+    fn write_next(&mut self, out: &mut impl Write) -> std::io::Result<()> {
+        match self.encoded.recv() {
+            Ok(bytes) => out.write_all(&bytes)?,
+            Err(_) => self.stopped(),
         }
+        self.in_flight -= 1;
+        Ok(())
+    }
+
+    /// Encodes the `last` section here while the thread ends its own, then writes every
+    /// section still to be written to `out`, and ends the thread.
+    fn finish(&mut self, last: &Gathered, out: &mut impl Write) -> std::io::Result<()> {
+        self.sections = None;
+        let mut bytes = Vec::with_capacity(SECTION_BYTES);
+        last.encode(&mut bytes);
+        while self.in_flight > 0 {
+            self.write_next(out)?;
+        }
+        out.write_all(&bytes)?;
         if let Some(worker) = self.worker.take() {
             worker
                 .join()
@@ -566,9 +583,12 @@ impl<W: Write + Seek> Trace for FstTrace<W> {
         if end > self.section.gathered.end_time {
             self.section.time(end);
         }
-        self.write_section()
-            .and_then(|()| self.encoder.finish(&mut self.out))
-            .and_then(|()| self.write_counts())
+        let last = std::mem::replace(&mut self.section.gathered, Gathered::new(0, 0));
+        self.sections += 1;
+        self.end_time = last.end_time;
+        self.encoder
+            .finish(&last, &mut self.out)
+            .and_then(|()| self.write_counts(last.changes.len()))
             .map_err(|e| write_error(&self.error_name, e.into()))
     }
 }
@@ -641,13 +661,12 @@ impl<W: Write + Seek> FstTrace<W> {
     }
 
     /// Fills in the header's end time and counts, then writes everything out.
-    fn write_counts(&mut self) -> std::io::Result<()> {
+    fn write_counts(&mut self, handles: usize) -> std::io::Result<()> {
         let out = &mut self.out;
         out.seek(SeekFrom::Start(HEADER_END_TIME))?;
         out.write_all(&self.end_time.to_be_bytes())?;
         out.seek(SeekFrom::Start(HEADER_COUNTS))?;
-        let handles = self.section.gathered.changes.len() as u64;
-        for count in [self.scopes, self.var_count, handles, self.sections] {
+        for count in [self.scopes, self.var_count, handles as u64, self.sections] {
             out.write_all(&count.to_be_bytes())?;
         }
         out.flush()
