@@ -55,6 +55,7 @@ pub struct ErrorStats {
 
 impl ErrorStats {
     /// Adds one result.
+    #[inline]
     pub fn add(&mut self, row: usize, exact: f64, approx: f64) {
         let abs = (approx - exact).abs();
         self.count += 1;

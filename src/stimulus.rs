@@ -432,6 +432,9 @@ struct PortDraw {
     max_int: i128,
     /// The format's integers fit an `i64` (at most 63 bits).
     narrow: bool,
+    /// A port of whole numbers (no fraction bits, none below the point) with integers in
+    /// range, all below 2^52: a value drawn is its own code's integer.
+    whole: bool,
     mask: u64,
 }
 
@@ -447,6 +450,13 @@ impl RandomDraw {
             .map(|port| {
                 let integer = port.format.frac <= 0;
                 let (lo, hi) = (port.min.ceil(), port.max.floor());
+                let narrow = port.format.width < 64;
+                let whole = integer
+                    && port.format.frac == 0
+                    && narrow
+                    && lo <= hi
+                    && lo.abs() < EXACT_INT
+                    && hi.abs() < EXACT_INT;
                 PortDraw {
                     integer,
                     lo,
@@ -462,7 +472,8 @@ impl RandomDraw {
                     scale: crate::format::pow2(port.format.frac),
                     min_int: port.format.min_int(),
                     max_int: port.format.max_int(),
-                    narrow: port.format.width < 64,
+                    narrow,
+                    whole,
                     mask: port.format.mask(),
                 }
             })
@@ -474,14 +485,59 @@ impl RandomDraw {
     #[inline]
     pub fn row(&self, rng: &mut SplitMix64, codes: &mut Vec<u64>, reals: &mut Vec<f64>) {
         for p in &self.ports {
-            let value = p.value(rng.next_f64());
-            codes.push(p.code(value));
+            let (value, code) = p.draw(rng.next_f64());
+            codes.push(code);
             reals.push(value);
+        }
+    }
+
+    /// Input ports drawn: the values and codes of a row.
+    pub fn width(&self) -> usize {
+        self.ports.len()
+    }
+
+    /// Fills `codes` and `reals` (as long as each other, a multiple of [`RandomDraw::width`])
+    /// with rows drawn from `rng`: the rows [`RandomDraw::row`] appends, one after another.
+    pub fn rows(&self, rng: &mut SplitMix64, codes: &mut [u64], reals: &mut [f64]) {
+        let width = self.ports.len();
+        if width == 0 {
+            return;
+        }
+        let rows = codes
+            .chunks_exact_mut(width)
+            .zip(reals.chunks_exact_mut(width));
+        if let [a, b] = self.ports.as_slice() {
+            // Two ports (cos^n's cosine and exponent): the loop over them unrolled.
+            for (codes, reals) in rows {
+                (reals[0], codes[0]) = a.draw(rng.next_f64());
+                (reals[1], codes[1]) = b.draw(rng.next_f64());
+            }
+            return;
+        }
+        for (codes, reals) in rows {
+            for ((p, code), real) in self.ports.iter().zip(codes).zip(reals) {
+                (*real, *code) = p.draw(rng.next_f64());
+            }
         }
     }
 }
 
 impl PortDraw {
+    /// The value drawn from `u` and its code: `(self.value(u), self.code(self.value(u)))`.
+    #[inline(always)]
+    fn draw(&self, u: f64) -> (f64, u64) {
+        let value = self.value(u);
+        if self.whole {
+            // A whole number in `[lo, hi]`, inside the port's range: its own code's integer
+            // unless the format's range is narrower.
+            let int = value as i64;
+            if (self.min_int as i64..=self.max_int as i64).contains(&int) {
+                return (value, int as u64 & self.mask);
+            }
+        }
+        (value, self.code(value))
+    }
+
     /// The value drawn from `u` in [0, 1): uniform over the range, or over its integers.
     #[inline]
     fn value(&self, u: f64) -> f64 {
@@ -589,6 +645,8 @@ mod tests {
                         "{name} port {p} u {u}"
                     );
                     assert_eq!(d.code(value), code, "{name} port {p} value {value}");
+                    let (v, c) = d.draw(u);
+                    assert_eq!((v.to_bits(), c), (value.to_bits(), code), "{name} port {p}");
                     // Halfway between codes, and outside the range.
                     let lsb = d.format.lsb();
                     let port = &net.inputs[p];

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::kernel::{Feed, Options, Program, Stream};
 use crate::metrics::ErrorStats;
 use crate::netlist::Netlist;
-use crate::output::csv::{write_f64, write_header};
+use crate::output::csv::{write_f64, write_header, CountText, PortText};
 use crate::sim::{MisfitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
 use std::collections::VecDeque;
@@ -60,10 +60,12 @@ impl RandomRows {
 impl RowSource for RandomRows {
     fn fill(&mut self, max: usize, chunk: &mut Stream, reals: &mut Vec<f64>) -> Result<usize> {
         let rows = max.min(self.left);
-        for _ in 0..rows {
-            self.draw.row(&mut self.rng, &mut chunk.codes, reals);
-            chunk.valid.push(true);
-        }
+        let (at, real_at, width) = (chunk.codes.len(), reals.len(), self.draw.width());
+        chunk.codes.resize(at + rows * width, 0);
+        reals.resize(real_at + rows * width, 0.0);
+        let (codes, reals) = (&mut chunk.codes[at..], &mut reals[real_at..]);
+        self.draw.rows(&mut self.rng, codes, reals);
+        chunk.valid.resize(chunk.valid.len() + rows, true);
         self.left -= rows;
         Ok(rows)
     }
@@ -267,25 +269,31 @@ impl Totals {
 /// The figures gathered result by result.
 struct Measure {
     totals: Totals,
+    /// The reference's arguments, for the result being added.
     args: Vec<f64>,
     /// The exact value of each output the reference covers, for the result just added.
     exact: Vec<f64>,
+    /// Shortest and longest latency so far (`u64::MAX` and 0 before the first result).
+    latency: (u64, u64),
 }
 
 impl Measure {
     fn new(net: &Netlist) -> Measure {
+        let reference = net.reference.as_ref();
         Measure {
             totals: Totals {
-                errors: net.reference.as_ref().map(|_| ErrorStats::default()),
+                errors: reference.map(|_| ErrorStats::default()),
                 ..Totals::default()
             },
-            args: Vec::new(),
-            exact: Vec::new(),
+            args: vec![0.0; reference.map_or(0, |r| r.args.len())],
+            exact: vec![0.0; reference.map_or(0, |r| r.outs.len())],
+            latency: (u64::MAX, 0),
         }
     }
 
     /// Adds one result; returns the exact function's value of each output it covers, where the
     /// pipeline names one.
+    #[inline]
     fn add(
         &mut self,
         net: &Netlist,
@@ -298,19 +306,21 @@ impl Measure {
         let t = &mut self.totals;
         t.results += 1;
         let latency = out_cycle - in_cycle;
-        t.latency = Some(match t.latency {
-            Some((lo, hi)) => (lo.min(latency), hi.max(latency)),
-            None => (latency, latency),
-        });
+        self.latency = (self.latency.0.min(latency), self.latency.1.max(latency));
         let (reference, stats) = net.reference.as_ref().zip(t.errors.as_mut())?;
-        self.args.clear();
-        self.args.extend(reference.args.iter().map(|&a| reals[a]));
-        self.exact.clear();
+        for (arg, &a) in self.args.iter_mut().zip(&reference.args) {
+            *arg = reals[a];
+        }
         // Every output the reference covers (a shading pipeline's r, g, b) is one measurement.
-        for (k, &o) in reference.outs.iter().enumerate() {
-            let exact = reference.function.eval_output(&self.args, k);
-            stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
-            self.exact.push(exact);
+        if let ([o], [exact]) = (reference.outs.as_slice(), self.exact.as_mut_slice()) {
+            // One output (cos^n, 2^x): its value alone.
+            *exact = reference.function.eval_output(&self.args, 0);
+            stats.add(row, *exact, net.outputs[*o].format.real_of(outputs[*o]));
+        } else {
+            reference.function.eval_all(&self.args, &mut self.exact);
+            for (&o, &exact) in reference.outs.iter().zip(&self.exact) {
+                stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
+            }
         }
         // A worst row changes only to a later row: the one just added.
         if stats.max_rel_highlight.row == row {
@@ -331,7 +341,10 @@ impl Measure {
     }
 
     fn into_totals(self) -> Totals {
-        self.totals
+        Totals {
+            latency: (self.totals.results > 0).then_some(self.latency),
+            ..self.totals
+        }
     }
 }
 
@@ -464,16 +477,40 @@ struct CsvOut<'w> {
     out: &'w mut (dyn Write + Send),
     path: &'w Path,
     buf: Vec<u8>,
+    /// The `value,code,` text of each input port's codes, then each output port's.
+    ports: Vec<PortText>,
+    cycle: CountText,
 }
 
 impl CsvOut<'_> {
     fn error(&self, e: std::io::Error) -> Error {
         Error::io(self.path, "write", e)
     }
-}
 
-fn write_code(code: u64, buf: &mut Vec<u8>) {
-    buf.extend_from_slice(itoa::Buffer::new().format(code).as_bytes());
+    /// Appends one result's line; hands the buffer to the writer once it holds a block.
+    #[inline]
+    fn line(&mut self, codes: &[u64], outputs: &[u64], exact: &[f64], cycle: u64) -> Result<()> {
+        let buf = &mut self.buf;
+        let (inputs, outs) = self.ports.split_at_mut(codes.len());
+        for (text, &code) in inputs.iter_mut().zip(codes) {
+            text.write(code, buf);
+        }
+        for (text, &code) in outs.iter_mut().zip(outputs) {
+            text.write(code, buf);
+        }
+        for &exact in exact {
+            write_f64(exact, buf);
+            buf.push(b',');
+        }
+        self.cycle.write(cycle, buf);
+        buf.push(b'\n');
+        if buf.len() >= CSV_BLOCK {
+            let written = self.out.write_all(buf);
+            buf.clear();
+            written.map_err(|e| self.error(e))?;
+        }
+        Ok(())
+    }
 }
 
 impl Measuring<'_> {
@@ -518,62 +555,69 @@ impl Measuring<'_> {
         self.chunks.push_back(rows);
     }
 
+    /// Result `k` belongs to the `k`-th valid row fed after those already measured.
     fn results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()> {
-        let net = self.net;
-        let width = self.width;
-        let n_out = net.outputs.len();
-        for (k, &out_cycle) in out_cycles.iter().enumerate() {
-            // Result `k` belongs to the next valid row fed.
-            let chunk = loop {
-                let chunk = &self.chunks[0];
-                match chunk.stream.valid.get(self.next) {
-                    Some(true) => break chunk,
-                    Some(false) => self.next += 1,
-                    None => {
-                        let done = self.chunks.pop_front().expect("a chunk");
-                        // The drawing thread may have finished: the chunk is then dropped.
-                        let _ = self.spare_rows.send(done);
-                        self.next = 0;
-                    }
-                }
-            };
-            let at = self.next;
-            self.next += 1;
-            let row = chunk.first + at;
-            let reals = &chunk.reals[at * width..(at + 1) * width];
-            let outs = &outputs[k * n_out..(k + 1) * n_out];
-            let exact = self
-                .measure
-                .add(net, row, row as u64, out_cycle, reals, outs);
-            if let Some(csv) = &mut self.csv {
-                let codes = &chunk.stream.codes[at * width..(at + 1) * width];
-                let buf = &mut csv.buf;
-                let ports = net
-                    .inputs
-                    .iter()
-                    .zip(codes)
-                    .chain(net.outputs.iter().zip(outs));
-                for (p, &code) in ports {
-                    p.format.write_decimal(code, buf);
-                    buf.push(b',');
-                    write_code(code, buf);
-                    buf.push(b',');
-                }
-                for &exact in exact.unwrap_or(&[]) {
-                    write_f64(exact, buf);
-                    buf.push(b',');
-                }
-                write_code(out_cycle, buf);
-                buf.push(b'\n');
-                if buf.len() >= CSV_BLOCK {
-                    let written = csv.out.write_all(buf);
-                    buf.clear();
-                    written.map_err(|e| csv.error(e))?;
-                }
+        let n_out = self.net.outputs.len();
+        let mut k = 0;
+        while k < out_cycles.len() {
+            let chunk = self.chunks.front().expect("a chunk fed for every result");
+            if self.next == chunk.stream.valid.len() {
+                let done = self.chunks.pop_front().expect("a chunk");
+                // The drawing thread may have finished: the chunk is then dropped.
+                let _ = self.spare_rows.send(done);
+                self.next = 0;
+                continue;
             }
+            let (next, taken) = measure_chunk(
+                self.net,
+                chunk,
+                self.next,
+                &out_cycles[k..],
+                &outputs[k * n_out..],
+                &mut self.measure,
+                self.csv.as_mut(),
+            )?;
+            self.next = next;
+            k += taken;
         }
         Ok(())
     }
+}
+
+/// Measures (and writes) the results `out_cycles` (their `outputs`) of `chunk`'s valid rows
+/// from row `at` on, up to the chunk's end or the last result; the row to look at next, and
+/// the results taken.
+fn measure_chunk(
+    net: &Netlist,
+    chunk: &Rows,
+    mut at: usize,
+    out_cycles: &[u64],
+    outputs: &[u64],
+    measure: &mut Measure,
+    mut csv: Option<&mut CsvOut<'_>>,
+) -> Result<(usize, usize)> {
+    let width = net.inputs.len();
+    let n_out = net.outputs.len();
+    let valid = &chunk.stream.valid;
+    let mut k = 0;
+    while at < valid.len() && k < out_cycles.len() {
+        if !valid[at] {
+            at += 1;
+            continue;
+        }
+        let row = chunk.first + at;
+        let out_cycle = out_cycles[k];
+        let reals = &chunk.reals[at * width..(at + 1) * width];
+        let outs = &outputs[k * n_out..(k + 1) * n_out];
+        let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
+        if let Some(csv) = csv.as_deref_mut() {
+            let codes = &chunk.stream.codes[at * width..(at + 1) * width];
+            csv.line(codes, outs, exact.unwrap_or(&[]), out_cycle)?;
+        }
+        at += 1;
+        k += 1;
+    }
+    Ok((at, k))
 }
 
 /// Simulates the rows of `source` on the kernel, writing the results table to `csv` (the
@@ -598,7 +642,15 @@ pub fn run(
         Some((out, path)) => {
             let mut buf = Vec::with_capacity(CSV_BLOCK + 4096);
             write_header(&mut buf, net).expect("writing to memory");
-            Some(CsvOut { out, path, buf })
+            let ports = net.inputs.iter().chain(&net.outputs);
+            let ports = ports.map(|p| PortText::new(p.format)).collect();
+            Some(CsvOut {
+                out,
+                path,
+                buf,
+                ports,
+                cycle: CountText::default(),
+            })
         }
         None => None,
     };

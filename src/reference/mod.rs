@@ -96,6 +96,25 @@ impl Function {
         }
     }
 
+    /// Every output at once into `out` (one per output port): [`Function::eval_output`]'s
+    /// values, with what the outputs share (a shading formula's intensities) computed once.
+    #[inline]
+    pub fn eval_all(self, args: &[f64], out: &mut [f64]) {
+        match self {
+            Function::Shade(model) => {
+                let intensities = shade::intensities(model, args);
+                for (out, intensity) in out.iter_mut().zip(intensities) {
+                    *out = shade::code(intensity);
+                }
+            }
+            _ => {
+                for (k, out) in out.iter_mut().enumerate() {
+                    *out = self.eval_output(args, k);
+                }
+            }
+        }
+    }
+
     /// How reports write it.
     pub fn label(self) -> &'static str {
         match self {
