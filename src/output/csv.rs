@@ -184,19 +184,19 @@ fn push_zeros(n: usize, out: &mut Vec<u8>) {
 }
 
 /// Appends `x` as `x.to_string()` writes it (the shortest digits that read back as `x`, no
-/// exponent), through `ryu`'s shortest round-trip digits, without allocating.
+/// exponent), through `zmij`'s shortest round-trip digits, without allocating.
 pub fn write_f64(x: f64, out: &mut Vec<u8>) {
     if !x.is_finite() || !tie_free(x) {
         out.extend_from_slice(x.to_string().as_bytes());
         return;
     }
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(x).as_bytes();
     let (negative, text) = match text.split_first() {
         Some((b'-', rest)) => (true, rest),
         _ => (false, text),
     };
-    // ryu writes `d.ddd`, `d.ddde±x`, `de±x` or `0.000ddd`: gather the digits and where the
+    // zmij writes `d.ddd`, `d.ddde±x`, `de±x` or `0.000ddd`: gather the digits and where the
     // decimal point falls among them. An exponent, `e` and at most four more bytes, ends it.
     let tail = text.len().saturating_sub(5);
     let e = text[tail..]
@@ -259,7 +259,7 @@ pub fn write_f64(x: f64, out: &mut Vec<u8>) {
     }
 }
 
-/// Whether no two shortest decimals can be equally near `x`, so that `ryu` and `Display` pick
+/// Whether no two shortest decimals can be equally near `x`, so that `zmij` and `Display` pick
 /// the same digits (they break such ties differently). A tie `(D + ½)·10^j` with `D` of at most
 /// 17 digits has at most 18 significant digits; `x = m·2^-k` (`m` odd) has as many as `m·5^k`,
 /// more than 18 once `k ≥ 26`. Zero is written alike by both.
@@ -281,6 +281,7 @@ fn tie_free(x: f64) -> bool {
 fn parse_exponent(text: &[u8]) -> i32 {
     let (sign, digits) = match text.split_first() {
         Some((b'-', rest)) => (-1, rest),
+        Some((b'+', rest)) => (1, rest),
         _ => (1, text),
     };
     sign * digits
