@@ -469,7 +469,50 @@ struct Measuring<'a> {
     rows: usize,
     valid_rows: usize,
     measure: Measure,
-    csv: Option<CsvOut<'a>>,
+    /// The results table's lines being gathered, and where they go, when it is written.
+    table: Option<TableFeed>,
+}
+
+/// The lines of the results table, handed from the measuring thread to the writing thread:
+/// each result's input codes, output codes, exact values and cycle, in order.
+#[derive(Default)]
+struct TableLines {
+    codes: Vec<u64>,
+    outputs: Vec<u64>,
+    exact: Vec<f64>,
+    cycles: Vec<u64>,
+}
+
+/// What the measuring thread hands the writing thread, in order.
+enum Table {
+    /// Lines to write.
+    Lines(TableLines),
+    /// The run ended well: write the rest and flush.
+    Done,
+}
+
+/// The measuring thread's end of the table: the lines gathered, the channel to the writing
+/// thread, and the emptied line buffers coming back.
+struct TableFeed {
+    lines: TableLines,
+    to_writer: SyncSender<Table>,
+    spare: Receiver<TableLines>,
+}
+
+impl TableFeed {
+    /// Hands the lines gathered to the writing thread.
+    fn send(&mut self, table: Table) -> Result<()> {
+        self.to_writer.send(table).map_err(|_| measuring_stopped())
+    }
+
+    fn send_lines(&mut self) -> Result<()> {
+        if self.lines.cycles.is_empty() {
+            return Ok(());
+        }
+        let spare = self.spare.try_recv().unwrap_or_default();
+        let lines = std::mem::replace(&mut self.lines, spare);
+        self.send(Table::Lines(lines))
+    }
 }
 
 /// The results CSV, formatted into a buffer handed over in blocks.
@@ -521,6 +564,17 @@ impl Measuring<'_> {
         messages: Receiver<Message>,
         spare_results: Sender<(Vec<u64>, Vec<u64>)>,
     ) -> Result<()> {
+        let taken = self.take(messages, spare_results);
+        // The writing thread stops when its channel closes (at once, if the run failed).
+        self.table = None;
+        taken
+    }
+
+    fn take(
+        &mut self,
+        messages: Receiver<Message>,
+        spare_results: Sender<(Vec<u64>, Vec<u64>)>,
+    ) -> Result<()> {
         for message in messages {
             match message {
                 Message::Rows(rows) => self.rows(rows),
@@ -535,9 +589,8 @@ impl Measuring<'_> {
                     let _ = spare_results.send((cycles, outputs));
                 }
                 Message::Done => {
-                    if let Some(csv) = &mut self.csv {
-                        let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
-                        written.map_err(|e| csv.error(e))?;
+                    if let Some(table) = &mut self.table {
+                        table.send(Table::Done)?;
                     }
                 }
             }
@@ -575,18 +628,26 @@ impl Measuring<'_> {
                 &out_cycles[k..],
                 &outputs[k * n_out..],
                 &mut self.measure,
-                self.csv.as_mut(),
-            )?;
+                self.table.as_mut().map(|t| &mut t.lines),
+            );
             self.next = next;
             k += taken;
         }
-        Ok(())
+        match &mut self.table {
+            Some(table) => {
+                // The results' cycles and output codes, as they came, one line each.
+                table.lines.cycles.extend_from_slice(out_cycles);
+                table.lines.outputs.extend_from_slice(outputs);
+                table.send_lines()
+            }
+            None => Ok(()),
+        }
     }
 }
 
-/// Measures (and writes) the results `out_cycles` (their `outputs`) of `chunk`'s valid rows
-/// from row `at` on, up to the chunk's end or the last result; the row to look at next, and
-/// the results taken.
+/// Measures the results `out_cycles` (their `outputs`) of `chunk`'s valid rows from row `at`
+/// on, up to the chunk's end or the last result, gathering their table lines in `lines`; the
+/// row to look at next, and the results taken.
 fn measure_chunk(
     net: &Netlist,
     chunk: &Rows,
@@ -594,15 +655,24 @@ fn measure_chunk(
     out_cycles: &[u64],
     outputs: &[u64],
     measure: &mut Measure,
-    mut csv: Option<&mut CsvOut<'_>>,
-) -> Result<(usize, usize)> {
+    mut lines: Option<&mut TableLines>,
+) -> (usize, usize) {
     let width = net.inputs.len();
     let n_out = net.outputs.len();
     let valid = &chunk.stream.valid;
+    let codes = &chunk.stream.codes;
     let mut k = 0;
+    // The first row of the run of valid rows whose codes are not yet in `lines`.
+    let mut run = at;
     while at < valid.len() && k < out_cycles.len() {
         if !valid[at] {
+            if let Some(lines) = lines.as_deref_mut() {
+                lines
+                    .codes
+                    .extend_from_slice(&codes[run * width..at * width]);
+            }
             at += 1;
+            run = at;
             continue;
         }
         let row = chunk.first + at;
@@ -610,14 +680,56 @@ fn measure_chunk(
         let reals = &chunk.reals[at * width..(at + 1) * width];
         let outs = &outputs[k * n_out..(k + 1) * n_out];
         let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
-        if let Some(csv) = csv.as_deref_mut() {
-            let codes = &chunk.stream.codes[at * width..(at + 1) * width];
-            csv.line(codes, outs, exact.unwrap_or(&[]), out_cycle)?;
+        if let Some(lines) = lines.as_deref_mut() {
+            match exact {
+                Some(&[one]) => lines.exact.push(one),
+                exact => lines.exact.extend_from_slice(exact.unwrap_or(&[])),
+            }
         }
         at += 1;
         k += 1;
     }
-    Ok((at, k))
+    if let Some(lines) = lines {
+        lines
+            .codes
+            .extend_from_slice(&codes[run * width..at * width]);
+    }
+    (at, k)
+}
+
+/// Writes the lines the measuring thread hands over until it says the run is done (or stops);
+/// emptied line buffers go back to it (`spare`).
+fn write_table(
+    csv: &mut CsvOut<'_>,
+    net: &Netlist,
+    tables: Receiver<Table>,
+    spare: Sender<TableLines>,
+) -> Result<()> {
+    let (width, n_out) = (net.inputs.len(), net.outputs.len());
+    let n_exact = net.reference.as_ref().map_or(0, |r| r.outs.len());
+    for table in tables {
+        match table {
+            Table::Lines(mut lines) => {
+                for (r, &cycle) in lines.cycles.iter().enumerate() {
+                    let codes = &lines.codes[r * width..(r + 1) * width];
+                    let outputs = &lines.outputs[r * n_out..(r + 1) * n_out];
+                    let exact = &lines.exact[r * n_exact..(r + 1) * n_exact];
+                    csv.line(codes, outputs, exact, cycle)?;
+                }
+                lines.codes.clear();
+                lines.outputs.clear();
+                lines.exact.clear();
+                lines.cycles.clear();
+                // The measuring thread may have finished: the buffers are then dropped.
+                let _ = spare.send(lines);
+            }
+            Table::Done => {
+                let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
+                return written.map_err(|e| csv.error(e));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Simulates the rows of `source` on the kernel, writing the results table to `csv` (the
@@ -625,10 +737,10 @@ fn measure_chunk(
 /// cycle to `trace` as they come; the run's figures. Holds a few chunks of [`CHUNK_ROWS`] rows
 /// and the results in flight at a time.
 ///
-/// Three threads work in a pipeline: one draws (or reads) the rows, the calling thread
-/// simulates them (and writes the waveform), one measures the results against the exact
-/// function and writes the table. Each takes its input in order, so the bytes and figures are
-/// the same whatever the threads' timing.
+/// Threads work in a pipeline: one draws (or reads) the rows, the calling thread simulates
+/// them (and writes the waveform), one measures the results against the exact function, and,
+/// with a table, one formats and writes it. Each takes its input in order, so the bytes and
+/// figures are the same whatever the threads' timing.
 pub fn run(
     program: &Program,
     net: &Netlist,
@@ -643,7 +755,7 @@ pub fn run(
             let mut buf = Vec::with_capacity(CSV_BLOCK + 4096);
             write_header(&mut buf, net).expect("writing to memory");
             let ports = net.inputs.iter().chain(&net.outputs);
-            let ports = ports.map(|p| PortText::new(p.format)).collect();
+            let ports = PortText::for_ports(ports.map(|p| p.format));
             Some(CsvOut {
                 out,
                 path,
@@ -659,6 +771,8 @@ pub fn run(
     let (to_measure, messages) = sync_channel(QUEUED);
     let (spare_results_tx, spare_results) = channel();
     let codes = csv.is_some();
+    let (to_writer, tables) = sync_channel(QUEUED);
+    let (spare_lines_tx, spare_lines) = channel();
     let mut measuring = Measuring {
         net,
         width: net.inputs.len(),
@@ -668,10 +782,16 @@ pub fn run(
         rows: 0,
         valid_rows: 0,
         measure: Measure::new(net),
-        csv,
+        table: csv.is_some().then(|| TableFeed {
+            lines: TableLines::default(),
+            to_writer,
+            spare: spare_lines,
+        }),
     };
-    let (ran, measured) = std::thread::scope(|s| {
+    let (ran, measured, written) = std::thread::scope(|s| {
         s.spawn(|| draw(source, CHUNK_ROWS, to_kernel, spare_rows_rx));
+        let writing =
+            csv.map(|mut csv| s.spawn(move || write_table(&mut csv, net, tables, spare_lines_tx)));
         let measuring = s.spawn(|| measuring.run(messages, spare_results_tx));
         let mut feed = SimFeed {
             rows,
@@ -689,9 +809,14 @@ pub fn run(
         let measured = measuring
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (ran, measured)
+        let written = writing.map(|w| {
+            w.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        });
+        (ran, measured, written)
     });
-    // An error writing the table came first: the kernel's thread stops when it sees it.
+    // An error writing the table came first: the other threads stop when they see it.
+    written.unwrap_or(Ok(()))?;
     measured?;
     let run = ran?;
     Ok(Totals {

@@ -65,6 +65,9 @@ pub fn write_header(out: &mut dyn Write, netlist: &Netlist) -> io::Result<()> {
 /// slots of [`SLOT`] bytes, 2 MiB, at most, touched only where codes occur.
 pub const CACHED_WIDTH: u32 = 16;
 
+/// The most bytes of slots a table keeps over all its ports ([`PortText::for_ports`]).
+pub const CACHED_BYTES: usize = 16 << 20;
+
 /// Bytes of one [`PortText`] slot: the text, then its length in the last byte.
 const SLOT: usize = 32;
 
@@ -80,7 +83,26 @@ pub struct PortText {
 impl PortText {
     /// The text of `format`'s codes, none written yet.
     pub fn new(format: Format) -> PortText {
-        let slots = if format.width <= CACHED_WIDTH {
+        PortText::with_slots(format, format.width <= CACHED_WIDTH)
+    }
+
+    /// The text of each format's codes, kept for the narrow ports while their slots fit in
+    /// [`CACHED_BYTES`] (in order: the first ports first), written afresh for the others.
+    pub fn for_ports(formats: impl IntoIterator<Item = Format>) -> Vec<PortText> {
+        let mut left = CACHED_BYTES;
+        let texts = formats.into_iter().map(|format| {
+            let bytes = SLOT << format.width.min(CACHED_WIDTH + 1);
+            let kept = format.width <= CACHED_WIDTH && bytes <= left;
+            if kept {
+                left -= bytes;
+            }
+            PortText::with_slots(format, kept)
+        });
+        texts.collect()
+    }
+
+    fn with_slots(format: Format, kept: bool) -> PortText {
+        let slots = if kept {
             // Zeroed memory: pages are only touched where codes occur.
             vec![[0u8; SLOT]; 1 << format.width]
         } else {
@@ -309,6 +331,25 @@ mod tests {
         }
     }
     use crate::format::Format;
+
+    #[test]
+    fn port_texts_keep_at_most_the_budget() {
+        // Twelve ports of 2 MiB of slots each: the first eight fill the 16 MiB.
+        let narrow = Format::new(false, 16, 15).unwrap();
+        let mut texts = PortText::for_ports(vec![narrow; 12]);
+        let kept: usize = texts.iter().map(|t| t.slots.len() * super::SLOT).sum();
+        assert_eq!(kept, super::CACHED_BYTES);
+        assert!(texts[..8].iter().all(|t| !t.slots.is_empty()));
+        assert!(texts[8..].iter().all(|t| t.slots.is_empty()));
+        // Kept or not, the same text.
+        for text in &mut texts {
+            for _ in 0..2 {
+                let mut out = Vec::new();
+                text.write(32767, &mut out);
+                assert_eq!(out, b"0.999969482421875,32767,");
+            }
+        }
+    }
 
     #[test]
     fn port_texts_are_each_codes_value_and_code() {
