@@ -81,11 +81,6 @@ pub struct PortText {
 }
 
 impl PortText {
-    /// The text of `format`'s codes, none written yet.
-    pub fn new(format: Format) -> PortText {
-        PortText::with_slots(format, format.width <= CACHED_WIDTH)
-    }
-
     /// The text of each format's codes, kept for the narrow ports while their slots fit in
     /// [`CACHED_BYTES`] (in order: the first ports first), written afresh for the others.
     pub fn for_ports(formats: impl IntoIterator<Item = Format>) -> Vec<PortText> {
@@ -365,7 +360,7 @@ mod tests {
             (false, 64, 3),
         ] {
             let format = Format::new(signed, width, frac).unwrap();
-            let mut text = PortText::new(format);
+            let mut text = PortText::for_ports([format]).pop().unwrap();
             let mut rng = crate::stimulus::SplitMix64::new(width as u64);
             let codes: Vec<u64> = (0..3000u64)
                 .map(|i| match i {
