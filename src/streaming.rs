@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::kernel::{Feed, Options, Program, Stream};
 use crate::metrics::ErrorStats;
 use crate::netlist::Netlist;
-use crate::output::csv::{write_f64, write_header};
+use crate::output::csv::{write_f64, write_header, CountText, PortText};
 use crate::sim::{MisfitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
 use std::collections::VecDeque;
@@ -60,10 +60,12 @@ impl RandomRows {
 impl RowSource for RandomRows {
     fn fill(&mut self, max: usize, chunk: &mut Stream, reals: &mut Vec<f64>) -> Result<usize> {
         let rows = max.min(self.left);
-        for _ in 0..rows {
-            self.draw.row(&mut self.rng, &mut chunk.codes, reals);
-            chunk.valid.push(true);
-        }
+        let (at, real_at, width) = (chunk.codes.len(), reals.len(), self.draw.width());
+        chunk.codes.resize(at + rows * width, 0);
+        reals.resize(real_at + rows * width, 0.0);
+        let (codes, reals) = (&mut chunk.codes[at..], &mut reals[real_at..]);
+        self.draw.rows(&mut self.rng, codes, reals);
+        chunk.valid.resize(chunk.valid.len() + rows, true);
         self.left -= rows;
         Ok(rows)
     }
@@ -267,25 +269,31 @@ impl Totals {
 /// The figures gathered result by result.
 struct Measure {
     totals: Totals,
+    /// The reference's arguments, for the result being added.
     args: Vec<f64>,
     /// The exact value of each output the reference covers, for the result just added.
     exact: Vec<f64>,
+    /// Shortest and longest latency so far (`u64::MAX` and 0 before the first result).
+    latency: (u64, u64),
 }
 
 impl Measure {
     fn new(net: &Netlist) -> Measure {
+        let reference = net.reference.as_ref();
         Measure {
             totals: Totals {
-                errors: net.reference.as_ref().map(|_| ErrorStats::default()),
+                errors: reference.map(|_| ErrorStats::default()),
                 ..Totals::default()
             },
-            args: Vec::new(),
-            exact: Vec::new(),
+            args: vec![0.0; reference.map_or(0, |r| r.args.len())],
+            exact: vec![0.0; reference.map_or(0, |r| r.outs.len())],
+            latency: (u64::MAX, 0),
         }
     }
 
     /// Adds one result; returns the exact function's value of each output it covers, where the
     /// pipeline names one.
+    #[inline]
     fn add(
         &mut self,
         net: &Netlist,
@@ -298,19 +306,21 @@ impl Measure {
         let t = &mut self.totals;
         t.results += 1;
         let latency = out_cycle - in_cycle;
-        t.latency = Some(match t.latency {
-            Some((lo, hi)) => (lo.min(latency), hi.max(latency)),
-            None => (latency, latency),
-        });
+        self.latency = (self.latency.0.min(latency), self.latency.1.max(latency));
         let (reference, stats) = net.reference.as_ref().zip(t.errors.as_mut())?;
-        self.args.clear();
-        self.args.extend(reference.args.iter().map(|&a| reals[a]));
-        self.exact.clear();
+        for (arg, &a) in self.args.iter_mut().zip(&reference.args) {
+            *arg = reals[a];
+        }
         // Every output the reference covers (a shading pipeline's r, g, b) is one measurement.
-        for (k, &o) in reference.outs.iter().enumerate() {
-            let exact = reference.function.eval_output(&self.args, k);
-            stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
-            self.exact.push(exact);
+        if let ([o], [exact]) = (reference.outs.as_slice(), self.exact.as_mut_slice()) {
+            // One output (cos^n, 2^x): its value alone.
+            *exact = reference.function.eval_output(&self.args, 0);
+            stats.add(row, *exact, net.outputs[*o].format.real_of(outputs[*o]));
+        } else {
+            reference.function.eval_all(&self.args, &mut self.exact);
+            for (&o, &exact) in reference.outs.iter().zip(&self.exact) {
+                stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
+            }
         }
         // A worst row changes only to a later row: the one just added.
         if stats.max_rel_highlight.row == row {
@@ -331,7 +341,10 @@ impl Measure {
     }
 
     fn into_totals(self) -> Totals {
-        self.totals
+        Totals {
+            latency: (self.totals.results > 0).then_some(self.latency),
+            ..self.totals
+        }
     }
 }
 
@@ -456,7 +469,50 @@ struct Measuring<'a> {
     rows: usize,
     valid_rows: usize,
     measure: Measure,
-    csv: Option<CsvOut<'a>>,
+    /// The results table's lines being gathered, and where they go, when it is written.
+    table: Option<TableFeed>,
+}
+
+/// The lines of the results table, handed from the measuring thread to the writing thread:
+/// each result's input codes, output codes, exact values and cycle, in order.
+#[derive(Default)]
+struct TableLines {
+    codes: Vec<u64>,
+    outputs: Vec<u64>,
+    exact: Vec<f64>,
+    cycles: Vec<u64>,
+}
+
+/// What the measuring thread hands the writing thread, in order.
+enum Table {
+    /// Lines to write.
+    Lines(TableLines),
+    /// The run ended well: write the rest and flush.
+    Done,
+}
+
+/// The measuring thread's end of the table: the lines gathered, the channel to the writing
+/// thread, and the emptied line buffers coming back.
+struct TableFeed {
+    lines: TableLines,
+    to_writer: SyncSender<Table>,
+    spare: Receiver<TableLines>,
+}
+
+impl TableFeed {
+    /// Hands the lines gathered to the writing thread.
+    fn send(&mut self, table: Table) -> Result<()> {
+        self.to_writer.send(table).map_err(|_| measuring_stopped())
+    }
+
+    fn send_lines(&mut self) -> Result<()> {
+        if self.lines.cycles.is_empty() {
+            return Ok(());
+        }
+        let spare = self.spare.try_recv().unwrap_or_default();
+        let lines = std::mem::replace(&mut self.lines, spare);
+        self.send(Table::Lines(lines))
+    }
 }
 
 /// The results CSV, formatted into a buffer handed over in blocks.
@@ -464,22 +520,57 @@ struct CsvOut<'w> {
     out: &'w mut (dyn Write + Send),
     path: &'w Path,
     buf: Vec<u8>,
+    /// The `value,code,` text of each input port's codes, then each output port's.
+    ports: Vec<PortText>,
+    cycle: CountText,
 }
 
 impl CsvOut<'_> {
     fn error(&self, e: std::io::Error) -> Error {
         Error::io(self.path, "write", e)
     }
-}
 
-fn write_code(code: u64, buf: &mut Vec<u8>) {
-    buf.extend_from_slice(itoa::Buffer::new().format(code).as_bytes());
+    /// Appends one result's line; hands the buffer to the writer once it holds a block.
+    #[inline]
+    fn line(&mut self, codes: &[u64], outputs: &[u64], exact: &[f64], cycle: u64) -> Result<()> {
+        let buf = &mut self.buf;
+        let (inputs, outs) = self.ports.split_at_mut(codes.len());
+        for (text, &code) in inputs.iter_mut().zip(codes) {
+            text.write(code, buf);
+        }
+        for (text, &code) in outs.iter_mut().zip(outputs) {
+            text.write(code, buf);
+        }
+        for &exact in exact {
+            write_f64(exact, buf);
+            buf.push(b',');
+        }
+        self.cycle.write(cycle, buf);
+        buf.push(b'\n');
+        if buf.len() >= CSV_BLOCK {
+            let written = self.out.write_all(buf);
+            buf.clear();
+            written.map_err(|e| self.error(e))?;
+        }
+        Ok(())
+    }
 }
 
 impl Measuring<'_> {
     /// Takes the messages until the kernel's thread is done; ends the table when it says so.
     /// Emptied result buffers go back to the kernel's thread (`spare_results`).
     fn run(
+        &mut self,
+        messages: Receiver<Message>,
+        spare_results: Sender<(Vec<u64>, Vec<u64>)>,
+    ) -> Result<()> {
+        let taken = self.take(messages, spare_results);
+        // The writing thread stops when its channel closes (at once, if the run failed).
+        self.table = None;
+        taken
+    }
+
+    fn take(
         &mut self,
         messages: Receiver<Message>,
         spare_results: Sender<(Vec<u64>, Vec<u64>)>,
@@ -498,9 +589,8 @@ impl Measuring<'_> {
                     let _ = spare_results.send((cycles, outputs));
                 }
                 Message::Done => {
-                    if let Some(csv) = &mut self.csv {
-                        let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
-                        written.map_err(|e| csv.error(e))?;
+                    if let Some(table) = &mut self.table {
+                        table.send(Table::Done)?;
                     }
                 }
             }
@@ -518,62 +608,128 @@ impl Measuring<'_> {
         self.chunks.push_back(rows);
     }
 
+    /// Result `k` belongs to the `k`-th valid row fed after those already measured.
     fn results(&mut self, out_cycles: &[u64], outputs: &[u64]) -> Result<()> {
-        let net = self.net;
-        let width = self.width;
-        let n_out = net.outputs.len();
-        for (k, &out_cycle) in out_cycles.iter().enumerate() {
-            // Result `k` belongs to the next valid row fed.
-            let chunk = loop {
-                let chunk = &self.chunks[0];
-                match chunk.stream.valid.get(self.next) {
-                    Some(true) => break chunk,
-                    Some(false) => self.next += 1,
-                    None => {
-                        let done = self.chunks.pop_front().expect("a chunk");
-                        // The drawing thread may have finished: the chunk is then dropped.
-                        let _ = self.spare_rows.send(done);
-                        self.next = 0;
-                    }
-                }
-            };
-            let at = self.next;
-            self.next += 1;
-            let row = chunk.first + at;
-            let reals = &chunk.reals[at * width..(at + 1) * width];
-            let outs = &outputs[k * n_out..(k + 1) * n_out];
-            let exact = self
-                .measure
-                .add(net, row, row as u64, out_cycle, reals, outs);
-            if let Some(csv) = &mut self.csv {
-                let codes = &chunk.stream.codes[at * width..(at + 1) * width];
-                let buf = &mut csv.buf;
-                let ports = net
-                    .inputs
-                    .iter()
-                    .zip(codes)
-                    .chain(net.outputs.iter().zip(outs));
-                for (p, &code) in ports {
-                    p.format.write_decimal(code, buf);
-                    buf.push(b',');
-                    write_code(code, buf);
-                    buf.push(b',');
-                }
-                for &exact in exact.unwrap_or(&[]) {
-                    write_f64(exact, buf);
-                    buf.push(b',');
-                }
-                write_code(out_cycle, buf);
-                buf.push(b'\n');
-                if buf.len() >= CSV_BLOCK {
-                    let written = csv.out.write_all(buf);
-                    buf.clear();
-                    written.map_err(|e| csv.error(e))?;
-                }
+        let n_out = self.net.outputs.len();
+        let mut k = 0;
+        while k < out_cycles.len() {
+            let chunk = self.chunks.front().expect("a chunk fed for every result");
+            if self.next == chunk.stream.valid.len() {
+                let done = self.chunks.pop_front().expect("a chunk");
+                // The drawing thread may have finished: the chunk is then dropped.
+                let _ = self.spare_rows.send(done);
+                self.next = 0;
+                continue;
+            }
+            let (next, taken) = measure_chunk(
+                self.net,
+                chunk,
+                self.next,
+                &out_cycles[k..],
+                &outputs[k * n_out..],
+                &mut self.measure,
+                self.table.as_mut().map(|t| &mut t.lines),
+            );
+            self.next = next;
+            k += taken;
+        }
+        match &mut self.table {
+            Some(table) => {
+                // The results' cycles and output codes, as they came, one line each.
+                table.lines.cycles.extend_from_slice(out_cycles);
+                table.lines.outputs.extend_from_slice(outputs);
+                table.send_lines()
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+/// Measures the results `out_cycles` (their `outputs`) of `chunk`'s valid rows from row `at`
+/// on, up to the chunk's end or the last result, gathering their table lines in `lines`; the
+/// row to look at next, and the results taken.
+fn measure_chunk(
+    net: &Netlist,
+    chunk: &Rows,
+    mut at: usize,
+    out_cycles: &[u64],
+    outputs: &[u64],
+    measure: &mut Measure,
+    mut lines: Option<&mut TableLines>,
+) -> (usize, usize) {
+    let width = net.inputs.len();
+    let n_out = net.outputs.len();
+    let valid = &chunk.stream.valid;
+    let codes = &chunk.stream.codes;
+    let mut k = 0;
+    // The first row of the run of valid rows whose codes are not yet in `lines`.
+    let mut run = at;
+    while at < valid.len() && k < out_cycles.len() {
+        if !valid[at] {
+            if let Some(lines) = lines.as_deref_mut() {
+                lines
+                    .codes
+                    .extend_from_slice(&codes[run * width..at * width]);
+            }
+            at += 1;
+            run = at;
+            continue;
+        }
+        let row = chunk.first + at;
+        let out_cycle = out_cycles[k];
+        let reals = &chunk.reals[at * width..(at + 1) * width];
+        let outs = &outputs[k * n_out..(k + 1) * n_out];
+        let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
+        if let Some(lines) = lines.as_deref_mut() {
+            match exact {
+                Some(&[one]) => lines.exact.push(one),
+                exact => lines.exact.extend_from_slice(exact.unwrap_or(&[])),
             }
         }
-        Ok(())
+        at += 1;
+        k += 1;
     }
+    if let Some(lines) = lines {
+        lines
+            .codes
+            .extend_from_slice(&codes[run * width..at * width]);
+    }
+    (at, k)
+}
+
+/// Writes the lines the measuring thread hands over until it says the run is done (or stops);
+/// emptied line buffers go back to it (`spare`).
+fn write_table(
+    csv: &mut CsvOut<'_>,
+    net: &Netlist,
+    tables: Receiver<Table>,
+    spare: Sender<TableLines>,
+) -> Result<()> {
+    let (width, n_out) = (net.inputs.len(), net.outputs.len());
+    let n_exact = net.reference.as_ref().map_or(0, |r| r.outs.len());
+    for table in tables {
+        match table {
+            Table::Lines(mut lines) => {
+                for (r, &cycle) in lines.cycles.iter().enumerate() {
+                    let codes = &lines.codes[r * width..(r + 1) * width];
+                    let outputs = &lines.outputs[r * n_out..(r + 1) * n_out];
+                    let exact = &lines.exact[r * n_exact..(r + 1) * n_exact];
+                    csv.line(codes, outputs, exact, cycle)?;
+                }
+                lines.codes.clear();
+                lines.outputs.clear();
+                lines.exact.clear();
+                lines.cycles.clear();
+                // The measuring thread may have finished: the buffers are then dropped.
+                let _ = spare.send(lines);
+            }
+            Table::Done => {
+                let written = csv.out.write_all(&csv.buf).and_then(|()| csv.out.flush());
+                return written.map_err(|e| csv.error(e));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Simulates the rows of `source` on the kernel, writing the results table to `csv` (the
@@ -581,10 +737,10 @@ impl Measuring<'_> {
 /// cycle to `trace` as they come; the run's figures. Holds a few chunks of [`CHUNK_ROWS`] rows
 /// and the results in flight at a time.
 ///
-/// Three threads work in a pipeline: one draws (or reads) the rows, the calling thread
-/// simulates them (and writes the waveform), one measures the results against the exact
-/// function and writes the table. Each takes its input in order, so the bytes and figures are
-/// the same whatever the threads' timing.
+/// Threads work in a pipeline: one draws (or reads) the rows, the calling thread simulates
+/// them (and writes the waveform), one measures the results against the exact function, and,
+/// with a table, one formats and writes it. Each takes its input in order, so the bytes and
+/// figures are the same whatever the threads' timing.
 pub fn run(
     program: &Program,
     net: &Netlist,
@@ -598,7 +754,15 @@ pub fn run(
         Some((out, path)) => {
             let mut buf = Vec::with_capacity(CSV_BLOCK + 4096);
             write_header(&mut buf, net).expect("writing to memory");
-            Some(CsvOut { out, path, buf })
+            let ports = net.inputs.iter().chain(&net.outputs);
+            let ports = PortText::for_ports(ports.map(|p| p.format));
+            Some(CsvOut {
+                out,
+                path,
+                buf,
+                ports,
+                cycle: CountText::default(),
+            })
         }
         None => None,
     };
@@ -607,6 +771,8 @@ pub fn run(
     let (to_measure, messages) = sync_channel(QUEUED);
     let (spare_results_tx, spare_results) = channel();
     let codes = csv.is_some();
+    let (to_writer, tables) = sync_channel(QUEUED);
+    let (spare_lines_tx, spare_lines) = channel();
     let mut measuring = Measuring {
         net,
         width: net.inputs.len(),
@@ -616,10 +782,16 @@ pub fn run(
         rows: 0,
         valid_rows: 0,
         measure: Measure::new(net),
-        csv,
+        table: csv.is_some().then(|| TableFeed {
+            lines: TableLines::default(),
+            to_writer,
+            spare: spare_lines,
+        }),
     };
-    let (ran, measured) = std::thread::scope(|s| {
+    let (ran, measured, written) = std::thread::scope(|s| {
         s.spawn(|| draw(source, CHUNK_ROWS, to_kernel, spare_rows_rx));
+        let writing =
+            csv.map(|mut csv| s.spawn(move || write_table(&mut csv, net, tables, spare_lines_tx)));
         let measuring = s.spawn(|| measuring.run(messages, spare_results_tx));
         let mut feed = SimFeed {
             rows,
@@ -637,9 +809,14 @@ pub fn run(
         let measured = measuring
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (ran, measured)
+        let written = writing.map(|w| {
+            w.join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        });
+        (ran, measured, written)
     });
-    // An error writing the table came first: the kernel's thread stops when it sees it.
+    // An error writing the table came first: the other threads stop when they see it.
+    written.unwrap_or(Ok(()))?;
     measured?;
     let run = ran?;
     Ok(Totals {
