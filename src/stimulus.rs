@@ -484,11 +484,10 @@ impl RandomDraw {
     /// Appends one row's codes and reals, drawn from `rng`: the rows of [`random`].
     #[inline]
     pub fn row(&self, rng: &mut SplitMix64, codes: &mut Vec<u64>, reals: &mut Vec<f64>) {
-        for p in &self.ports {
-            let (value, code) = p.draw(rng.next_f64());
-            codes.push(code);
-            reals.push(value);
-        }
+        let (at, real_at) = (codes.len(), reals.len());
+        codes.resize(at + self.ports.len(), 0);
+        reals.resize(real_at + self.ports.len(), 0.0);
+        self.rows(rng, &mut codes[at..], &mut reals[real_at..]);
     }
 
     /// Input ports drawn: the values and codes of a row.
@@ -497,7 +496,8 @@ impl RandomDraw {
     }
 
     /// Fills `codes` and `reals` (as long as each other, a multiple of [`RandomDraw::width`])
-    /// with rows drawn from `rng`: the rows [`RandomDraw::row`] appends, one after another.
+    /// with rows drawn from `rng`, one after another, each port in turn (the draws of
+    /// [`random`]).
     pub fn rows(&self, rng: &mut SplitMix64, codes: &mut [u64], reals: &mut [f64]) {
         let width = self.ports.len();
         if width == 0 {

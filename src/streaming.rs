@@ -681,10 +681,7 @@ fn measure_chunk(
         let outs = &outputs[k * n_out..(k + 1) * n_out];
         let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
         if let Some(lines) = lines.as_deref_mut() {
-            match exact {
-                Some(&[one]) => lines.exact.push(one),
-                exact => lines.exact.extend_from_slice(exact.unwrap_or(&[])),
-            }
+            lines.exact.extend_from_slice(exact.unwrap_or(&[]));
         }
         at += 1;
         k += 1;

@@ -309,6 +309,7 @@ fn parse_exponent(text: &[u8]) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::{write_f64, CountText, PortText};
+    use crate::format::Format;
 
     #[test]
     fn counts_are_written_as_itoa_writes_them() {
@@ -325,7 +326,6 @@ mod tests {
             assert_eq!(String::from_utf8(out).unwrap(), format!("x{v}"));
         }
     }
-    use crate::format::Format;
 
     #[test]
     fn port_texts_keep_at_most_the_budget() {

@@ -676,7 +676,7 @@ impl<W: Write + Seek> FstTrace<W> {
 /// A buffered output that knows its own position: writes gather in memory and go out in large
 /// blocks; a seek into the bytes still held moves within them, any other seek writes them out
 /// and seeks the output.
-pub struct Positioned<W: Write + Seek> {
+struct Positioned<W: Write + Seek> {
     out: W,
     /// Bytes not yet written, from output position `base`.
     buffer: Vec<u8>,
@@ -687,7 +687,7 @@ pub struct Positioned<W: Write + Seek> {
 
 impl<W: Write + Seek> Positioned<W> {
     /// Wraps `out`, whose position must be its start.
-    pub fn new(out: W) -> Positioned<W> {
+    fn new(out: W) -> Positioned<W> {
         Positioned {
             out,
             buffer: Vec::with_capacity(BUFFER),
