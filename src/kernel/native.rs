@@ -16,7 +16,7 @@
 //! on the lane engine with one lane.
 
 use super::op::{range, Barrel, IntOf, Limits, MisfitCounters, Op, Rescale, Wide};
-use super::{Feed, Options, Program, Rows, Run, Stream, INPUT_GROUP};
+use super::{Feed, Options, Program, Rows, Run, Stream, INPUT_GROUP, UNREAD_GROUP};
 use crate::component::CmpOp;
 use crate::error::{Error, Result};
 use crate::format::Limited;
@@ -190,10 +190,33 @@ struct Emitter<'a, 'b> {
     b: &'a mut FunctionBuilder<'b>,
     v: Value,
     known: HashMap<u32, Value>,
+    /// Signals' integers (sign-extended codes) made so far, with their sign-extending shift.
+    ints: HashMap<u32, (u32, Value)>,
     call_conv: cranelift_codegen::isa::CallConv,
 }
 
-impl Emitter<'_, '_> {
+impl<'a, 'b> Emitter<'a, 'b> {
+    /// An emitter over the value array `v` that knows no value yet.
+    fn new(
+        b: &'a mut FunctionBuilder<'b>,
+        v: Value,
+        call_conv: cranelift_codegen::isa::CallConv,
+    ) -> Self {
+        Emitter {
+            b,
+            v,
+            known: HashMap::new(),
+            ints: HashMap::new(),
+            call_conv,
+        }
+    }
+
+    /// Forgets every value known (they are reloaded where next needed).
+    fn forget(&mut self) {
+        self.known.clear();
+        self.ints.clear();
+    }
+
     fn flags() -> MemFlagsData {
         MemFlagsData::trusted()
     }
@@ -222,6 +245,16 @@ impl Emitter<'_, '_> {
     fn set(&mut self, s: u32, x: Value) {
         self.set_word(s as usize, x);
         self.known.insert(s, x);
+        self.ints.remove(&s);
+    }
+
+    /// `k · x` for a constant `k`: a shift where `k` is a power of two.
+    fn times(&mut self, x: Value, k: i64) -> Value {
+        if k > 0 && k.count_ones() == 1 {
+            self.shl(x, k.trailing_zeros())
+        } else {
+            self.b.ins().imul_imm_s(x, k)
+        }
     }
 
     fn konst(&mut self, k: i64) -> Value {
@@ -235,14 +268,30 @@ impl Emitter<'_, '_> {
 
     /// The integer of signal `s`'s code.
     fn int(&mut self, s: u32, i: IntOf) -> Value {
-        let code = self.get(s);
-        let shift = i.shift() as i64;
-        if shift == 0 {
-            code
-        } else {
-            let x = self.b.ins().ishl_imm_s(code, shift);
-            self.b.ins().sshr_imm_s(x, shift)
+        let shift = i.shift();
+        if let Some(&(known, x)) = self.ints.get(&s) {
+            if known == shift {
+                return x;
+            }
         }
+        let code = self.get(s);
+        let narrow = match shift {
+            0 => return code,
+            32 => types::I32,
+            48 => types::I16,
+            56 => types::I8,
+            _ => {
+                let x = self.b.ins().ishl_imm_s(code, shift as i64);
+                let x = self.b.ins().sshr_imm_s(x, shift as i64);
+                self.ints.insert(s, (shift, x));
+                return x;
+            }
+        };
+        // A byte, half or word: one sign-extending move.
+        let x = self.b.ins().ireduce(narrow, code);
+        let x = self.b.ins().sextend(I64, x);
+        self.ints.insert(s, (shift, x));
+        x
     }
 
     fn shl(&mut self, x: Value, s: u32) -> Value {
@@ -273,7 +322,7 @@ impl Emitter<'_, '_> {
         let Some(c) = c else { return };
         let (held, total, since) = l.counter(c);
         let h = self.word(held);
-        let moved = self.b.ins().bxor(h, misfit);
+        let moved = self.b.ins().icmp(IntCC::NotEqual, h, misfit);
         let (change, after) = (self.b.create_block(), self.b.create_block());
         self.b.set_cold_block(change);
         self.b.ins().brif(moved, change, &[], after, &[]);
@@ -294,7 +343,10 @@ impl Emitter<'_, '_> {
     fn limit(&mut self, l: &Layout, y: u32, t: Value, f: Limits, c: Option<u32>, time: Value) {
         if c.is_some() {
             // Outside [min, max] exactly where `t − min` exceeds `max − min` unsigned.
-            let above = self.b.ins().iadd_imm_s(t, f.min.wrapping_neg());
+            let above = match f.min {
+                0 => t,
+                min => self.b.ins().iadd_imm_s(t, min.wrapping_neg()),
+            };
             let span = f.max.wrapping_sub(f.min);
             let m = self
                 .b
@@ -587,14 +639,17 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
 /// Per source group among `regs`, the OR of every register's `next ^ q`: the groups that
 /// changed, as bits.
 fn changed_groups(e: &mut Emitter, moved: Vec<(u64, Value)>) -> Value {
-    let mut changed = e.konst(0);
+    let mut changed = None;
     for (group, m) in moved {
         let any = e.b.ins().icmp_imm_s(IntCC::NotEqual, m, 0);
         let any = e.b.ins().uextend(I64, any);
-        let bits = e.b.ins().ishl_imm_s(any, group.trailing_zeros() as i64);
-        changed = e.b.ins().bor(changed, bits);
+        let bits = e.shl(any, group.trailing_zeros());
+        changed = Some(match changed {
+            Some(c) => e.b.ins().bor(c, bits),
+            None => bits,
+        });
     }
-    changed
+    changed.unwrap_or_else(|| e.konst(0))
 }
 
 /// ORs `diff` into `group`'s entry of `moved`.
@@ -633,50 +688,65 @@ fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
 
 /// The clock edge in the program's order, in which each register is written after every
 /// register that reads it has read; each run of registers sharing an enable is loaded only
-/// when the enable is high. Returns the source groups that changed.
-fn clock_in_order(e: &mut Emitter, p: &Program) -> Value {
-    let mut changed = e.konst(0);
+/// when the enable is high. Returns the source groups that changed; unless `exact`, without
+/// the bit of the registers no logic reads ([`UNREAD_GROUP`]).
+fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
+    // Accumulated in a variable, so that each run's bits are ORed in where they are made
+    // rather than all kept alive to the end.
+    let changed = e.b.declare_var(I64);
+    let zero = e.konst(0);
+    e.b.def_var(changed, zero);
     for run in p.regs.chunk_by(|a, b| a.en == b.en) {
-        let enable = run[0].en.map(|en| {
+        // A value loaded for an earlier run is reloaded rather than kept alive (and spilled)
+        // across the runs between.
+        e.forget();
+        let join = run[0].en.map(|en| {
             let en = e.get(en);
             let (load, join) = (e.b.create_block(), e.b.create_block());
-            let bits = e.b.append_block_param(join, I64);
-            let zero = e.konst(0);
-            e.b.ins().brif(en, load, &[], join, &[zero.into()]);
+            e.b.ins().brif(en, load, &[], join, &[]);
             e.b.switch_to_block(load);
-            (join, bits, e.known.clone())
+            join
         });
         let mut moved = Vec::new();
         for r in run {
-            let q = e.get(r.q);
             let d = e.get(r.d);
-            let diff = e.b.ins().bxor(d, q);
-            note_move(e, &mut moved, r.group, diff);
+            if exact || r.group != UNREAD_GROUP {
+                // `q ^ d`, not `d ^ q`: the old value dies here, `d` is stored.
+                let q = e.get(r.q);
+                let diff = e.b.ins().bxor(q, d);
+                note_move(e, &mut moved, r.group, diff);
+            }
             e.set(r.q, d);
         }
+        if moved.is_empty() {
+            continue_join(e, join);
+            continue;
+        }
         let bits = changed_groups(e, moved);
-        let bits = match enable {
-            Some((join, joined, known)) => {
-                e.b.ins().jump(join, &[bits.into()]);
-                e.b.switch_to_block(join);
-                // What the run loaded or stored is not known past it.
-                e.known = known;
-                for r in run {
-                    e.known.remove(&r.q);
-                }
-                joined
-            }
-            None => bits,
-        };
-        changed = e.b.ins().bor(changed, bits);
+        let so_far = e.b.use_var(changed);
+        let so_far = e.b.ins().bor(so_far, bits);
+        e.b.def_var(changed, so_far);
+        continue_join(e, join);
     }
-    changed
+    e.b.use_var(changed)
 }
 
-/// Flags for the code generator: optimised for speed, not verified.
+/// Ends a run of registers loaded under their enable at its join block.
+fn continue_join(e: &mut Emitter, join: Option<cranelift_codegen::ir::Block>) {
+    if let Some(join) = join {
+        e.b.ins().jump(join, &[]);
+        e.b.switch_to_block(join);
+    }
+}
+
+/// Flags for the code generator: the IR kept in the order it is built, not verified.
 fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
     let mut flags = settings::builder();
-    flags.set("opt_level", "speed").ok()?;
+    // This file already keeps values in registers where it pays and folds what it can. The
+    // optimiser's rewriting moves pure arithmetic down to its last use, which keeps hundreds
+    // of loaded values alive across a cycle and spills them: shade_blinn 2,442 instructions a
+    // cycle at "speed" against 2,286 here, Fig. 2 259 both (callgrind, 2026-12-21).
+    flags.set("opt_level", "none").ok()?;
     // The IR is built by this file alone and checked by the tests against the reference
     // simulator; verifying it on every compile took a third of the compile time.
     flags.set("enable_verifier", "false").ok()?;
@@ -762,15 +832,12 @@ impl Native {
             b.switch_to_block(apply);
             {
                 let width = p.inputs.len() as i64;
-                let row = b.ins().imul_imm_s(at, 8 * width);
-                let row = b.ins().iadd(codes, row);
-                let mut diff = b.ins().iconst(I64, 0);
-                let mut e = Emitter {
-                    b: &mut b,
-                    v,
-                    known: HashMap::new(),
-                    call_conv,
-                };
+                // The fast clock enters here too, past the loop's head.
+                let at = b.use_var(at_var);
+                let mut e = Emitter::new(&mut b, v, call_conv);
+                let row = e.times(at, 8 * width);
+                let row = e.b.ins().iadd(codes, row);
+                let mut diff = None;
                 let inputs = p.inputs.iter().map(|&(s, m)| (s, Some(m)));
                 for (port, (signal, mask)) in inputs.chain([(p.in_valid, None)]).enumerate() {
                     let code = match mask {
@@ -784,9 +851,13 @@ impl Native {
                     };
                     let old = e.word(signal as usize);
                     let d = e.b.ins().bxor(old, code);
-                    diff = e.b.ins().bor(diff, d);
+                    diff = Some(match diff {
+                        Some(diff) => e.b.ins().bor(diff, d),
+                        None => d,
+                    });
                     e.set_word(signal as usize, code);
                 }
+                let diff = diff.expect("in_valid is always applied");
                 let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
                 let moved = e.b.ins().uextend(I64, moved);
                 let changed = e.b.use_var(changed_var);
@@ -821,12 +892,7 @@ impl Native {
                 };
                 b.ins().brif(stale, body, &[], next, &[count.into()]);
                 b.switch_to_block(body);
-                let mut e = Emitter {
-                    b: &mut b,
-                    v,
-                    known: HashMap::new(),
-                    call_conv,
-                };
+                let mut e = Emitter::new(&mut b, v, call_conv);
                 for op in &p.ops[seg.ops.clone()] {
                     emit_op(&mut e, p, &layout, op, time, &mut owned);
                 }
@@ -835,12 +901,7 @@ impl Native {
                 b.switch_to_block(next);
                 count = after;
             }
-            let mut e = Emitter {
-                b: &mut b,
-                v,
-                known: HashMap::new(),
-                call_conv,
-            };
+            let mut e = Emitter::new(&mut b, v, call_conv);
             let total = e.word(layout.ops_evaluated);
             let total = e.b.ins().iadd(total, count);
             e.set_word(layout.ops_evaluated, total);
@@ -861,7 +922,8 @@ impl Native {
                 v,
                 (8 * p.out_valid as usize) as i32,
             );
-            b.ins().brif(ov, record, &[], clock_blk, &[]);
+            let choose = b.create_block();
+            b.ins().brif(ov, record, &[], choose, &[]);
             b.switch_to_block(record);
             {
                 let pending = b.use_var(pending_var);
@@ -873,7 +935,8 @@ impl Native {
                 let cycle = b.use_var(time_var);
                 let cycle = b.ins().iadd_imm_s(cycle, -1);
                 b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
-                let at_codes = b.ins().imul_imm_s(produced, 8 * p.outputs.len() as i64);
+                let at_codes =
+                    Emitter::new(&mut b, v, call_conv).times(produced, 8 * p.outputs.len() as i64);
                 let at_codes = b.ins().iadd(out_codes, at_codes);
                 for (j, &o) in p.outputs.iter().enumerate() {
                     let x = b
@@ -885,20 +948,43 @@ impl Native {
                 let produced = b.ins().iadd_imm_s(produced, 1);
                 b.def_var(produced_var, produced);
             }
-            b.ins().jump(clock_blk, &[]);
+            b.ins().jump(choose, &[]);
+
+            // Where the next row is valid too, the loop goes on: the clock need not tell
+            // whether registers no logic reads changed (no segment depends on them), and the
+            // next row need not be checked again. The last row's clock is the exact one.
+            b.switch_to_block(choose);
+            if p.two_phase {
+                // Registers that read one another in a loop: one clock, the exact one.
+                b.ins().jump(clock_blk, &[]);
+            } else {
+                let (has_next, fast_clock) = (b.create_block(), b.create_block());
+                let next = b.use_var(at_var);
+                let next = b.ins().iadd_imm_s(next, 1);
+                let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
+                b.ins().brif(ends, clock_blk, &[], has_next, &[]);
+                b.switch_to_block(has_next);
+                let vnext = b.ins().iadd(valid, next);
+                let vnext = b.ins().uload8(I64, MemFlagsData::trusted(), vnext, 0);
+                b.ins().brif(vnext, fast_clock, &[], clock_blk, &[]);
+                b.switch_to_block(fast_clock);
+                let mut e = Emitter::new(&mut b, v, call_conv);
+                let changed = clock_in_order(&mut e, p, false);
+                b.def_var(changed_var, changed);
+                b.def_var(at_var, next);
+                let time = b.use_var(time_var);
+                let time = b.ins().iadd_imm_s(time, 1);
+                b.def_var(time_var, time);
+                b.ins().jump(apply, &[]);
+            }
 
             // The clock edge.
             b.switch_to_block(clock_blk);
-            let mut e = Emitter {
-                b: &mut b,
-                v,
-                known: HashMap::new(),
-                call_conv,
-            };
+            let mut e = Emitter::new(&mut b, v, call_conv);
             let changed = if p.two_phase {
                 clock_two_phase(&mut e, p)
             } else {
-                clock_in_order(&mut e, p)
+                clock_in_order(&mut e, p, true)
             };
             let (clocked, again) = (b.create_block(), b.create_block());
             let is_clock = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_CLOCK as i64);
