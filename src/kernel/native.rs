@@ -316,17 +316,23 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
     }
 
-    /// Holds `misfit` (0 or 1) in counter `c` at time `time`: where the flag changes (a cold
-    /// path), the stretch it held ends in the total.
+    /// Holds `misfit` (a boolean byte) in counter `c` at time `time`: where the flag changes
+    /// (a cold path), the stretch it held ends in the total.
     fn record(&mut self, l: &Layout, c: Option<u32>, misfit: Value, time: Value) {
         let Some(c) = c else { return };
         let (held, total, since) = l.counter(c);
-        let h = self.word(held);
+        // The held flag's low byte (the word is 0 or 1).
+        let h = self
+            .b
+            .ins()
+            .load(types::I8, Self::flags(), self.v, (8 * held) as i32);
         let moved = self.b.ins().icmp(IntCC::NotEqual, h, misfit);
         let (change, after) = (self.b.create_block(), self.b.create_block());
         self.b.set_cold_block(change);
         self.b.ins().brif(moved, change, &[], after, &[]);
         self.b.switch_to_block(change);
+        let h = self.b.ins().uextend(I64, h);
+        let misfit = self.b.ins().uextend(I64, misfit);
         let t = self.word(total);
         let from = self.word(since);
         let stretch = self.b.ins().isub(time, from);
@@ -339,8 +345,19 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.b.switch_to_block(after);
     }
 
-    /// Limits `t` into `y` as [`Limits::code64`] does, counting a misfit in `c`.
-    fn limit(&mut self, l: &Layout, y: u32, t: Value, f: Limits, c: Option<u32>, time: Value) {
+    /// Limits `t` into `y` as [`Limits::code64`] does, counting a misfit in `c`; `nonneg`
+    /// where `t` cannot be negative.
+    #[allow(clippy::too_many_arguments)]
+    fn limit(
+        &mut self,
+        l: &Layout,
+        y: u32,
+        t: Value,
+        f: Limits,
+        c: Option<u32>,
+        time: Value,
+        nonneg: bool,
+    ) {
         if c.is_some() {
             // Outside [min, max] exactly where `t − min` exceeds `max − min` unsigned.
             let above = match f.min {
@@ -352,17 +369,27 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 .b
                 .ins()
                 .icmp_imm_s(IntCC::UnsignedGreaterThan, above, span);
-            let m = self.b.ins().uextend(I64, m);
             self.record(l, c, m, time);
         }
-        let t = if f.clamp {
-            let (min, max) = (self.konst(f.min), self.konst(f.max));
-            let t = self.b.ins().smax(t, min);
-            self.b.ins().smin(t, max)
-        } else {
+        if !f.clamp {
+            let code = self.b.ins().band_imm_s(t, f.mask as i64);
+            self.set(y, code);
+            return;
+        }
+        let t = if nonneg && f.min <= 0 {
             t
+        } else {
+            let min = self.konst(f.min);
+            self.b.ins().smax(t, min)
         };
-        let code = self.b.ins().band_imm_s(t, f.mask as i64);
+        let max = self.konst(f.max);
+        let t = self.b.ins().smin(t, max);
+        // Clamped into [min, max] within the mask: the mask changes nothing.
+        let code = if f.min >= 0 && f.max as u64 <= f.mask {
+            t
+        } else {
+            self.b.ins().band_imm_s(t, f.mask as i64)
+        };
         self.set(y, code);
     }
 
@@ -494,7 +521,9 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
                 e.b.ins().iadd(x, z)
             };
             let t = e.rescale(t, *rescale);
-            e.limit(l, *y, t, *limits, *counter, time);
+            // A sum of unsigned integers rounded up or down stays non-negative.
+            let nonneg = !*sub && ia.shift() == 0 && ib.shift() == 0 && rescale.bias >= 0;
+            e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Mul {
             a,
@@ -510,7 +539,10 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             let z = e.int(*b, *ib);
             let t = e.b.ins().imul(x, z);
             let t = e.rescale(t, *rescale);
-            e.limit(l, *y, t, *limits, *counter, time);
+            // A product of unsigned integers, or a square, is non-negative.
+            let nonneg = (ia.shift() == 0 && ib.shift() == 0 || a == b && ia.shift() == ib.shift())
+                && rescale.bias >= 0;
+            e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Convert {
             a,
@@ -522,7 +554,8 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
         } => {
             let x = e.int(*a, *ia);
             let t = e.rescale(x, *rescale);
-            e.limit(l, *y, t, *limits, *counter, time);
+            let nonneg = ia.shift() == 0 && rescale.bias >= 0;
+            e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Shift {
             a,
@@ -536,7 +569,8 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             let x = e.int(*a, *ia);
             let amount = e.get(*k);
             let t = e.barrel(x, amount, *barrel);
-            e.limit(l, *y, t, *limits, *counter, time);
+            let nonneg = false;
+            e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Table {
             a,
@@ -561,7 +595,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             };
             if counter.is_some() {
                 let n = e.konst(words.len() as i64);
-                let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, addr, n);
+                let past = e.b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, addr, n);
                 e.record(l, *counter, past, time);
             }
             e.set(*y, out);
@@ -588,7 +622,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             }
             if counter.is_some() {
                 let n = e.konst(inputs.len() as i64);
-                let past = e.bit(IntCC::UnsignedGreaterThanOrEqual, s, n);
+                let past = e.b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, s, n);
                 e.record(l, *counter, past, time);
             }
             e.set(*y, out);
@@ -628,7 +662,9 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
                     .call_indirect(sig, callee, &[kind_ptr, a, b, n, scratch]);
             let code = e.b.inst_results(call)[0];
             if counter.is_some() {
-                let m = e.word(l.scratch);
+                let m =
+                    e.b.ins()
+                        .load(types::I8, Emitter::flags(), e.v, (8 * l.scratch) as i32);
                 e.record(l, *counter, m, time);
             }
             e.set(*y, code);
