@@ -79,8 +79,8 @@ impl Layout {
 /// op is compiled once). [`MODE_SETTLE`] evaluates every segment whose sources meet
 /// `ctl.changed` (every segment when `ctl.all` is nonzero) at time `ctl.time`;
 /// [`MODE_CLOCK`] is the clock edge, returning the source groups that changed; [`MODE_RUN`]
-/// steps valid rows `ctl.at..ctl.rows` one cycle each (apply the row, settle, take the result
-/// where `out_valid` shows one, clock), stops at the first bubble row and hands `ctl` back.
+/// steps rows `ctl.at..ctl.rows`, every one valid, one cycle each (apply the row, settle, take
+/// the result where `out_valid` shows one, clock) and hands `ctl` back.
 type StepFn = unsafe extern "C" fn(*mut u64, *mut Ctl, u64) -> u64;
 
 /// [`StepFn`]'s settle entry.
@@ -96,9 +96,7 @@ const MODE_RUN: u64 = 2;
 struct Ctl {
     /// The rows' codes, `rows × inputs` (read in [`MODE_RUN`]).
     codes: u64,
-    /// The rows' valid bits, one byte each.
-    valid: u64,
-    /// Rows in `codes`.
+    /// End of the rows to step: every row before it is valid.
     rows: u64,
     /// The next row.
     at: u64,
@@ -120,16 +118,15 @@ struct Ctl {
 
 impl Ctl {
     const CODES: usize = 0;
-    const VALID: usize = 1;
-    const ROWS: usize = 2;
-    const AT: usize = 3;
-    const TIME: usize = 4;
-    const CHANGED: usize = 5;
-    const PENDING: usize = 6;
-    const ALL: usize = 7;
-    const OUT_CYCLES: usize = 8;
-    const OUT_CODES: usize = 9;
-    const PRODUCED: usize = 10;
+    const ROWS: usize = 1;
+    const AT: usize = 2;
+    const TIME: usize = 3;
+    const CHANGED: usize = 4;
+    const PENDING: usize = 5;
+    const ALL: usize = 6;
+    const OUT_CYCLES: usize = 7;
+    const OUT_CODES: usize = 8;
+    const PRODUCED: usize = 9;
 }
 
 /// The wide ops' helper: the component's own function on one or two codes, its misfit flag
@@ -823,24 +820,25 @@ impl Native {
                 b.ins()
                     .load(I64, MemFlagsData::trusted(), ctl, (8 * f) as i32)
             };
-            let vars = [(); 6].map(|()| b.declare_var(I64));
-            let [changed_var, time_var, at_var, pending_var, produced_var, all_var] = vars;
+            let vars = [(); 5].map(|()| b.declare_var(I64));
+            let [changed_var, time_var, at_var, pending_var, produced_var] = vars;
             for (var, f) in [
                 (changed_var, Ctl::CHANGED),
                 (time_var, Ctl::TIME),
                 (at_var, Ctl::AT),
                 (pending_var, Ctl::PENDING),
                 (produced_var, Ctl::PRODUCED),
-                (all_var, Ctl::ALL),
             ] {
                 let x = field(&mut b, f);
                 b.def_var(var, x);
             }
-            let (codes, valid, rows) = (
+            let (codes, rows, all) = (
                 field(&mut b, Ctl::CODES),
-                field(&mut b, Ctl::VALID),
                 field(&mut b, Ctl::ROWS),
+                field(&mut b, Ctl::ALL),
             );
+            // With `all`, every group counts as changed.
+            let every = b.ins().ineg(all);
             let (out_cycles, out_codes) = (
                 field(&mut b, Ctl::OUT_CYCLES),
                 field(&mut b, Ctl::OUT_CODES),
@@ -856,15 +854,25 @@ impl Native {
 
             // The loop over valid rows: apply the row, settle, take the result, clock.
             b.switch_to_block(loop_head);
-            let apply = b.create_block();
+            let (first, apply) = (b.create_block(), b.create_block());
             let at = b.use_var(at_var);
             let done = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, at, rows);
-            let check_valid = b.create_block();
-            b.ins().brif(done, exit_blk, &[], check_valid, &[]);
-            b.switch_to_block(check_valid);
-            let vat = b.ins().iadd(valid, at);
-            let vbyte = b.ins().uload8(I64, MemFlagsData::trusted(), vat, 0);
-            b.ins().brif(vbyte, apply, &[], exit_blk, &[]);
+            b.ins().brif(done, exit_blk, &[], first, &[]);
+            // The run's first row raises `in_valid`, which then stays high.
+            b.switch_to_block(first);
+            {
+                let in_valid = (8 * p.in_valid as usize) as i32;
+                let old = b.ins().load(I64, Emitter::flags(), v, in_valid);
+                let one = b.ins().iconst(I64, 1);
+                b.ins().store(Emitter::flags(), one, v, in_valid);
+                // `in_valid` is one of the inputs (group bit 0): it moved where it was 0.
+                const _: () = assert!(INPUT_GROUP == 1);
+                let moved = b.ins().bxor_imm_s(old, 1);
+                let changed = b.use_var(changed_var);
+                let changed = b.ins().bor(changed, moved);
+                b.def_var(changed_var, changed);
+                b.ins().jump(apply, &[]);
+            }
             b.switch_to_block(apply);
             {
                 let width = p.inputs.len() as i64;
@@ -874,17 +882,11 @@ impl Native {
                 let row = e.times(at, 8 * width);
                 let row = e.b.ins().iadd(codes, row);
                 let mut diff = None;
-                let inputs = p.inputs.iter().map(|&(s, m)| (s, Some(m)));
-                for (port, (signal, mask)) in inputs.chain([(p.in_valid, None)]).enumerate() {
-                    let code = match mask {
-                        Some(mask) => {
-                            let c =
-                                e.b.ins()
-                                    .load(I64, Emitter::flags(), row, (8 * port) as i32);
-                            e.b.ins().band_imm_s(c, mask as i64)
-                        }
-                        None => e.konst(1),
-                    };
+                for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
+                    let code =
+                        e.b.ins()
+                            .load(I64, Emitter::flags(), row, (8 * port) as i32);
+                    let code = e.b.ins().band_imm_s(code, mask as i64);
                     let old = e.word(signal as usize);
                     let d = e.b.ins().bxor(old, code);
                     diff = Some(match diff {
@@ -893,12 +895,13 @@ impl Native {
                     });
                     e.set_word(signal as usize, code);
                 }
-                let diff = diff.expect("in_valid is always applied");
-                let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
-                let moved = e.b.ins().uextend(I64, moved);
-                let changed = e.b.use_var(changed_var);
-                let changed = e.b.ins().bor(changed, moved);
-                e.b.def_var(changed_var, changed);
+                if let Some(diff) = diff {
+                    let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
+                    let moved = e.b.ins().uextend(I64, moved);
+                    let changed = e.b.use_var(changed_var);
+                    let changed = e.b.ins().bor(changed, moved);
+                    e.b.def_var(changed_var, changed);
+                }
                 let pending = e.b.use_var(pending_var);
                 let pending = e.b.ins().iadd_imm_s(pending, 1);
                 e.b.def_var(pending_var, pending);
@@ -907,13 +910,7 @@ impl Native {
 
             // Settle: every stale segment.
             b.switch_to_block(settle_blk);
-            let (changed, time, all) = (
-                b.use_var(changed_var),
-                b.use_var(time_var),
-                b.use_var(all_var),
-            );
-            // With `all`, every group counts as changed.
-            let every = b.ins().ineg(all);
+            let (changed, time) = (b.use_var(changed_var), b.use_var(time_var));
             let changed = b.ins().bor(changed, every);
             let mut count = b.ins().iconst(I64, 0);
             for seg in &p.segments {
@@ -986,23 +983,19 @@ impl Native {
             }
             b.ins().jump(choose, &[]);
 
-            // Where the next row is valid too, the loop goes on: the clock need not tell
-            // whether registers no logic reads changed (no segment depends on them), and the
-            // next row need not be checked again. The last row's clock is the exact one.
+            // Where a row follows, the loop goes on: the clock need not tell whether registers
+            // no logic reads changed (no segment depends on them), and the next row's
+            // `in_valid` is already high. The last row's clock is the exact one.
             b.switch_to_block(choose);
             if p.two_phase {
                 // Registers that read one another in a loop: one clock, the exact one.
                 b.ins().jump(clock_blk, &[]);
             } else {
-                let (has_next, fast_clock) = (b.create_block(), b.create_block());
+                let fast_clock = b.create_block();
                 let next = b.use_var(at_var);
                 let next = b.ins().iadd_imm_s(next, 1);
                 let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
-                b.ins().brif(ends, clock_blk, &[], has_next, &[]);
-                b.switch_to_block(has_next);
-                let vnext = b.ins().iadd(valid, next);
-                let vnext = b.ins().uload8(I64, MemFlagsData::trusted(), vnext, 0);
-                b.ins().brif(vnext, fast_clock, &[], clock_blk, &[]);
+                b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
                 b.switch_to_block(fast_clock);
                 let mut e = Emitter::new(&mut b, v, call_conv);
                 let changed = clock_in_order(&mut e, p, false);
@@ -1220,12 +1213,14 @@ pub fn run(
             // A run of valid rows, stepped inside the native code (up to the next interrupt
             // check): no bubble row, so no stretch to skip, and a result always has its row.
             let end = (at as u64 + CHECK_EVERY - cycle % CHECK_EVERY).min(chunk.rows() as u64);
+            // The valid rows up to the first bubble.
+            let valid = &chunk.valid[at..end as usize];
+            let end = at as u64 + valid.iter().position(|&v| !v).unwrap_or(valid.len()) as u64;
             let room = (end - at as u64) as usize;
             out_cycles.reserve(room);
             out_codes.reserve(room * outputs);
             let mut ctl = Ctl {
                 codes: chunk.codes.as_ptr() as u64,
-                valid: chunk.valid.as_ptr() as u64,
                 rows: end,
                 at: at as u64,
                 time: cycle + 1,
@@ -1236,8 +1231,8 @@ pub fn run(
                 out_codes: out_codes.spare_capacity_mut().as_mut_ptr() as u64,
                 produced: 0,
             };
-            // SAFETY: the array has the layout the code was compiled for; `codes` and `valid`
-            // hold `end` rows (`bool` is one byte, 0 or 1); each result takes one word of
+            // SAFETY: the array has the layout the code was compiled for; `codes` holds `end`
+            // rows, every one from `at` on valid; each result takes one word of
             // `out_cycles` and `outputs` of `out_codes`, at most one per row, reserved above.
             unsafe {
                 (n.step)(s.v.as_mut_ptr(), &mut ctl, MODE_RUN);
