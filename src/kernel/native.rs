@@ -186,6 +186,8 @@ impl std::fmt::Debug for Native {
 struct Emitter<'a, 'b> {
     b: &'a mut FunctionBuilder<'b>,
     v: Value,
+    /// The constant signals' codes: immediates, never loaded.
+    constants: &'a HashMap<u32, u64>,
     known: HashMap<u32, Value>,
     /// Signals' integers (sign-extended codes) made so far, with their sign-extending shift.
     ints: HashMap<u32, (u32, Value)>,
@@ -197,11 +199,13 @@ impl<'a, 'b> Emitter<'a, 'b> {
     fn new(
         b: &'a mut FunctionBuilder<'b>,
         v: Value,
+        constants: &'a HashMap<u32, u64>,
         call_conv: cranelift_codegen::isa::CallConv,
     ) -> Self {
         Emitter {
             b,
             v,
+            constants,
             known: HashMap::new(),
             ints: HashMap::new(),
             call_conv,
@@ -231,6 +235,9 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     fn get(&mut self, s: u32) -> Value {
+        if let Some(&code) = self.constants.get(&s) {
+            return self.konst(code as i64);
+        }
         if let Some(&x) = self.known.get(&s) {
             return x;
         }
@@ -721,19 +728,23 @@ fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
 
 /// The clock edge in the program's order, in which each register is written after every
 /// register that reads it has read; each run of registers sharing an enable is loaded only
-/// when the enable is high. Returns the source groups that changed; unless `exact`, without
-/// the bit of the registers no logic reads ([`UNREAD_GROUP`]).
+/// when the enable is high. Returns the source groups that changed; unless `exact` (inside the
+/// loop over valid rows, where a row follows), without the bit of the registers no logic reads
+/// ([`UNREAD_GROUP`]), and with `in_valid` known high.
 fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
     // Accumulated in a variable, so that each run's bits are ORed in where they are made
     // rather than all kept alive to the end.
     let changed = e.b.declare_var(I64);
     let zero = e.konst(0);
     e.b.def_var(changed, zero);
+    // No run has set a bit yet: the first one without an enable sets rather than ORs.
+    let mut none_yet = true;
     for run in p.regs.chunk_by(|a, b| a.en == b.en) {
         // A value loaded for an earlier run is reloaded rather than kept alive (and spilled)
         // across the runs between.
         e.forget();
-        let join = run[0].en.map(|en| {
+        let enable = run[0].en.filter(|&en| exact || en != p.in_valid);
+        let join = enable.map(|en| {
             let en = e.get(en);
             let (load, join) = (e.b.create_block(), e.b.create_block());
             e.b.ins().brif(en, load, &[], join, &[]);
@@ -756,8 +767,13 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
             continue;
         }
         let bits = changed_groups(e, moved);
-        let so_far = e.b.use_var(changed);
-        let so_far = e.b.ins().bor(so_far, bits);
+        let so_far = if none_yet && join.is_none() {
+            bits
+        } else {
+            let so_far = e.b.use_var(changed);
+            e.b.ins().bor(so_far, bits)
+        };
+        none_yet = false;
         e.b.def_var(changed, so_far);
         continue_join(e, join);
     }
@@ -799,6 +815,7 @@ impl Native {
         let mut ctx = module.make_context();
         let mut fctx = FunctionBuilderContext::new();
         let mut owned = Owned::default();
+        let constants: HashMap<u32, u64> = p.consts.iter().copied().collect();
 
         // step(values, ctl, mode) -> changed
         let mut sig = module.make_signature();
@@ -878,7 +895,7 @@ impl Native {
                 let width = p.inputs.len() as i64;
                 // The fast clock enters here too, past the loop's head.
                 let at = b.use_var(at_var);
-                let mut e = Emitter::new(&mut b, v, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
                 let row = e.times(at, 8 * width);
                 let row = e.b.ins().iadd(codes, row);
                 let mut diff = None;
@@ -925,7 +942,7 @@ impl Native {
                 };
                 b.ins().brif(stale, body, &[], next, &[count.into()]);
                 b.switch_to_block(body);
-                let mut e = Emitter::new(&mut b, v, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
                 for op in &p.ops[seg.ops.clone()] {
                     emit_op(&mut e, p, &layout, op, time, &mut owned);
                 }
@@ -934,7 +951,7 @@ impl Native {
                 b.switch_to_block(next);
                 count = after;
             }
-            let mut e = Emitter::new(&mut b, v, call_conv);
+            let mut e = Emitter::new(&mut b, v, &constants, call_conv);
             let total = e.word(layout.ops_evaluated);
             let total = e.b.ins().iadd(total, count);
             e.set_word(layout.ops_evaluated, total);
@@ -968,8 +985,8 @@ impl Native {
                 let cycle = b.use_var(time_var);
                 let cycle = b.ins().iadd_imm_s(cycle, -1);
                 b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
-                let at_codes =
-                    Emitter::new(&mut b, v, call_conv).times(produced, 8 * p.outputs.len() as i64);
+                let at_codes = Emitter::new(&mut b, v, &constants, call_conv)
+                    .times(produced, 8 * p.outputs.len() as i64);
                 let at_codes = b.ins().iadd(out_codes, at_codes);
                 for (j, &o) in p.outputs.iter().enumerate() {
                     let x = b
@@ -997,7 +1014,7 @@ impl Native {
                 let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
                 b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
                 b.switch_to_block(fast_clock);
-                let mut e = Emitter::new(&mut b, v, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
                 let changed = clock_in_order(&mut e, p, false);
                 b.def_var(changed_var, changed);
                 b.def_var(at_var, next);
@@ -1009,7 +1026,7 @@ impl Native {
 
             // The clock edge.
             b.switch_to_block(clock_blk);
-            let mut e = Emitter::new(&mut b, v, call_conv);
+            let mut e = Emitter::new(&mut b, v, &constants, call_conv);
             let changed = if p.two_phase {
                 clock_two_phase(&mut e, p)
             } else {
