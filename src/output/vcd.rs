@@ -71,10 +71,69 @@ impl Block {
     }
 }
 
+/// A cycle's timestamp lines, `#<c>0` and `#<c>5` (one period is 10 ns): the digits of `c`
+/// kept by counting from one cycle to the next rather than formatted each time.
+struct CycleStamp {
+    /// `#`, the digits, a digit for the half period and a newline.
+    text: [u8; 24],
+    len: usize,
+    cycle: u64,
+}
+
+const _: () = assert!(
+    PERIOD_NS == 10,
+    "a timestamp is the cycle's digits and one more"
+);
+
+impl CycleStamp {
+    fn new(cycle: u64) -> CycleStamp {
+        let digits = cycle.to_string();
+        let mut text = [0u8; 24];
+        text[0] = b'#';
+        text[1..=digits.len()].copy_from_slice(digits.as_bytes());
+        text[digits.len() + 2] = b'\n';
+        CycleStamp {
+            text,
+            len: digits.len() + 3,
+            cycle,
+        }
+    }
+
+    /// Moves to cycle `cycle` (at least 1, whose times have two digits or more).
+    #[inline]
+    fn seek(&mut self, cycle: u64) {
+        if cycle == self.cycle + 1 {
+            // Add one to the digits, right to left, while they carry.
+            let mut k = self.len - 3;
+            while k > 0 && self.text[k] == b'9' {
+                self.text[k] = b'0';
+                k -= 1;
+            }
+            if k > 0 {
+                self.text[k] += 1;
+                self.cycle = cycle;
+                return;
+            }
+        }
+        if cycle != self.cycle {
+            *self = CycleStamp::new(cycle);
+        }
+    }
+
+    /// Appends the line of time `10·cycle + half` (`half` the digit `0` or `5`).
+    #[inline]
+    fn write(&mut self, block: &mut Block, half: u8) {
+        self.text[self.len - 2] = half;
+        block.bytes[block.pos..block.pos + 24].copy_from_slice(&self.text);
+        block.pos += self.len;
+    }
+}
+
 /// Writes a netlist's waveform as it is simulated.
 pub struct VcdTrace<W: Write> {
     out: W,
     block: Block,
+    stamp: CycleStamp,
     /// The traced signals, constants first (written once, at the first cycle).
     vars: Vec<Var>,
     constants: usize,
@@ -203,6 +262,7 @@ impl<W: Write> VcdTrace<W> {
                 bytes: vec![0; BLOCK + cycle_bytes],
                 pos: 0,
             },
+            stamp: CycleStamp::new(1),
             vars,
             constants,
             dump_order,
@@ -248,7 +308,13 @@ fn write_scope<W: Write>(
 impl<W: Write> Trace for VcdTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
         let block = &mut self.block;
-        block.timestamp(cycle * PERIOD_NS);
+        // Cycle 0's times, 0 and 5, have one digit.
+        if cycle == 0 {
+            block.timestamp(0);
+        } else {
+            self.stamp.seek(cycle);
+            self.stamp.write(block, b'0');
+        }
         if !self.started {
             self.started = true;
             block.put(b"$dumpvars\n1!\n");
@@ -268,7 +334,11 @@ impl<W: Write> Trace for VcdTrace<W> {
                 }
             }
         }
-        block.timestamp(cycle * PERIOD_NS + PERIOD_NS / 2);
+        if cycle == 0 {
+            block.timestamp(PERIOD_NS / 2);
+        } else {
+            self.stamp.write(block, b'5');
+        }
         block.put(b"0!\n");
         self.spill()
     }
@@ -287,6 +357,24 @@ impl<W: Write> Trace for VcdTrace<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counted_timestamps_are_the_formatted_ones() {
+        let mut stamp = CycleStamp::new(1);
+        // Steps across every carry up to 10^4, then jumps back and forth.
+        let cycles = (1..10_050u64).chain([99_999, 100_000, 7, 8, 1 << 40, (1 << 40) + 1]);
+        for cycle in cycles {
+            let mut block = Block {
+                bytes: vec![0; 64],
+                pos: 0,
+            };
+            stamp.seek(cycle);
+            stamp.write(&mut block, b'0');
+            stamp.write(&mut block, b'5');
+            let text = String::from_utf8(block.bytes[..block.pos].to_vec()).unwrap();
+            assert_eq!(text, format!("#{}\n#{}\n", 10 * cycle, 10 * cycle + 5));
+        }
+    }
 
     #[test]
     fn bits_are_written_most_significant_first() {
