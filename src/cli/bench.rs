@@ -229,6 +229,8 @@ struct BenchOutput<'a> {
     cycles_per_s: f64,
     end_to_end_rows_per_s: f64,
     end_to_end_csv_rows_per_s: f64,
+    batch_results_per_s: f64,
+    batch_results_per_s_one_thread: f64,
     lane_results_per_s: f64,
     lane_results_per_s_one_thread: f64,
     vcd_cycles_per_s: f64,
@@ -274,6 +276,10 @@ struct Ratios {
     fst_bytes_vs_vcd: f64,
     lanes_vs_ceiling: Option<f64>,
     lanes_vs_ceiling_one_thread: Option<f64>,
+    /// Many streams each in native code, every thread, against the plain function's.
+    batch_vs_ceiling: Option<f64>,
+    /// The same on one thread.
+    batch_vs_ceiling_one_thread: Option<f64>,
     /// Which ceiling: the hand-written function or the functional evaluator.
     ceiling: Option<&'static str>,
     single_lane_vs_verilator: Option<f64>,
@@ -291,6 +297,8 @@ struct Measurements<'a> {
     cycles_per_s: &'a Rate,
     end_to_end_rows_per_s: &'a Rate,
     end_to_end_csv_rows_per_s: &'a Rate,
+    batch_results_per_s: &'a Rate,
+    batch_results_per_s_one_thread: &'a Rate,
     lane_results_per_s: &'a Rate,
     lane_results_per_s_one_thread: &'a Rate,
     vcd_cycles_per_s: &'a Rate,
@@ -316,6 +324,9 @@ impl<'a> BenchOutput<'a> {
             lanes_vs_ceiling: ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
             lanes_vs_ceiling_one_thread: ceiling
                 .map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
+            batch_vs_ceiling: ceiling.map(|c| r.batch_results_per_s.median / c.1.median),
+            batch_vs_ceiling_one_thread: ceiling
+                .map(|c| r.batch_results_per_s_one_thread.median / c.2.median),
             ceiling: ceiling.map(|c| c.0),
             single_lane_vs_verilator: v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
             lanes_vs_verilator: v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
@@ -339,6 +350,8 @@ impl<'a> BenchOutput<'a> {
             cycles_per_s: r.cycles_per_s.median,
             end_to_end_rows_per_s: r.end_to_end_rows_per_s.median,
             end_to_end_csv_rows_per_s: r.end_to_end_csv_rows_per_s.median,
+            batch_results_per_s: r.batch_results_per_s.median,
+            batch_results_per_s_one_thread: r.batch_results_per_s_one_thread.median,
             lane_results_per_s: r.lane_results_per_s.median,
             lane_results_per_s_one_thread: r.lane_results_per_s_one_thread.median,
             vcd_cycles_per_s: r.vcd_cycles_per_s.median,
@@ -370,6 +383,8 @@ impl<'a> BenchOutput<'a> {
                 cycles_per_s: &r.cycles_per_s,
                 end_to_end_rows_per_s: &r.end_to_end_rows_per_s,
                 end_to_end_csv_rows_per_s: &r.end_to_end_csv_rows_per_s,
+                batch_results_per_s: &r.batch_results_per_s,
+                batch_results_per_s_one_thread: &r.batch_results_per_s_one_thread,
                 lane_results_per_s: &r.lane_results_per_s,
                 lane_results_per_s_one_thread: &r.lane_results_per_s_one_thread,
                 vcd_cycles_per_s: &r.vcd_cycles_per_s,
@@ -443,6 +458,21 @@ fn text(r: &BenchOutput) -> String {
         String::new(),
     );
     let vs_ceiling = |ratio: f64| format!("{ratio:.2} of the ceiling");
+    if r.backend == Backend::Native {
+        row(
+            "kernel, native code per stream, one thread".into(),
+            format!("{}results/s", si(r.batch_results_per_s_one_thread)),
+            ratios
+                .batch_vs_ceiling_one_thread
+                .map(vs_ceiling)
+                .unwrap_or_default(),
+        );
+        row(
+            format!("kernel, native code per stream, {} threads", r.threads),
+            format!("{}results/s", si(r.batch_results_per_s)),
+            ratios.batch_vs_ceiling.map(vs_ceiling).unwrap_or_default(),
+        );
+    }
     row(
         format!("kernel, {} lanes, one thread", r.lanes),
         format!("{}results/s", si(r.lane_results_per_s_one_thread)),
