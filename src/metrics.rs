@@ -24,6 +24,7 @@ pub struct Worst {
 }
 
 impl Worst {
+    #[inline(always)]
     fn offer(&mut self, error: f64, row: usize, exact: f64, approx: f64) {
         if error > self.error {
             *self = Worst {
@@ -55,19 +56,21 @@ pub struct ErrorStats {
 
 impl ErrorStats {
     /// Adds one result.
-    #[inline]
+    #[inline(always)]
     pub fn add(&mut self, row: usize, exact: f64, approx: f64) {
         let abs = (approx - exact).abs();
         self.count += 1;
-        self.mean_abs += (abs - self.mean_abs) / self.count as f64;
+        // Below 2^63 a count converts from `i64` as from `usize`, in one instruction.
+        self.mean_abs += (abs - self.mean_abs) / (self.count as i64) as f64;
         self.max_abs.offer(abs, row, exact, approx);
+        // The highlight is inside the visible zone: one division for both.
         if exact >= VISIBLE {
-            self.max_rel_visible.offer(abs / exact, row, exact, approx);
-        }
-        if exact >= HIGHLIGHT {
-            self.highlight_count += 1;
-            self.max_rel_highlight
-                .offer(abs / exact, row, exact, approx);
+            let rel = abs / exact;
+            self.max_rel_visible.offer(rel, row, exact, approx);
+            if exact >= HIGHLIGHT {
+                self.highlight_count += 1;
+                self.max_rel_highlight.offer(rel, row, exact, approx);
+            }
         }
     }
 }

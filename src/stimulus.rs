@@ -433,8 +433,17 @@ struct PortDraw {
     /// The format's integers fit an `i64` (at most 63 bits).
     narrow: bool,
     /// A port of whole numbers (no fraction bits, none below the point) with integers in
-    /// range, all below 2^52: a value drawn is its own code's integer.
+    /// range, all below 2^52 and inside the format's range, fewer than 2^52 of them, the top
+    /// one not −0: a value drawn is `lo_int` plus its integer draw, and its own code's
+    /// integer.
     whole: bool,
+    /// `lo` and `hi` as integers (for a `whole` port).
+    lo_int: i64,
+    hi_int: i64,
+    /// A port of non-negative values, below 2^52 once scaled, whose nearest codes never step
+    /// outside the format's range or the port's: a value's code is its scaled value rounded
+    /// half up, nothing clamped or fixed up.
+    plain: bool,
     mask: u64,
 }
 
@@ -451,12 +460,30 @@ impl RandomDraw {
                 let integer = port.format.frac <= 0;
                 let (lo, hi) = (port.min.ceil(), port.max.floor());
                 let narrow = port.format.width < 64;
+                let (min_int, max_int) = (port.format.min_int(), port.format.max_int());
                 let whole = integer
                     && port.format.frac == 0
                     && narrow
                     && lo <= hi
                     && lo.abs() < EXACT_INT
-                    && hi.abs() < EXACT_INT;
+                    && hi.abs() < EXACT_INT
+                    && min_int as f64 <= lo
+                    && hi <= max_int as f64
+                    && hi - lo + 1.0 < EXACT_INT
+                    && !(hi == 0.0 && hi.is_sign_negative());
+                let scale = crate::format::pow2(port.format.frac);
+                // Rounding is monotonic: the codes of the bounds bound every value's.
+                let int_of = |v: f64| crate::format::round_half_up_int(v * scale);
+                let real_of = |int: i128| port.format.real_of(int as u64 & port.format.mask());
+                let (int_lo, int_hi) = (int_of(port.min), int_of(port.max));
+                let plain = narrow
+                    && port.min >= 0.0
+                    && port.min <= port.max
+                    && port.max * scale < EXACT_INT
+                    && min_int <= int_lo
+                    && int_hi <= max_int
+                    && real_of(int_lo) >= port.min
+                    && real_of(int_hi) <= port.max;
                 PortDraw {
                     integer,
                     lo,
@@ -469,11 +496,14 @@ impl RandomDraw {
                     min: port.min,
                     max: port.max,
                     format: port.format,
-                    scale: crate::format::pow2(port.format.frac),
-                    min_int: port.format.min_int(),
-                    max_int: port.format.max_int(),
+                    scale,
+                    min_int,
+                    max_int,
                     narrow,
                     whole,
+                    lo_int: if whole { lo as i64 } else { 0 },
+                    hi_int: if whole { hi as i64 } else { 0 },
+                    plain,
                     mask: port.format.mask(),
                 }
             })
@@ -526,16 +556,28 @@ impl PortDraw {
     /// The value drawn from `u` and its code: `(self.value(u), self.code(self.value(u)))`.
     #[inline(always)]
     fn draw(&self, u: f64) -> (f64, u64) {
-        let value = self.value(u);
         if self.whole {
-            // A whole number in `[lo, hi]`, inside the port's range: its own code's integer
-            // unless the format's range is narrower.
-            let int = value as i64;
-            if (self.min_int as i64..=self.max_int as i64).contains(&int) {
-                return (value, int as u64 & self.mask);
-            }
+            // `u · span` is in [0, 2^52): truncating is flooring, and the integers add (and
+            // convert) exactly. A whole number in `[lo, hi]`, inside the port's range and the
+            // format's: its own code's integer.
+            let int = (self.lo_int + (u * self.span) as i64).min(self.hi_int);
+            return (int as f64, int as u64 & self.mask);
+        }
+        let value = self.value(u);
+        if self.plain {
+            return (value, self.plain_code(value));
         }
         (value, self.code(value))
+    }
+
+    /// The code of `value` (in `[min, max]`) of a `plain` port.
+    #[inline(always)]
+    fn plain_code(&self, value: f64) -> u64 {
+        // `x` ≥ 0: truncating is flooring; the code is in range and needs no fix-up.
+        let x = value.clamp(self.min, self.max) * self.scale;
+        let floor = x as i64;
+        let int = floor + (x - floor as f64 >= 0.5) as i64;
+        int as u64 & self.mask
     }
 
     /// The value drawn from `u` in [0, 1): uniform over the range, or over its integers.
@@ -558,6 +600,9 @@ impl PortDraw {
     /// The code of `value` as `code_of(…, None, true)` gives it.
     #[inline]
     fn code(&self, value: f64) -> u64 {
+        if self.plain {
+            return self.plain_code(value);
+        }
         let v = value.clamp(self.min, self.max);
         let x = v * self.scale;
         let code = if self.narrow && x.abs() < EXACT_INT {

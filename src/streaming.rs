@@ -7,10 +7,12 @@
 //! summary and waveform, tested on the same stimuli.
 
 use crate::error::{Error, Result};
+use crate::format::Format;
 use crate::kernel::{Feed, Options, Program, Stream};
 use crate::metrics::ErrorStats;
 use crate::netlist::Netlist;
 use crate::output::csv::{write_f64, write_header, CountText, PortText};
+use crate::reference::{self, Function};
 use crate::sim::{MisfitCounts, Outcome, Trace};
 use crate::stimulus::{self, CsvColumns, SplitMix64, Stimulus};
 use std::collections::VecDeque;
@@ -39,6 +41,9 @@ pub trait RowSource: Send {
     }
 }
 
+/// Codes (and reals) drawn at a time by [`RandomRows`] before they are appended to a chunk.
+const DRAW_BLOCK: usize = 1024;
+
 /// [`stimulus::random`]'s rows, drawn as they are needed.
 pub struct RandomRows {
     draw: stimulus::RandomDraw,
@@ -60,11 +65,30 @@ impl RandomRows {
 impl RowSource for RandomRows {
     fn fill(&mut self, max: usize, chunk: &mut Stream, reals: &mut Vec<f64>) -> Result<usize> {
         let rows = max.min(self.left);
-        let (at, real_at, width) = (chunk.codes.len(), reals.len(), self.draw.width());
-        chunk.codes.resize(at + rows * width, 0);
-        reals.resize(real_at + rows * width, 0.0);
-        let (codes, reals) = (&mut chunk.codes[at..], &mut reals[real_at..]);
-        self.draw.rows(&mut self.rng, codes, reals);
+        let width = self.draw.width();
+        // Drawn a block at a time on the stack and appended: the chunk's buffers are not
+        // zeroed first.
+        let (mut codes, mut block) = ([0u64; DRAW_BLOCK], [0f64; DRAW_BLOCK]);
+        let per_block = DRAW_BLOCK / width.max(1);
+        if per_block == 0 {
+            let (at, real_at) = (chunk.codes.len(), reals.len());
+            chunk.codes.resize(at + rows * width, 0);
+            reals.resize(real_at + rows * width, 0.0);
+            let (codes, reals) = (&mut chunk.codes[at..], &mut reals[real_at..]);
+            self.draw.rows(&mut self.rng, codes, reals);
+        } else {
+            chunk.codes.reserve(rows * width);
+            reals.reserve(rows * width);
+            let mut left = rows;
+            while left > 0 {
+                let n = left.min(per_block) * width;
+                let (codes, block) = (&mut codes[..n], &mut block[..n]);
+                self.draw.rows(&mut self.rng, codes, block);
+                chunk.codes.extend_from_slice(codes);
+                reals.extend_from_slice(block);
+                left -= left.min(per_block);
+            }
+        }
         chunk.valid.resize(chunk.valid.len() + rows, true);
         self.left -= rows;
         Ok(rows)
@@ -275,11 +299,79 @@ struct Measure {
     exact: Vec<f64>,
     /// Shortest and longest latency so far (`u64::MAX` and 0 before the first result).
     latency: (u64, u64),
+    /// The reference, when it has one output of one or two arguments: measured by a loop
+    /// made for it ([`Measure::one_rows`]).
+    one: Option<One>,
+}
+
+/// What [`Measure::one_rows`] gathers, borrowed from the [`Measure`].
+struct OneAcc<'m> {
+    stats: &'m mut ErrorStats,
+    worst_highlight_inputs: &'m mut Vec<f64>,
+    worst_abs_inputs: &'m mut Vec<f64>,
+    latency: (u64, u64),
+}
+
+impl OneAcc<'_> {
+    /// Adds one result as [`Measure::add`] does: its row, the cycle it came out, the exact and
+    /// approximate values, the row's reals.
+    #[inline(always)]
+    fn add(&mut self, row: usize, out_cycle: u64, exact: f64, approx: f64, reals: &[f64]) {
+        let took = out_cycle - row as u64;
+        self.latency = (self.latency.0.min(took), self.latency.1.max(took));
+        let stats = &mut *self.stats;
+        stats.add(row, exact, approx);
+        // A worst row changes only to a later row: the one just added.
+        if stats.max_rel_highlight.row == row {
+            self.worst_highlight_inputs.clear();
+            self.worst_highlight_inputs.extend_from_slice(reals);
+        }
+        if stats.max_abs.row == row {
+            self.worst_abs_inputs.clear();
+            self.worst_abs_inputs.extend_from_slice(reals);
+        }
+    }
+}
+
+/// A reference of one output and one or two arguments (cos^n, 2^x), bound to its ports once.
+#[derive(Clone, Copy)]
+struct One {
+    function: Function,
+    /// Input port of each argument (the first twice for a function of one).
+    args: [usize; 2],
+    /// Output port of the result.
+    out: usize,
+    format: Format,
+    /// The format is unsigned and narrower than 64 bits: a code's value is its integer times
+    /// `lsb`.
+    unsigned: bool,
+    /// The value of the format's least significant bit.
+    lsb: f64,
+}
+
+impl One {
+    /// The value of result code `code`: [`Format::real_of`]'s.
+    #[inline(always)]
+    fn real_of(&self, code: u64) -> f64 {
+        if self.unsigned {
+            (code as i64) as f64 * self.lsb
+        } else {
+            self.format.real_of(code)
+        }
+    }
 }
 
 impl Measure {
     fn new(net: &Netlist) -> Measure {
         let reference = net.reference.as_ref();
+        let one =
+            reference.and_then(
+                |r| match (r.function, r.args.as_slice(), r.outs.as_slice()) {
+                    (Function::CosPow, &[cos, n], &[out]) => Some((r.function, [cos, n], out)),
+                    (Function::Exp2, &[x], &[out]) => Some((r.function, [x, x], out)),
+                    _ => None,
+                },
+            );
         Measure {
             totals: Totals {
                 errors: reference.map(|_| ErrorStats::default()),
@@ -288,7 +380,88 @@ impl Measure {
             args: vec![0.0; reference.map_or(0, |r| r.args.len())],
             exact: vec![0.0; reference.map_or(0, |r| r.outs.len())],
             latency: (u64::MAX, 0),
+            one: one.map(|(function, args, out)| {
+                let format = net.outputs[out].format;
+                One {
+                    function,
+                    args,
+                    out,
+                    format,
+                    unsigned: !format.signed && format.width < 64,
+                    lsb: crate::format::pow2(-format.frac),
+                }
+            }),
         }
+    }
+
+    /// Measures `chunk`'s valid rows from row `at` on as [`measure_chunk`] does, for a
+    /// reference of one output: each result's figures as [`Measure::add`] gives them, with the
+    /// exact function chosen once and nothing looked up per row.
+    #[inline(always)]
+    fn one_rows(
+        &mut self,
+        one: One,
+        net: &Netlist,
+        walk: Walk<'_>,
+        exact: impl Fn(&[f64]) -> f64,
+    ) -> (usize, usize) {
+        let Measure {
+            totals, latency, ..
+        } = self;
+        let Totals {
+            results,
+            errors,
+            worst_highlight_inputs,
+            worst_abs_inputs,
+            ..
+        } = totals;
+        let mut acc = OneAcc {
+            stats: errors.as_mut().expect("a reference has its statistics"),
+            worst_highlight_inputs,
+            worst_abs_inputs,
+            latency: *latency,
+        };
+        let walked = match walk {
+            Walk {
+                chunk,
+                at,
+                out_cycles,
+                outputs,
+                lines: None,
+            } => {
+                // No table: the rows and the results in step, nothing indexed. A reference
+                // has an argument and an output: neither width is 0.
+                let (width, n_out) = (net.inputs.len(), net.outputs.len());
+                let rows = chunk.stream.valid[at..]
+                    .iter()
+                    .zip(chunk.reals[at * width..].chunks_exact(width));
+                let mut results = out_cycles.iter().zip(outputs.chunks_exact(n_out));
+                let (mut next, mut k) = (at, 0);
+                for (&valid, reals) in rows {
+                    if k == out_cycles.len() {
+                        break;
+                    }
+                    if valid {
+                        let (&out_cycle, outs) = results.next().expect("a result left");
+                        let (exact, approx) = (exact(reals), one.real_of(outs[one.out]));
+                        acc.add(chunk.first + next, out_cycle, exact, approx, reals);
+                        k += 1;
+                    }
+                    next += 1;
+                }
+                (next, k)
+            }
+            walk => walk.rows(net, |row, out_cycle, reals, outs, lines| {
+                let (exact, approx) = (exact(reals), one.real_of(outs[one.out]));
+                acc.add(row, out_cycle, exact, approx, reals);
+                if let Some(lines) = lines {
+                    lines.exact.push(exact);
+                }
+            }),
+        };
+        *latency = acc.latency;
+        *results += walked.1;
+        walked
     }
 
     /// Adds one result; returns the exact function's value of each output it covers, where the
@@ -651,47 +824,109 @@ impl Measuring<'_> {
 fn measure_chunk(
     net: &Netlist,
     chunk: &Rows,
-    mut at: usize,
+    at: usize,
     out_cycles: &[u64],
     outputs: &[u64],
     measure: &mut Measure,
-    mut lines: Option<&mut TableLines>,
+    lines: Option<&mut TableLines>,
 ) -> (usize, usize) {
-    let width = net.inputs.len();
-    let n_out = net.outputs.len();
-    let valid = &chunk.stream.valid;
-    let codes = &chunk.stream.codes;
-    let mut k = 0;
-    // The first row of the run of valid rows whose codes are not yet in `lines`.
-    let mut run = at;
-    while at < valid.len() && k < out_cycles.len() {
-        if !valid[at] {
-            if let Some(lines) = lines.as_deref_mut() {
-                lines
-                    .codes
-                    .extend_from_slice(&codes[run * width..at * width]);
+    let walk = Walk {
+        chunk,
+        at,
+        out_cycles,
+        outputs,
+        lines,
+    };
+    match measure.one {
+        Some(
+            one @ One {
+                function: Function::CosPow,
+                args: [cos, n],
+                ..
+            },
+        ) => measure.one_rows(one, net, walk, |reals| {
+            reference::cos_pow(reals[cos], reals[n])
+        }),
+        Some(
+            one @ One {
+                function: Function::Exp2,
+                args: [x, _],
+                ..
+            },
+        ) => measure.one_rows(one, net, walk, |reals| reals[x].exp2()),
+        _ => walk.rows(net, |row, out_cycle, reals, outs, lines| {
+            let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
+            if let Some(lines) = lines {
+                lines.exact.extend_from_slice(exact.unwrap_or(&[]));
             }
+        }),
+    }
+}
+
+/// The valid rows of a chunk from row `at` on, paired with their results in order.
+struct Walk<'a> {
+    chunk: &'a Rows,
+    at: usize,
+    out_cycles: &'a [u64],
+    outputs: &'a [u64],
+    lines: Option<&'a mut TableLines>,
+}
+
+impl Walk<'_> {
+    /// Calls `add` on each valid row with a result (its index in the stream, its result's
+    /// cycle, its reals, its output codes, and the table lines, when they are gathered), up
+    /// to the chunk's end or the last result, gathering every row's input codes in the table
+    /// lines; the row to look at next, and the results taken.
+    #[inline(always)]
+    fn rows(
+        self,
+        net: &Netlist,
+        mut add: impl FnMut(usize, u64, &[f64], &[u64], Option<&mut TableLines>),
+    ) -> (usize, usize) {
+        let Walk {
+            chunk,
+            mut at,
+            out_cycles,
+            outputs,
+            mut lines,
+        } = self;
+        let width = net.inputs.len();
+        let n_out = net.outputs.len();
+        let valid = &chunk.stream.valid;
+        let codes = &chunk.stream.codes;
+        let mut k = 0;
+        // The first row of the run of valid rows whose codes are not yet in `lines`.
+        let mut run = at;
+        while at < valid.len() && k < out_cycles.len() {
+            if !valid[at] {
+                if let Some(lines) = lines.as_deref_mut() {
+                    lines
+                        .codes
+                        .extend_from_slice(&codes[run * width..at * width]);
+                }
+                at += 1;
+                run = at;
+                continue;
+            }
+            let reals = &chunk.reals[at * width..(at + 1) * width];
+            let outs = &outputs[k * n_out..(k + 1) * n_out];
+            add(
+                chunk.first + at,
+                out_cycles[k],
+                reals,
+                outs,
+                lines.as_deref_mut(),
+            );
             at += 1;
-            run = at;
-            continue;
+            k += 1;
         }
-        let row = chunk.first + at;
-        let out_cycle = out_cycles[k];
-        let reals = &chunk.reals[at * width..(at + 1) * width];
-        let outs = &outputs[k * n_out..(k + 1) * n_out];
-        let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
-        if let Some(lines) = lines.as_deref_mut() {
-            lines.exact.extend_from_slice(exact.unwrap_or(&[]));
+        if let Some(lines) = lines {
+            lines
+                .codes
+                .extend_from_slice(&codes[run * width..at * width]);
         }
-        at += 1;
-        k += 1;
+        (at, k)
     }
-    if let Some(lines) = lines {
-        lines
-            .codes
-            .extend_from_slice(&codes[run * width..at * width]);
-    }
-    (at, k)
 }
 
 /// Writes the lines the measuring thread hands over until it says the run is done (or stops);

@@ -96,6 +96,25 @@ fn bubbly_streams_match_with_and_without_a_waveform() {
 }
 
 #[test]
+fn streams_without_a_table_give_the_same_figures() {
+    // With no table, one-output references are measured by a loop of their own.
+    for name in ["fig2_cosn", "fig5_exp2", "shade_blinn"] {
+        let net = netlist::load(name).unwrap();
+        let program = Program::new(&net);
+        let s = bursty(&net, 2 * CHUNK_ROWS + 555, 6);
+        let run = |source: &mut dyn RowSource| {
+            streaming::run(&program, &net, source, None, None, None, Default::default()).unwrap()
+        };
+        let want = in_memory(&net, &s, false).2;
+        assert!(want.results > 0 && want.errors.is_some(), "{name}");
+        assert_eq!(run(&mut StimulusRows::new(&s)), want, "{name}");
+        let rows = CHUNK_ROWS + 99;
+        let want = in_memory(&net, &stimulus::random(&net, rows, 3), false).2;
+        assert_eq!(run(&mut RandomRows::new(&net, rows, 3)), want, "{name}");
+    }
+}
+
+#[test]
 fn csv_read_line_by_line_matches_parse_csv() {
     let net = netlist::load("fig2_cosn").unwrap();
     let s = bursty(&net, CHUNK_ROWS + 999, 5);
