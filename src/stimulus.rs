@@ -537,11 +537,16 @@ impl RandomDraw {
             .chunks_exact_mut(width)
             .zip(reals.chunks_exact_mut(width));
         if let [a, b] = self.ports.as_slice() {
-            // Two ports (cos^n's cosine and exponent): the loop over them unrolled.
-            for (codes, reals) in rows {
-                (reals[0], codes[0]) = a.draw(rng.next_f64());
-                (reals[1], codes[1]) = b.draw(rng.next_f64());
-            }
+            // Two ports (cos^n's cosine and exponent): the loop over them unrolled, made for
+            // their ways of drawing.
+            let two = match (a.way(), b.way()) {
+                (WHOLE, WHOLE) => two_ports::<WHOLE, WHOLE>,
+                (WHOLE, PLAIN) => two_ports::<WHOLE, PLAIN>,
+                (PLAIN, WHOLE) => two_ports::<PLAIN, WHOLE>,
+                (PLAIN, PLAIN) => two_ports::<PLAIN, PLAIN>,
+                _ => two_ports::<ANY, ANY>,
+            };
+            two(a, b, rng, codes, reals);
             return;
         }
         for (codes, reals) in rows {
@@ -552,22 +557,68 @@ impl RandomDraw {
     }
 }
 
+/// A way of drawing a port: [`PortDraw::draw`]'s shortcut for `whole` ports, for `plain`
+/// ports, or any port.
+const WHOLE: u8 = 0;
+const PLAIN: u8 = 1;
+const ANY: u8 = 2;
+
+/// Fills two ports' rows as [`RandomDraw::rows`] does, `a` drawn the way `A`, `b` the way `B`.
+fn two_ports<const A: u8, const B: u8>(
+    a: &PortDraw,
+    b: &PortDraw,
+    rng: &mut SplitMix64,
+    codes: &mut [u64],
+    reals: &mut [f64],
+) {
+    for (codes, reals) in codes.chunks_exact_mut(2).zip(reals.chunks_exact_mut(2)) {
+        (reals[0], codes[0]) = a.draw_as::<A>(rng.next_f64());
+        (reals[1], codes[1]) = b.draw_as::<B>(rng.next_f64());
+    }
+}
+
 impl PortDraw {
     /// The value drawn from `u` and its code: `(self.value(u), self.code(self.value(u)))`.
     #[inline(always)]
     fn draw(&self, u: f64) -> (f64, u64) {
         if self.whole {
-            // `u · span` is in [0, 2^52): truncating is flooring, and the integers add (and
-            // convert) exactly. A whole number in `[lo, hi]`, inside the port's range and the
-            // format's: its own code's integer.
-            let int = (self.lo_int + (u * self.span) as i64).min(self.hi_int);
-            return (int as f64, int as u64 & self.mask);
+            return self.draw_as::<WHOLE>(u);
+        }
+        if self.plain {
+            return self.draw_as::<PLAIN>(u);
         }
         let value = self.value(u);
-        if self.plain {
-            return (value, self.plain_code(value));
-        }
         (value, self.code(value))
+    }
+
+    /// The shortest way this port is drawn.
+    fn way(&self) -> u8 {
+        if self.whole {
+            WHOLE
+        } else if self.plain {
+            PLAIN
+        } else {
+            ANY
+        }
+    }
+
+    /// [`PortDraw::draw`] for a port drawn the way `WAY` ([`PortDraw::way`], or [`ANY`]).
+    #[inline(always)]
+    fn draw_as<const WAY: u8>(&self, u: f64) -> (f64, u64) {
+        match WAY {
+            WHOLE => {
+                // `u · span` is in [0, 2^52): truncating is flooring, and the integers add
+                // (and convert) exactly. A whole number in `[lo, hi]`, inside the port's range
+                // and the format's: its own code's integer.
+                let int = (self.lo_int + (u * self.span) as i64).min(self.hi_int);
+                (int as f64, int as u64 & self.mask)
+            }
+            PLAIN => {
+                let value = self.value(u);
+                (value, self.plain_code(value))
+            }
+            _ => self.draw(u),
+        }
     }
 
     /// The code of `value` (in `[min, max]`) of a `plain` port.
@@ -662,6 +713,26 @@ mod tests {
             port.min + u * (port.max - port.min)
         };
         (value, code_of(net, p, value, None, true).unwrap().0)
+    }
+
+    #[test]
+    fn rows_are_each_ports_draws_in_turn() {
+        for name in ["fig2_cosn", "fig5_exp2", "fig2_onepct", "shade_blinn"] {
+            let net = crate::netlist::load(name).unwrap();
+            let draw = RandomDraw::new(&net);
+            let width = draw.width();
+            let (mut codes, mut reals) = (vec![0; 1000 * width], vec![0.0; 1000 * width]);
+            draw.rows(&mut SplitMix64::new(5), &mut codes, &mut reals);
+            let mut rng = SplitMix64::new(5);
+            for i in 0..codes.len() {
+                let (value, code) = draw.ports[i % width].draw(rng.next_f64());
+                assert_eq!(
+                    (reals[i].to_bits(), codes[i]),
+                    (value.to_bits(), code),
+                    "{name}"
+                );
+            }
+        }
     }
 
     #[test]
