@@ -13,7 +13,7 @@ pub mod verilator;
 
 use crate::error::Result;
 use crate::kernel::functional::Functional;
-use crate::kernel::{Backend, Options, Program, Run, Stream};
+use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::output::fst::FstTrace;
 use crate::output::scope::WaveOptions;
@@ -95,8 +95,8 @@ pub struct Report {
     pub end_to_end_rows_per_s: Rate,
     /// The same writing the results table (`--out`, bytes counted, not stored): rows per second.
     pub end_to_end_csv_rows_per_s: Rate,
-    /// Kernel, many streams each in native code (`Program::run_stream` over rayon's threads,
-    /// the one-lane backend), one thread: results per second.
+    /// Kernel, many streams as `Program::run_batch` runs them (each in native code unless the
+    /// lanes were asked for), one thread: results per second.
     pub batch_results_per_s_one_thread: Rate,
     /// The same on every thread: results per second.
     pub batch_results_per_s: Rate,
@@ -274,25 +274,22 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         .num_threads(1)
         .build()
         .expect("a thread pool");
-    // The same streams one by one on the one-lane backend, over the same threads.
-    let each_stream = || -> Vec<Result<Run>> {
-        use rayon::prelude::*;
-        streams
-            .par_iter()
-            .map(|s| program.run_stream(s, options))
-            .collect()
-    };
+    // As batches run them (each stream in native code), and on the lanes.
     let batch_results_per_s_one_thread = time(plan.reps, results, || {
-        one.install(each_stream);
-    });
-    let batch_results_per_s = time(plan.reps, results, || {
-        each_stream();
-    });
-    let lane_results_per_s_one_thread = time(plan.reps, results, || {
         one.install(|| program.run_batch(&streams, options));
     });
-    let lane_results_per_s = time(plan.reps, results, || {
+    let batch_results_per_s = time(plan.reps, results, || {
         program.run_batch(&streams, options);
+    });
+    let lanes = Options {
+        backend: Backend::Lanes,
+        ..options
+    };
+    let lane_results_per_s_one_thread = time(plan.reps, results, || {
+        one.install(|| program.run_batch(&streams, lanes));
+    });
+    let lane_results_per_s = time(plan.reps, results, || {
+        program.run_batch(&streams, lanes);
     });
 
     // One lane writing a VCD of every signal, on a tenth of the rows.

@@ -70,7 +70,7 @@ pub struct Options {
     pub skip_stretches: bool,
     /// Instruction set of the compiled loops.
     pub isa: Isa,
-    /// What runs a single stream.
+    /// What runs each stream (in a batch too).
     pub backend: Backend,
 }
 
@@ -594,10 +594,18 @@ impl Program {
         engine::run_lanes::<L>(self, streams, options)
     }
 
-    /// Simulates many streams, `LANES` at a time per core, over rayon's thread pool; the
-    /// results come back in stream order whatever the number of threads.
+    /// Simulates many streams over rayon's thread pool: each in native code (more results a
+    /// second per core than the lanes on the shipped pipelines, docs/native.md), or `LANES` at
+    /// a time per core on the lane engine (`Backend::Lanes`, or where native code cannot be
+    /// had). The results come back in stream order whatever the number of threads.
     pub fn run_batch(&self, streams: &[Stream], options: Options) -> Vec<Result<Run>> {
         use rayon::prelude::*;
+        if let (Backend::Native, Some(n)) = (options.backend, self.native()) {
+            return streams
+                .par_iter()
+                .map(|s| native::run(self, n, Rows::Whole(s), None, None, options))
+                .collect();
+        }
         streams
             .par_chunks(LANES)
             .flat_map_iter(|chunk| {
@@ -605,6 +613,16 @@ impl Program {
                 engine::run_lanes::<LANES>(self, &refs, options)
             })
             .collect()
+    }
+
+    /// Streams [`Program::run_batch`] steps in lockstep, whose runs each report the ops the
+    /// group evaluated (one evaluation serves them all): `LANES` on the lane engine, 1 in
+    /// native code.
+    pub fn batch_group(&self, options: Options) -> usize {
+        match self.single_backend(options) {
+            Backend::Native => 1,
+            Backend::Lanes => LANES,
+        }
     }
 
     /// Misfit counts per node from counters' totals.

@@ -293,8 +293,9 @@ pub struct Simulated {
     pub width: usize,
     /// Cycles: every row entered one per clock, plus the pipeline's drain.
     pub cycles: u64,
-    /// Ops the kernel evaluated, summed over its lockstep groups of `LANES` streams (one
-    /// evaluation serves every lane of a group), power-on included.
+    /// Ops the kernel evaluated, summed over its streams (over its lockstep groups of `LANES`
+    /// streams on the lane engine, where one evaluation serves every lane of a group),
+    /// power-on included.
     pub ops_evaluated: u64,
     /// Per signal the program counts ([`program`]: each gated path), the cycles it was 1 in:
     /// the pixels that held the path.
@@ -308,8 +309,8 @@ fn stream_rows(rows: usize) -> usize {
     (rows / 256).clamp(256, 8192)
 }
 
-/// Simulates every row on the compiled kernel, `LANES` streams per core; `tick(rows_done)` is
-/// called as batches complete.
+/// Simulates every row on the compiled kernel, a stream at a time per core; `tick(rows_done)`
+/// is called as batches complete.
 pub fn simulate(program: &Program, rows: &Rows, tick: &mut dyn FnMut(u64)) -> Result<Simulated> {
     let distinct = skip::Distinct::new(rows, skip::Cache::Off);
     let streams = skip::streams_of(&distinct.codes, rows.inputs, rows.len());
@@ -331,8 +332,9 @@ fn simulate_streams(
     let mut results = 0;
     let mut held = Vec::new();
     let batch = 4 * crate::kernel::LANES * rayon::current_num_threads().max(1);
+    // Streams whose runs each report their lockstep group's ops; `batch` is a multiple of it.
+    let lockstep = program.batch_group(options);
     for (g, group) in streams.chunks(batch).enumerate() {
-        // `run_batch` runs the streams `LANES` at a time in order; `batch` is a multiple of it.
         for (i, (stream, run)) in group
             .iter()
             .zip(program.run_batch(group, options))
@@ -346,7 +348,7 @@ fn simulate_streams(
                     run.out_cycles.len(),
                 )));
             }
-            if i % crate::kernel::LANES == 0 {
+            if i % lockstep == 0 {
                 ops_evaluated += run.ops_evaluated;
             }
             cycles = if g * batch + i + 1 == streams.len() {

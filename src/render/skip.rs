@@ -227,7 +227,12 @@ impl Plan {
             outputs.extend_from_slice(&once.outputs[d * width..(d + 1) * width]);
         }
         // The pipeline's latency shows as the drain of a stream of valid rows.
-        let naive = naive_ops(program, frame, drain);
+        let naive = naive_ops(
+            program,
+            frame,
+            drain,
+            program.batch_group(Options::default()),
+        );
         Shaded {
             pixels_reused: rows.len() - n,
             ops_skipped: naive.saturating_sub(once.ops_evaluated),
@@ -281,7 +286,7 @@ fn raster(frame: &Frame, rows: &Rows) -> Vec<Stream> {
 /// The ops [`Mode::NoSkip`] evaluates on `frame`, given the pipeline's latency: per lockstep
 /// group of raster streams, every op at power-on and in every cycle until its last stream ends
 /// (at its last row, or `latency + 1` cycles after its last valid row).
-fn naive_ops(program: &Program, frame: &Frame, latency: u64) -> u64 {
+fn naive_ops(program: &Program, frame: &Frame, latency: u64, lockstep: usize) -> u64 {
     let mut covered = vec![false; frame.width * frame.height];
     for s in &frame.samples {
         covered[s.y as usize * frame.width + s.x as usize] = true;
@@ -295,7 +300,7 @@ fn naive_ops(program: &Program, frame: &Frame, latency: u64) -> u64 {
             }
         })
         .collect();
-    ends.chunks(LANES)
+    ends.chunks(lockstep)
         .map(|group| program.ops() as u64 * (group.iter().max().expect("a group") + 1))
         .sum()
 }

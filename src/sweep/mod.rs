@@ -365,8 +365,8 @@ pub struct Point {
     pub errors: Errors,
     /// Cost (hardware only).
     pub cost: Option<Cost>,
-    /// Run time per result: the kernel on 16 lanes on one thread (hardware), the function
-    /// (methods).
+    /// Run time per result: the kernel as batches run it, on one thread (hardware), the
+    /// function (methods).
     pub time: Option<Timing>,
     /// The hardware's arithmetic as a function: glint's functional evaluator (registers as
     /// wires), one thread.
@@ -616,7 +616,7 @@ struct Timed {
 }
 
 impl Timed {
-    /// ns per result of one run of the kernel on the lanes, on one thread.
+    /// ns per result of one run of the kernel as batches run it, on one thread.
     fn kernel_once(&self, rows: &TimingRows, one: &rayon::ThreadPool) -> Result<f64> {
         let start = Instant::now();
         for r in one.install(|| {
@@ -954,7 +954,7 @@ fn assemble(
         grid: grid_text(&plan.grid),
         timing: if plan.timing_reps > 0 {
             format!(
-                "hardware: the kernel on {} lanes on one thread; methods: the function, one thread; {} random rows, median of {} runs taken in turn over every point",
+                "hardware: the kernel on one thread (native code, or {} lanes where the host has no backend); methods: the function, one thread; {} random rows, median of {} runs taken in turn over every point",
                 crate::kernel::LANES,
                 plan.timing_rows,
                 plan.timing_reps

@@ -99,7 +99,7 @@ fn draw<DB: DrawingBackend>(root: &Area<DB>, sweep: &Sweep) -> Result<()> {
     scatter(
         &panels[0],
         "error against run time (the front: no point both faster and more accurate)",
-        "run time per result, ns (hardware: the kernel, 16 lanes, one thread; methods: the function)",
+        "run time per result, ns (hardware: the kernel, one thread; methods: the function)",
         &sweep.points,
         time,
         errors.clone(),
