@@ -319,16 +319,34 @@ impl OneAcc<'_> {
     fn add(&mut self, row: usize, out_cycle: u64, exact: f64, approx: f64, reals: &[f64]) {
         let took = out_cycle - row as u64;
         self.latency = (self.latency.0.min(took), self.latency.1.max(took));
-        let stats = &mut *self.stats;
-        stats.add(row, exact, approx);
-        // A worst row changes only to a later row: the one just added.
-        if stats.max_rel_highlight.row == row {
-            self.worst_highlight_inputs.clear();
-            self.worst_highlight_inputs.extend_from_slice(reals);
-        }
-        if stats.max_abs.row == row {
-            self.worst_abs_inputs.clear();
-            self.worst_abs_inputs.extend_from_slice(reals);
+        self.stats.add(row, exact, approx);
+        keep_worst_inputs(
+            self.stats,
+            row,
+            reals,
+            self.worst_highlight_inputs,
+            self.worst_abs_inputs,
+        );
+    }
+}
+
+/// Keeps `reals` as the worst rows' inputs where row `row`, just added to `stats`, is one.
+#[inline(always)]
+fn keep_worst_inputs(
+    stats: &ErrorStats,
+    row: usize,
+    reals: &[f64],
+    highlight: &mut Vec<f64>,
+    abs: &mut Vec<f64>,
+) {
+    // A worst row changes only to a later row: the one just added.
+    for (worst, inputs) in [
+        (stats.max_rel_highlight.row, highlight),
+        (stats.max_abs.row, abs),
+    ] {
+        if worst == row {
+            inputs.clear();
+            inputs.extend_from_slice(reals);
         }
     }
 }
@@ -495,15 +513,13 @@ impl Measure {
                 stats.add(row, exact, net.outputs[o].format.real_of(outputs[o]));
             }
         }
-        // A worst row changes only to a later row: the one just added.
-        if stats.max_rel_highlight.row == row {
-            t.worst_highlight_inputs.clear();
-            t.worst_highlight_inputs.extend_from_slice(reals);
-        }
-        if stats.max_abs.row == row {
-            t.worst_abs_inputs.clear();
-            t.worst_abs_inputs.extend_from_slice(reals);
-        }
+        keep_worst_inputs(
+            stats,
+            row,
+            reals,
+            &mut t.worst_highlight_inputs,
+            &mut t.worst_abs_inputs,
+        );
         Some(&self.exact)
     }
 
