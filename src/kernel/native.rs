@@ -252,15 +252,6 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.ints.remove(&s);
     }
 
-    /// `k · x` for a constant `k`: a shift where `k` is a power of two.
-    fn times(&mut self, x: Value, k: i64) -> Value {
-        if k > 0 && k.count_ones() == 1 {
-            self.shl(x, k.trailing_zeros())
-        } else {
-            self.b.ins().imul_imm_s(x, k)
-        }
-    }
-
     fn konst(&mut self, k: i64) -> Value {
         self.b.ins().iconst(I64, k)
     }
@@ -428,6 +419,15 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 }
 
+/// `k · x` for a constant `k`: a shift where `k` is a power of two.
+fn times(b: &mut FunctionBuilder, x: Value, k: i64) -> Value {
+    if k > 0 && k.count_ones() == 1 {
+        b.ins().ishl_imm_s(x, k.trailing_zeros() as i64)
+    } else {
+        b.ins().imul_imm_s(x, k)
+    }
+}
+
 /// The condition code of a comparison.
 fn cond(op: CmpOp) -> IntCC {
     match op {
@@ -573,8 +573,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             let x = e.int(*a, *ia);
             let amount = e.get(*k);
             let t = e.barrel(x, amount, *barrel);
-            let nonneg = false;
-            e.limit(l, *y, t, *limits, *counter, time, nonneg);
+            e.limit(l, *y, t, *limits, *counter, time, false);
         }
         Op::Table {
             a,
@@ -780,11 +779,13 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
     e.b.use_var(changed)
 }
 
-/// Ends a run of registers loaded under their enable at its join block.
+/// Ends a run of registers loaded under their enable at its join block, past which nothing
+/// the run loaded is known.
 fn continue_join(e: &mut Emitter, join: Option<cranelift_codegen::ir::Block>) {
     if let Some(join) = join {
         e.b.ins().jump(join, &[]);
         e.b.switch_to_block(join);
+        e.forget();
     }
 }
 
@@ -896,7 +897,7 @@ impl Native {
                 // The fast clock enters here too, past the loop's head.
                 let at = b.use_var(at_var);
                 let mut e = Emitter::new(&mut b, v, &constants, call_conv);
-                let row = e.times(at, 8 * width);
+                let row = times(e.b, at, 8 * width);
                 let row = e.b.ins().iadd(codes, row);
                 let mut diff = None;
                 for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
@@ -985,8 +986,7 @@ impl Native {
                 let cycle = b.use_var(time_var);
                 let cycle = b.ins().iadd_imm_s(cycle, -1);
                 b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
-                let at_codes = Emitter::new(&mut b, v, &constants, call_conv)
-                    .times(produced, 8 * p.outputs.len() as i64);
+                let at_codes = times(&mut b, produced, 8 * p.outputs.len() as i64);
                 let at_codes = b.ins().iadd(out_codes, at_codes);
                 for (j, &o) in p.outputs.iter().enumerate() {
                     let x = b
