@@ -20,6 +20,7 @@
 //! [`Positioned`], which keeps its position and the recent bytes itself (the crate asks for
 //! the position often, and `std::io::BufWriter` answers by flushing and asking the OS).
 
+use super::changes::Changes;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::component::Primitive;
 use crate::error::{Error, Result};
@@ -64,13 +65,12 @@ const HEADER_END_TIME: u64 = 17;
 const HEADER_COUNTS: u64 = 41;
 
 /// One traced signal: where its value is, its width, its FST handle (0 is the clock), where its
-/// digits start in the frame, its last written value and the section's time index then.
+/// digits start in the frame, and the section's time index of its last change.
 struct Var {
     signal: usize,
     width: u32,
     handle: usize,
     frame: usize,
-    previous: u64,
     last: u32,
 }
 
@@ -81,9 +81,13 @@ pub struct FstTrace<W: Write + Seek> {
     encoder: Encoder,
     /// The last time of the sections written.
     end_time: u64,
-    /// Every traced signal once, constants first (written once, at the first cycle).
+    /// Every traced signal once, in signal order.
     vars: Vec<Var>,
-    constants: usize,
+    /// Each signal's index in `vars` (of those traced).
+    var_of: Vec<u32>,
+    /// The traced signals that are not constants (written once, at the first cycle), compared
+    /// from one cycle to the next; their last values start each section's frame.
+    changes: Changes,
     started: bool,
     finished: bool,
     /// Scopes and variables declared, for the header.
@@ -139,7 +143,7 @@ impl<W: Write + Seek> FstTrace<W> {
             frames[h + 1] = frames[h] + *w as usize;
         }
         let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
-        let mut vars: Vec<Var> = declared
+        let vars: Vec<Var> = declared
             .ids
             .iter()
             .enumerate()
@@ -149,13 +153,17 @@ impl<W: Write + Seek> FstTrace<W> {
                     width: netlist.signals[s].format.width,
                     handle,
                     frame: frames[handle],
-                    previous: 0,
                     last: 0,
                 })
             })
             .collect();
-        vars.sort_by_key(|v| !constant(v.signal));
-        let constants = vars.iter().take_while(|v| constant(v.signal)).count();
+        let signals = netlist.signals.len();
+        let mut var_of = vec![0; signals];
+        for (i, var) in vars.iter().enumerate() {
+            var_of[var.signal] = i as u32;
+        }
+        let watched = vars.iter().map(|v| v.signal).filter(|&s| !constant(s));
+        let changes = Changes::new(signals, watched.collect::<Vec<_>>());
         Ok(FstTrace {
             out,
             section: Section {
@@ -166,7 +174,8 @@ impl<W: Write + Seek> FstTrace<W> {
             encoder: Encoder::new(),
             end_time: 0,
             vars,
-            constants,
+            var_of,
+            changes,
             started: false,
             finished: false,
             scopes: declared.scopes,
@@ -602,9 +611,8 @@ impl<W: Write + Seek> FstTrace<W> {
             let frame = &mut section.gathered.frame;
             frame[0] = b'1';
             let mut digits = [0u8; 64];
-            for var in &mut self.vars {
-                var.previous = values[var.signal];
-                let d = digits_of(var.previous, var.width, &mut digits);
+            for var in &self.vars {
+                let d = digits_of(values[var.signal], var.width, &mut digits);
                 frame[var.frame..var.frame + d.len()].copy_from_slice(d);
             }
         } else {
@@ -615,15 +623,23 @@ impl<W: Write + Seek> FstTrace<W> {
             let section = &mut self.section;
             let index = section.time(time);
             section.clock(index, 1);
-            let first = if self.started { self.constants } else { 0 };
-            for var in &mut self.vars[first..] {
-                let v = values[var.signal];
-                if !self.started || v != var.previous {
-                    var.previous = v;
-                    let out = &mut section.gathered.changes[var.handle];
+            let lists = &mut section.gathered.changes;
+            if self.started {
+                let (vars, var_of) = (&mut self.vars, &self.var_of);
+                section.pending = self.changes.scan(values, section.pending, |pending, s, v| {
+                    let var = &mut vars[var_of[s] as usize];
+                    pending + record(&mut lists[var.handle], &mut var.last, index, var.width, v)
+                });
+            } else {
+                // The run's first cycle past the section's start: every value is a change.
+                for var in &mut self.vars {
+                    let (out, v) = (&mut lists[var.handle], values[var.signal]);
                     section.pending += record(out, &mut var.last, index, var.width, v);
                 }
             }
+        }
+        if !self.started {
+            self.changes.reset(values);
         }
         self.started = true;
         let section = &mut self.section;
@@ -654,7 +670,7 @@ impl<W: Write + Seek> FstTrace<W> {
         let mut digits = [0u8; 64];
         for var in &mut self.vars {
             var.last = 0;
-            let d = digits_of(var.previous, var.width, &mut digits);
+            let d = digits_of(self.changes.last(var.signal), var.width, &mut digits);
             frame[var.frame..var.frame + d.len()].copy_from_slice(d);
         }
         Ok(())

@@ -1,6 +1,7 @@
 //! Everything glint writes: result tables, waveforms, and the atomic files they go through.
 
 pub mod atomic;
+mod changes;
 pub mod csv;
 pub mod filter;
 pub mod fst;

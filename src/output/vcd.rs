@@ -14,6 +14,7 @@
 //! 0s; one digit is kept), as the `vcd` crate's writer writes the significant bits alone.
 //! [`WaveOptions::signals`] keeps only the variables whose names match a pattern (and `clk`).
 
+use super::changes::Changes;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::component::Primitive;
 use crate::error::{Error, Result};
@@ -25,31 +26,29 @@ use vcd::{IdCode, TimescaleUnit, VarType};
 /// Bytes gathered before they are handed to the writer.
 const BLOCK: usize = 1 << 16;
 
-/// One traced signal: where its value is, its width, what follows its bits on a change line
-/// (` <id>\n` for a vector, `<id>\n` for a bit), its last written value.
-struct Var {
-    signal: usize,
-    width: u32,
+/// How a traced signal's change is written: its width, and what follows its bits (` <id>\n`
+/// for a vector, `<id>\n` for a bit).
+#[derive(Clone, Copy, Default)]
+struct Line {
     tail: [u8; 8],
-    tail_len: usize,
-    previous: u64,
+    width: u32,
+    tail_len: u8,
 }
 
-/// The bytes being gathered: a buffer allocated once, filled by index up to `pos`. Writes are
-/// whole 8-byte words that advance `pos` by the bytes that count; the rest is overwritten by
-/// what follows (the buffer has a cycle's worth of room past the block, and 8 bytes more).
+/// Room a change line may take in the buffer: its `b`, 64 digits, its tail (the digits are
+/// written a word at a time, past the line's end).
+const LINE_ROOM: usize = 1 + 64 + 8;
+
+/// The bytes being gathered: a buffer allocated once, filled by index up to `pos`. A change
+/// line writes whole 8-byte words and advances `pos` by the bytes that count; the rest is
+/// overwritten by what follows (the buffer has a cycle's worth of room past the block, and a
+/// line's room more).
 struct Block {
     bytes: Vec<u8>,
     pos: usize,
 }
 
 impl Block {
-    #[inline]
-    fn word(&mut self, word: &[u8; 8], advance: usize) {
-        self.bytes[self.pos..self.pos + 8].copy_from_slice(word);
-        self.pos += advance;
-    }
-
     #[inline]
     fn put(&mut self, data: &[u8]) {
         self.bytes[self.pos..self.pos + data.len()].copy_from_slice(data);
@@ -134,11 +133,12 @@ pub struct VcdTrace<W: Write> {
     out: W,
     block: Block,
     stamp: CycleStamp,
-    /// The traced signals, constants first (written once, at the first cycle).
-    vars: Vec<Var>,
-    constants: usize,
-    /// Index into `vars` of each traced signal in signal order, as the first cycle dumps them.
-    dump_order: Vec<usize>,
+    /// Each signal's change line, by signal (those of signals not traced are never written).
+    lines: Vec<Line>,
+    /// The traced signals in signal order, as the first cycle dumps them.
+    traced: Vec<usize>,
+    /// The traced signals that are not constants, compared from one cycle to the next.
+    changes: Changes,
     started: bool,
     error_name: String,
 }
@@ -147,8 +147,8 @@ fn id_of(signal: SignalId) -> IdCode {
     IdCode::from(signal as u64 + 1)
 }
 
-impl Var {
-    fn new(signal: usize, width: u32) -> Var {
+impl Line {
+    fn new(signal: usize, width: u32) -> Line {
         let id = id_of(signal as SignalId).to_string();
         let tail = if width == 1 {
             format!("{id}\n")
@@ -158,44 +158,56 @@ impl Var {
         assert!(tail.len() <= 8, "identifiers of at most 6 characters");
         let mut bytes = [0u8; 8];
         bytes[..tail.len()].copy_from_slice(tail.as_bytes());
-        Var {
-            signal,
-            width,
+        Line {
             tail: bytes,
-            tail_len: tail.len(),
-            previous: 0,
+            width,
+            tail_len: tail.len() as u8,
         }
     }
 
     /// Longest change line.
-    fn max_line(&self) -> usize {
-        2 + self.width as usize + self.tail_len
+    fn max_len(&self) -> usize {
+        2 + self.width as usize + usize::from(self.tail_len)
     }
 
-    /// Appends the change line for `code`.
+    /// Appends the change line for `code`, without a branch on its value: a bit is its digit;
+    /// a vector is `b`, its bits without leading zeros (a reader extends a short vector with
+    /// 0s; one digit is kept) and its tail. The digits are written from a byte table a word at
+    /// a time, four words (eight past 32 bits), and what lies past the last digit is
+    /// overwritten by the tail.
     #[inline]
-    fn write(&self, block: &mut Block, code: u64) {
-        if self.width == 1 {
-            block.bytes[block.pos] = b'0' + (code & 1) as u8;
-            block.pos += 1;
+    fn write(&self, bytes: &mut [u8], at: usize, code: u64) -> usize {
+        let room: &mut [u8; LINE_ROOM] = (&mut bytes[at..at + LINE_ROOM])
+            .try_into()
+            .expect("a line's room");
+        room[0] = b'b';
+        // A bit's digit goes where a vector's `b` is.
+        let start = usize::from(self.width > 1);
+        let digits = (u64::BITS - (code | 1).leading_zeros()).min(self.width) as usize;
+        // The digits at the top of a word, the first digit its most significant bit.
+        let top = code << (64 - digits);
+        if self.width > 32 {
+            put_digits::<8>(&mut room[start..], top);
         } else {
-            block.bytes[block.pos] = b'b';
-            block.pos += 1;
-            // Leading zeros left out (a reader extends a short vector with 0s), one digit kept.
-            let digits = (u64::BITS - (code | 1).leading_zeros()).min(self.width);
-            let head = digits % 8;
-            let mut full = digits / 8;
-            if head != 0 {
-                // The head's bits at the top of a byte: its first `head` digits are theirs.
-                let byte = ((code >> (8 * full)) << (8 - head)) as u8;
-                block.word(&BITS[byte as usize], head as usize);
-            }
-            while full > 0 {
-                full -= 1;
-                block.word(&BITS[(code >> (8 * full)) as u8 as usize], 8);
-            }
+            put_digits::<4>(&mut room[start..], top);
         }
-        block.word(&self.tail, self.tail_len);
+        let end = start + digits;
+        room[end..end + 8].copy_from_slice(&self.tail);
+        at + end + usize::from(self.tail_len)
+    }
+}
+
+/// Writes the top `8·WORDS` bits of `top` to `out` as binary digits, a byte table's word at a
+/// time.
+#[inline(always)]
+fn put_digits<const WORDS: usize>(out: &mut [u8], top: u64) {
+    for (w, word) in out[..8 * WORDS]
+        .as_chunks_mut::<8>()
+        .0
+        .iter_mut()
+        .enumerate()
+    {
+        *word = BITS[(top >> (56 - 8 * w)) as u8 as usize];
     }
 }
 
@@ -230,32 +242,19 @@ impl<W: Write> VcdTrace<W> {
             w.enddefinitions()
         };
         write_header(&mut header).expect("writing to memory");
-        let mut traced = vec![false; netlist.signals.len()];
-        root.signals(&mut traced);
+        let signals = netlist.signals.len();
+        let mut is_traced = vec![false; signals];
+        root.signals(&mut is_traced);
         let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
-        let mut vars: Vec<Var> = traced
-            .iter()
-            .enumerate()
-            .filter(|(_, &t)| t)
-            .map(|(s, _)| Var::new(s, netlist.signals[s].format.width))
-            .collect();
-        // The first cycle dumps them in signal order; after it only the others are compared.
-        let mut order: Vec<usize> = (0..vars.len()).collect();
-        order.sort_by_key(|&i| !constant(vars[i].signal));
-        let constants = order
-            .iter()
-            .take_while(|&&i| constant(vars[i].signal))
-            .count();
-        // Room for one more cycle past the block: both timestamps, the clock, every variable.
-        let cycle_bytes = 128 + vars.iter().map(Var::max_line).sum::<usize>();
-        let mut dump_order = vec![0; order.len()];
-        for (at, &i) in order.iter().enumerate() {
-            dump_order[i] = at;
+        let traced: Vec<usize> = (0..signals).filter(|&s| is_traced[s]).collect();
+        let mut lines = vec![Line::default(); signals];
+        for &s in &traced {
+            lines[s] = Line::new(s, netlist.signals[s].format.width);
         }
-        vars = order
-            .iter()
-            .map(|&i| Var::new(vars[i].signal, vars[i].width))
-            .collect();
+        // Room for one more cycle past the block: both timestamps, the clock, every variable.
+        let cycle_bytes =
+            128 + LINE_ROOM + traced.iter().map(|&s| lines[s].max_len()).sum::<usize>();
+        let changes = Changes::new(signals, traced.iter().copied().filter(|&s| !constant(s)));
         let mut trace = VcdTrace {
             out,
             block: Block {
@@ -263,9 +262,9 @@ impl<W: Write> VcdTrace<W> {
                 pos: 0,
             },
             stamp: CycleStamp::new(1),
-            vars,
-            constants,
-            dump_order,
+            lines,
+            traced,
+            changes,
             started: false,
             error_name: name.to_string(),
         };
@@ -318,21 +317,17 @@ impl<W: Write> Trace for VcdTrace<W> {
         if !self.started {
             self.started = true;
             block.put(b"$dumpvars\n1!\n");
-            for &i in &self.dump_order {
-                let var = &mut self.vars[i];
-                var.previous = values[var.signal];
-                var.write(block, var.previous);
+            for &signal in &self.traced {
+                block.pos = self.lines[signal].write(&mut block.bytes, block.pos, values[signal]);
             }
             block.put(b"$end\n");
+            self.changes.reset(values);
         } else {
             block.put(b"1!\n");
-            for var in &mut self.vars[self.constants..] {
-                let v = values[var.signal];
-                if v != var.previous {
-                    var.previous = v;
-                    var.write(block, v);
-                }
-            }
+            let (lines, bytes) = (&self.lines, &mut block.bytes[..]);
+            block.pos = self.changes.scan(values, block.pos, |at, signal, code| {
+                lines[signal].write(bytes, at, code)
+            });
         }
         if cycle == 0 {
             block.timestamp(PERIOD_NS / 2);
@@ -378,21 +373,56 @@ mod tests {
 
     #[test]
     fn bits_are_written_most_significant_first() {
-        let mut block = Block {
-            bytes: vec![0; 256],
-            pos: 0,
-        };
-        Var::new(3, 12).write(&mut block, 0xA5C);
-        Var::new(3, 1).write(&mut block, 1);
-        Var::new(3, 64).write(&mut block, 1 << 63);
-        Var::new(3, 8).write(&mut block, 3);
-        Var::new(3, 16).write(&mut block, 0);
-        Var::new(3, 12).write(&mut block, 0x05C);
-        let text = String::from_utf8(block.bytes[..block.pos].to_vec()).unwrap();
+        let mut bytes = vec![0; 512];
+        let mut at = 0;
+        for (width, code) in [
+            (12, 0xA5C),
+            (1, 1),
+            (64, 1 << 63),
+            (8, 3),
+            (16, 0),
+            (12, 0x05C),
+        ] {
+            at = Line::new(3, width).write(&mut bytes, at, code);
+        }
+        let text = String::from_utf8(bytes[..at].to_vec()).unwrap();
         let want = format!(
             "b101001011100 %\n1%\nb1{} %\nb11 %\nb0 %\nb1011100 %\n",
             "0".repeat(63)
         );
         assert_eq!(text, want);
+    }
+
+    #[test]
+    fn lines_are_the_formatted_ones_at_every_width() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut bytes = vec![0; 64 * LINE_ROOM];
+        for width in 1..=64u32 {
+            let line = Line::new(700, width);
+            let id = id_of(700);
+            let mut at = 0;
+            let mut want = String::new();
+            for _ in 0..50 {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                // Codes of every length up to the width.
+                let code = (seed >> (seed % 64)) & (u64::MAX >> (64 - width));
+                at = line.write(&mut bytes, at, code);
+                want += &match width {
+                    1 => format!("{code}{id}\n"),
+                    _ => format!("b{code:b} {id}\n"),
+                };
+                if at > bytes.len() - LINE_ROOM {
+                    assert_eq!(String::from_utf8(bytes[..at].to_vec()).unwrap(), want);
+                    (at, want) = (0, String::new());
+                }
+            }
+            assert_eq!(
+                String::from_utf8(bytes[..at].to_vec()).unwrap(),
+                want,
+                "width {width}"
+            );
+        }
     }
 }
