@@ -77,7 +77,7 @@ impl Layout {
 
 /// `step(values, ctl, mode) -> changed`: one machine function with three entries (so each
 /// op is compiled once). [`MODE_SETTLE`] evaluates every segment whose sources meet
-/// `ctl.changed` (every segment when `ctl.all` is nonzero) at time `ctl.time`;
+/// `ctl.changed` (every segment when `ctl.every` is all ones) at time `ctl.time`;
 /// [`MODE_CLOCK`] is the clock edge, returning the source groups that changed; [`MODE_RUN`]
 /// steps rows `ctl.at..ctl.rows`, every one valid, one cycle each (apply the row, settle, take
 /// the result where `out_valid` shows one, clock) and hands `ctl` back.
@@ -106,8 +106,8 @@ struct Ctl {
     changed: u64,
     /// Valid rows whose results have not come out.
     pending: u64,
-    /// Evaluate every segment.
-    all: u64,
+    /// All ones to evaluate every segment (every group counts as changed), else 0.
+    every: u64,
     /// Where result `k`'s cycle is written.
     out_cycles: u64,
     /// Where result `k`'s output codes are written.
@@ -123,7 +123,7 @@ impl Ctl {
     const TIME: usize = 3;
     const CHANGED: usize = 4;
     const PENDING: usize = 5;
-    const ALL: usize = 6;
+    const EVERY: usize = 6;
     const OUT_CYCLES: usize = 7;
     const OUT_CODES: usize = 8;
     const PRODUCED: usize = 9;
@@ -850,17 +850,8 @@ impl Native {
                 let x = field(&mut b, f);
                 b.def_var(var, x);
             }
-            let (codes, rows, all) = (
-                field(&mut b, Ctl::CODES),
-                field(&mut b, Ctl::ROWS),
-                field(&mut b, Ctl::ALL),
-            );
-            // With `all`, every group counts as changed.
-            let every = b.ins().ineg(all);
-            let (out_cycles, out_codes) = (
-                field(&mut b, Ctl::OUT_CYCLES),
-                field(&mut b, Ctl::OUT_CODES),
-            );
+            // The loop's invariants (the rows, where results go, `every`) are loaded where they
+            // are used: held across the loop, they were spilled and stored back every cycle.
             let (not_clock, clock_blk) = (b.create_block(), b.create_block());
             let (loop_head, settle_blk) = (b.create_block(), b.create_block());
             let exit_blk = b.create_block();
@@ -874,6 +865,7 @@ impl Native {
             b.switch_to_block(loop_head);
             let (first, apply) = (b.create_block(), b.create_block());
             let at = b.use_var(at_var);
+            let rows = field(&mut b, Ctl::ROWS);
             let done = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, at, rows);
             b.ins().brif(done, exit_blk, &[], first, &[]);
             // The run's first row raises `in_valid`, which then stays high.
@@ -898,6 +890,7 @@ impl Native {
                 let at = b.use_var(at_var);
                 let mut e = Emitter::new(&mut b, v, &constants, call_conv);
                 let row = times(e.b, at, 8 * width);
+                let codes = field(e.b, Ctl::CODES);
                 let row = e.b.ins().iadd(codes, row);
                 let mut diff = None;
                 for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
@@ -929,15 +922,17 @@ impl Native {
             // Settle: every stale segment.
             b.switch_to_block(settle_blk);
             let (changed, time) = (b.use_var(changed_var), b.use_var(time_var));
+            // With `every`, every group counts as changed.
+            let every = field(&mut b, Ctl::EVERY);
             let changed = b.ins().bor(changed, every);
             let mut count = b.ins().iconst(I64, 0);
             for seg in &p.segments {
                 let body = b.create_block();
                 let next = b.create_block();
                 let after = b.append_block_param(next, I64);
-                // A segment of no source (constants only) is evaluated only with `all`.
+                // A segment of no source (constants only) is evaluated only with `every`.
                 let stale = if seg.sources == 0 {
-                    all
+                    every
                 } else {
                     b.ins().band_imm_s(changed, seg.sources as i64)
                 };
@@ -982,11 +977,13 @@ impl Native {
                 b.def_var(pending_var, pending);
                 let produced = b.use_var(produced_var);
                 let at_cycle = b.ins().ishl_imm_s(produced, 3);
+                let out_cycles = field(&mut b, Ctl::OUT_CYCLES);
                 let at_cycle = b.ins().iadd(out_cycles, at_cycle);
                 let cycle = b.use_var(time_var);
                 let cycle = b.ins().iadd_imm_s(cycle, -1);
                 b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
                 let at_codes = times(&mut b, produced, 8 * p.outputs.len() as i64);
+                let out_codes = field(&mut b, Ctl::OUT_CODES);
                 let at_codes = b.ins().iadd(out_codes, at_codes);
                 for (j, &o) in p.outputs.iter().enumerate() {
                     let x = b
@@ -1011,6 +1008,7 @@ impl Native {
                 let fast_clock = b.create_block();
                 let next = b.use_var(at_var);
                 let next = b.ins().iadd_imm_s(next, 1);
+                let rows = field(&mut b, Ctl::ROWS);
                 let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
                 b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
                 b.switch_to_block(fast_clock);
@@ -1115,11 +1113,11 @@ impl State<'_> {
         let mut ctl = Ctl {
             changed,
             time,
-            all: all as u64,
+            every: if all { u64::MAX } else { 0 },
             ..Ctl::default()
         };
         // SAFETY: the array has the layout the code was compiled for; this entry reads only
-        // `changed`, `time` and `all`.
+        // `changed`, `time` and `every`.
         unsafe { (self.n.step)(self.v.as_mut_ptr(), &mut ctl, MODE_SETTLE) };
     }
 
@@ -1243,7 +1241,7 @@ pub fn run(
                 time: cycle + 1,
                 changed,
                 pending,
-                all: !options.skip_stages as u64,
+                every: if options.skip_stages { 0 } else { u64::MAX },
                 out_cycles: out_cycles.spare_capacity_mut().as_mut_ptr() as u64,
                 out_codes: out_codes.spare_capacity_mut().as_mut_ptr() as u64,
                 produced: 0,
