@@ -64,13 +64,21 @@ const TIME_TABLE_LEVEL: u8 = 3;
 const HEADER_END_TIME: u64 = 17;
 const HEADER_COUNTS: u64 = 41;
 
-/// One traced signal: where its value is, its width, its FST handle (0 is the clock), where its
-/// digits start in the frame, and the section's time index of its last change.
+/// One traced signal: where its value is, its width, its FST handle (0 is the clock) and where
+/// its digits start in the frame.
 struct Var {
     signal: usize,
     width: u32,
     handle: usize,
     frame: usize,
+}
+
+/// What a change of one traced signal is recorded with, by signal: its FST handle, its width,
+/// and the section's time index of its last change.
+#[derive(Clone, Copy, Default)]
+struct Changing {
+    handle: u32,
+    width: u32,
     last: u32,
 }
 
@@ -83,8 +91,8 @@ pub struct FstTrace<W: Write + Seek> {
     end_time: u64,
     /// Every traced signal once, in signal order.
     vars: Vec<Var>,
-    /// Each signal's index in `vars` (of those traced).
-    var_of: Vec<u32>,
+    /// Each signal's handle, width and last change (of those traced).
+    changing: Vec<Changing>,
     /// The traced signals that are not constants (written once, at the first cycle), compared
     /// from one cycle to the next; their last values start each section's frame.
     changes: Changes,
@@ -153,14 +161,17 @@ impl<W: Write + Seek> FstTrace<W> {
                     width: netlist.signals[s].format.width,
                     handle,
                     frame: frames[handle],
-                    last: 0,
                 })
             })
             .collect();
         let signals = netlist.signals.len();
-        let mut var_of = vec![0; signals];
-        for (i, var) in vars.iter().enumerate() {
-            var_of[var.signal] = i as u32;
+        let mut changing = vec![Changing::default(); signals];
+        for var in &vars {
+            changing[var.signal] = Changing {
+                handle: var.handle as u32,
+                width: var.width,
+                last: 0,
+            };
         }
         let watched = vars.iter().map(|v| v.signal).filter(|&s| !constant(s));
         let changes = Changes::new(signals, watched.collect::<Vec<_>>());
@@ -174,7 +185,7 @@ impl<W: Write + Seek> FstTrace<W> {
             encoder: Encoder::new(),
             end_time: 0,
             vars,
-            var_of,
+            changing,
             changes,
             started: false,
             finished: false,
@@ -625,16 +636,18 @@ impl<W: Write + Seek> FstTrace<W> {
             section.clock(index, 1);
             let lists = &mut section.gathered.changes;
             if self.started {
-                let (vars, var_of) = (&mut self.vars, &self.var_of);
+                let changing = &mut self.changing;
                 section.pending = self.changes.scan(values, section.pending, |pending, s, v| {
-                    let var = &mut vars[var_of[s] as usize];
-                    pending + record(&mut lists[var.handle], &mut var.last, index, var.width, v)
+                    let c = &mut changing[s];
+                    let out = &mut lists[c.handle as usize];
+                    pending + record(out, &mut c.last, index, c.width, v)
                 });
             } else {
                 // The run's first cycle past the section's start: every value is a change.
-                for var in &mut self.vars {
+                for var in &self.vars {
                     let (out, v) = (&mut lists[var.handle], values[var.signal]);
-                    section.pending += record(out, &mut var.last, index, var.width, v);
+                    let last = &mut self.changing[var.signal].last;
+                    section.pending += record(out, last, index, var.width, v);
                 }
             }
         }
@@ -668,8 +681,8 @@ impl<W: Write + Seek> FstTrace<W> {
         // The clock is low between cycles.
         frame[0] = b'0';
         let mut digits = [0u8; 64];
-        for var in &mut self.vars {
-            var.last = 0;
+        for var in &self.vars {
+            self.changing[var.signal].last = 0;
             let d = digits_of(self.changes.last(var.signal), var.width, &mut digits);
             frame[var.frame..var.frame + d.len()].copy_from_slice(d);
         }
