@@ -16,9 +16,10 @@ use crate::kernel::functional::Functional;
 use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
 use crate::output::fst::FstTrace;
+use crate::output::offload::Offload;
 use crate::output::scope::WaveOptions;
 use crate::output::vcd::VcdTrace;
-use crate::sim::{self, NoTrace};
+use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus;
 use plain::Plain;
 use std::io::{Seek, SeekFrom, Write};
@@ -292,16 +293,23 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         program.run_batch(&streams, lanes);
     });
 
-    // One lane writing a VCD of every signal, on a tenth of the rows.
+    // One lane writing a VCD of every signal, on a tenth of the rows: as `glint sim` writes a
+    // waveform, on a thread of its own.
+    let traced = |trace: &mut (dyn Trace + Send)| {
+        std::thread::scope(|scope| {
+            let mut offload = Offload::new(scope, trace, net.signals.len());
+            program
+                .trace_stream(&small_stream, &mut offload, options)
+                .expect("runs");
+        })
+    };
     let mut vcd_bytes = 0;
     let small_cycles = program.run_stream(&small_stream, options)?.cycles as f64;
     let vcd_cycles_per_s = time(plan.reps, small_cycles, || {
         let mut sink = Counter::default();
         let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &WaveOptions::default())
             .expect("header");
-        program
-            .trace_stream(&small_stream, &mut trace, options)
-            .expect("runs");
+        traced(&mut trace);
         drop(trace);
         vcd_bytes = sink.0;
     });
@@ -316,9 +324,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         let mut sink = Counter::default();
         let mut trace =
             VcdTrace::with_options(&mut sink, net, "bench", &registers_only).expect("header");
-        program
-            .trace_stream(&small_stream, &mut trace, options)
-            .expect("runs");
+        traced(&mut trace);
         drop(trace);
         register_vcd_bytes = sink.0;
     });
@@ -328,9 +334,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
     let fst_cycles_per_s = time(plan.reps, small_cycles, || {
         let mut sink = SeekCounter::default();
         let mut trace = FstTrace::new(&mut sink, net, "bench").expect("header");
-        program
-            .trace_stream(&small_stream, &mut trace, options)
-            .expect("runs");
+        traced(&mut trace);
         drop(trace);
         fst_bytes = sink.len;
     });

@@ -7,6 +7,7 @@ use crate::kernel::{self, Options, Program};
 use crate::metrics::{NamedValues, Worst};
 use crate::netlist::{self, Netlist};
 use crate::output::atomic::AtomicFile;
+use crate::output::offload::Offload;
 use crate::output::window::Window;
 use crate::output::{csv, gtkw, scope::WaveOptions, wave::WaveFormat};
 use crate::sim::{self, NoTrace, Trace};
@@ -157,77 +158,82 @@ pub fn run(args: SimArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut window = wave
-        .as_deref_mut()
-        .map(|t| Window::new(t, &net, args.from_cycle.unwrap_or(0), args.to_cycle));
-    let trace = window.as_mut().map(|t| t as &mut dyn Trace);
-    let totals = match args.backend {
-        Backend::Kernel | Backend::Lanes => {
-            // Streamed: rows in chunks, results written as they come out.
-            let bar = progress_bar(match (&args.stimulus, &in_memory) {
-                (_, Some(s)) => Some(s.rows.len() as u64),
-                (Some(_), None) => None,
-                (None, None) => Some(rows as u64),
-            });
-            let program = Program::new(&net);
-            let csv_path = csv_file.as_ref().map(|f| f.path().to_path_buf());
-            let csv_arg = csv_file
-                .as_mut()
-                .zip(csv_path.as_deref())
-                .map(|(f, p)| (f as &mut (dyn Write + Send), p));
-            let mut source: Box<dyn RowSource + '_> = match (&args.stimulus, &in_memory) {
-                (_, Some(stimulus)) => Box::new(StimulusRows::new(stimulus)),
-                (Some(path), None) => {
-                    let file = std::fs::File::open(path)
-                        .map_err(|e| Error::io(path, "read the stimulus", e))?;
-                    let reader = std::io::BufReader::with_capacity(1 << 16, file);
-                    Box::new(CsvRows::open(
-                        reader,
-                        &path.display().to_string(),
-                        &net,
-                        csv_options(&args),
-                    )?)
+    // The waveform is written on a thread of its own while this one simulates.
+    let signals = net.signals.len();
+    let (totals, span) = std::thread::scope(|scope| -> Result<_> {
+        let mut offload = wave.as_deref_mut().map(|t| Offload::new(scope, t, signals));
+        let mut window = offload
+            .as_mut()
+            .map(|t| Window::new(t, &net, args.from_cycle.unwrap_or(0), args.to_cycle));
+        let trace = window.as_mut().map(|t| t as &mut dyn Trace);
+        let totals = match args.backend {
+            Backend::Kernel | Backend::Lanes => {
+                // Streamed: rows in chunks, results written as they come out.
+                let bar = progress_bar(match (&args.stimulus, &in_memory) {
+                    (_, Some(s)) => Some(s.rows.len() as u64),
+                    (Some(_), None) => None,
+                    (None, None) => Some(rows as u64),
+                });
+                let program = Program::new(&net);
+                let csv_path = csv_file.as_ref().map(|f| f.path().to_path_buf());
+                let csv_arg = csv_file
+                    .as_mut()
+                    .zip(csv_path.as_deref())
+                    .map(|(f, p)| (f as &mut (dyn Write + Send), p));
+                let mut source: Box<dyn RowSource + '_> = match (&args.stimulus, &in_memory) {
+                    (_, Some(stimulus)) => Box::new(StimulusRows::new(stimulus)),
+                    (Some(path), None) => {
+                        let file = std::fs::File::open(path)
+                            .map_err(|e| Error::io(path, "read the stimulus", e))?;
+                        let reader = std::io::BufReader::with_capacity(1 << 16, file);
+                        Box::new(CsvRows::open(
+                            reader,
+                            &path.display().to_string(),
+                            &net,
+                            csv_options(&args),
+                        )?)
+                    }
+                    (None, None) => Box::new(RandomRows::new(&net, rows, args.seed)),
+                };
+                let totals = streaming::run(
+                    &program,
+                    &net,
+                    source.as_mut(),
+                    csv_arg,
+                    trace,
+                    bar.as_ref(),
+                    args.backend.kernel_options(),
+                )?;
+                if let Some(bar) = bar {
+                    bar.finish_and_clear();
                 }
-                (None, None) => Box::new(RandomRows::new(&net, rows, args.seed)),
-            };
-            let totals = streaming::run(
-                &program,
-                &net,
-                source.as_mut(),
-                csv_arg,
-                trace,
-                bar.as_ref(),
-                args.backend.kernel_options(),
-            )?;
-            if let Some(bar) = bar {
-                bar.finish_and_clear();
+                totals
             }
-            totals
-        }
-        Backend::Reference => {
-            // In memory, as the reference simulator needs the whole stimulus.
-            let stimulus = in_memory.expect("loaded above");
-            let bar = progress_bar(Some(stimulus.rows.len() as u64));
-            let outcome = match trace {
-                Some(trace) => sim::run(&net, &stimulus, trace, bar.as_ref())?,
-                None => sim::run(&net, &stimulus, &mut NoTrace, bar.as_ref())?,
-            };
-            if let Some(bar) = bar {
-                bar.finish_and_clear();
+            Backend::Reference => {
+                // In memory, as the reference simulator needs the whole stimulus.
+                let stimulus = in_memory.expect("loaded above");
+                let bar = progress_bar(Some(stimulus.rows.len() as u64));
+                let outcome = match trace {
+                    Some(trace) => sim::run(&net, &stimulus, trace, bar.as_ref())?,
+                    None => sim::run(&net, &stimulus, &mut NoTrace, bar.as_ref())?,
+                };
+                if let Some(bar) = bar {
+                    bar.finish_and_clear();
+                }
+                if let Some(file) = csv_file.as_mut() {
+                    let path = file.path().to_path_buf();
+                    csv::write_results(file, &net, &stimulus, &outcome.results)
+                        .and_then(|()| file.flush())
+                        .map_err(|e| Error::io(&path, "write", e))?;
+                }
+                Totals::of_outcome(&net, &stimulus, &outcome)
             }
-            if let Some(file) = csv_file.as_mut() {
-                let path = file.path().to_path_buf();
-                csv::write_results(file, &net, &stimulus, &outcome.results)
-                    .and_then(|()| file.flush())
-                    .map_err(|e| Error::io(&path, "write", e))?;
-            }
-            Totals::of_outcome(&net, &stimulus, &outcome)
-        }
-    };
+        };
+        Ok((totals, window.map(|w| w.span())))
+    })?;
     if let Some(file) = csv_file.take() {
         file.commit()?;
     }
-    let span = window.map(|w| w.span());
     drop(wave);
     if let Some(file) = vcd_file.take() {
         file.commit()?;

@@ -6,6 +6,7 @@ pub mod csv;
 pub mod filter;
 pub mod fst;
 pub mod gtkw;
+pub mod offload;
 pub mod scope;
 pub mod vcd;
 pub mod wave;

@@ -40,14 +40,15 @@ impl WaveFormat {
     }
 
     /// Writes the header of `netlist`'s waveform in this format to `out` and returns the trace
-    /// that writes its value changes; `name` labels errors.
-    pub fn trace<'a, W: Write + Seek + 'a>(
+    /// that writes its value changes (which may run on a thread of its own, see
+    /// [`super::offload`]); `name` labels errors.
+    pub fn trace<'a, W: Write + Seek + Send + 'a>(
         self,
         out: W,
         netlist: &Netlist,
         name: &str,
         options: &WaveOptions,
-    ) -> Result<Box<dyn Trace + 'a>> {
+    ) -> Result<Box<dyn Trace + Send + 'a>> {
         Ok(match self {
             WaveFormat::Vcd => Box::new(VcdTrace::with_options(out, netlist, name, options)?),
             WaveFormat::Fst => Box::new(FstTrace::with_options(out, netlist, name, options)?),
