@@ -523,11 +523,10 @@ fn text(r: &BenchOutput) -> String {
             "Verilator, exported Verilog, no trace".into(),
             format!("{}cycles/s", si(v.cycles_per_s.median)),
             format!(
-                "kernel: one lane {:.2}×, {} lanes {:.2}× one thread, {:.2}× {} threads",
+                "kernel: one lane {:.2}×; per stream {:.2}× one thread, {:.2}× {} threads",
                 r.cycles_per_s / v.cycles_per_s.median,
-                r.lanes,
-                r.lane_results_per_s_one_thread / v.cycles_per_s.median,
-                r.lane_results_per_s / v.cycles_per_s.median,
+                r.batch_results_per_s_one_thread / v.cycles_per_s.median,
+                r.batch_results_per_s / v.cycles_per_s.median,
                 r.threads
             ),
         );
