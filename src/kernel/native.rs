@@ -117,6 +117,15 @@ struct Ctl {
 }
 
 impl Ctl {
+    /// [`Ctl::every`] for evaluating every segment (`all`) or only the stale ones.
+    fn every_of(all: bool) -> u64 {
+        if all {
+            u64::MAX
+        } else {
+            0
+        }
+    }
+
     const CODES: usize = 0;
     const ROWS: usize = 1;
     const AT: usize = 2;
@@ -1113,7 +1122,7 @@ impl State<'_> {
         let mut ctl = Ctl {
             changed,
             time,
-            every: if all { u64::MAX } else { 0 },
+            every: Ctl::every_of(all),
             ..Ctl::default()
         };
         // SAFETY: the array has the layout the code was compiled for; this entry reads only
@@ -1241,7 +1250,7 @@ pub fn run(
                 time: cycle + 1,
                 changed,
                 pending,
-                every: if options.skip_stages { 0 } else { u64::MAX },
+                every: Ctl::every_of(!options.skip_stages),
                 out_cycles: out_cycles.spare_capacity_mut().as_mut_ptr() as u64,
                 out_codes: out_codes.spare_capacity_mut().as_mut_ptr() as u64,
                 produced: 0,

@@ -3,6 +3,9 @@
 //! one branch per signal (with random data a branch per signal is mispredicted about as often
 //! as a signal changes).
 
+use crate::component::Primitive;
+use crate::netlist::{Driver, Netlist};
+
 /// Signals compared in one block: one bit of a mask each.
 const BLOCK: usize = 64;
 
@@ -17,6 +20,14 @@ pub(super) struct Changes {
 }
 
 impl Changes {
+    /// Watches those of `netlist`'s signals `traced` that are not constants (a constant is
+    /// written once, with the first cycle).
+    pub(super) fn of_traced(netlist: &Netlist, traced: impl IntoIterator<Item = usize>) -> Changes {
+        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
+        let watched = traced.into_iter().filter(|&s| !constant(s));
+        Changes::new(netlist.signals.len(), watched)
+    }
+
     /// Watches `watched` (signal indices below `signals`).
     pub(super) fn new(signals: usize, watched: impl IntoIterator<Item = usize>) -> Changes {
         let blocks = signals.div_ceil(BLOCK);

@@ -22,9 +22,8 @@
 
 use super::changes::Changes;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
-use crate::component::Primitive;
 use crate::error::{Error, Result};
-use crate::netlist::{Driver, Netlist};
+use crate::netlist::Netlist;
 use crate::sim::Trace;
 use fst_writer::{
     FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
@@ -150,7 +149,6 @@ impl<W: Write + Seek> FstTrace<W> {
         for (h, w) in declared.widths.iter().enumerate() {
             frames[h + 1] = frames[h] + *w as usize;
         }
-        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
         let vars: Vec<Var> = declared
             .ids
             .iter()
@@ -173,8 +171,7 @@ impl<W: Write + Seek> FstTrace<W> {
                 last: 0,
             };
         }
-        let watched = vars.iter().map(|v| v.signal).filter(|&s| !constant(s));
-        let changes = Changes::new(signals, watched.collect::<Vec<_>>());
+        let changes = Changes::of_traced(netlist, vars.iter().map(|v| v.signal));
         Ok(FstTrace {
             out,
             section: Section {

@@ -16,9 +16,8 @@
 
 use super::changes::Changes;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
-use crate::component::Primitive;
 use crate::error::{Error, Result};
-use crate::netlist::{Driver, Netlist, SignalId};
+use crate::netlist::{Netlist, SignalId};
 use crate::sim::Trace;
 use std::io::Write;
 use vcd::{IdCode, TimescaleUnit, VarType};
@@ -245,7 +244,6 @@ impl<W: Write> VcdTrace<W> {
         let signals = netlist.signals.len();
         let mut is_traced = vec![false; signals];
         root.signals(&mut is_traced);
-        let constant = |s: usize| matches!(netlist.signals[s].driver, Driver::Node(n) if matches!(netlist.nodes[n].kind, Primitive::Const(_)));
         let traced: Vec<usize> = (0..signals).filter(|&s| is_traced[s]).collect();
         let mut lines = vec![Line::default(); signals];
         for &s in &traced {
@@ -254,7 +252,7 @@ impl<W: Write> VcdTrace<W> {
         // Room for one more cycle past the block: both timestamps, the clock, every variable.
         let cycle_bytes =
             128 + LINE_ROOM + traced.iter().map(|&s| lines[s].max_len()).sum::<usize>();
-        let changes = Changes::new(signals, traced.iter().copied().filter(|&s| !constant(s)));
+        let changes = Changes::of_traced(netlist, traced.iter().copied());
         let mut trace = VcdTrace {
             out,
             block: Block {
