@@ -72,13 +72,54 @@ struct Var {
     frame: usize,
 }
 
-/// What a change of one traced signal is recorded with, by signal: its FST handle, its width,
-/// and the section's time index of its last change.
-#[derive(Clone, Copy, Default)]
+/// One traced signal's changes in the section being gathered, by signal: the changes, the
+/// section's time index of the last, how its value is packed. A signal's changes are kept
+/// with what records them, and go to the section (by handle) only when it is handed over.
+#[derive(Clone, Default)]
 struct Changing {
-    handle: u32,
-    width: u32,
+    changes: Vec<u8>,
     last: u32,
+    /// 1 for a bit (its value goes in the integer), 0 for a vector.
+    bit: u8,
+    /// Bytes of a vector's bits (none for a bit).
+    bytes: u8,
+    /// The shift that puts the value's most significant bit at the top of a word.
+    shift: u8,
+}
+
+impl Changing {
+    fn new(width: u32) -> Changing {
+        let bit = width == 1;
+        Changing {
+            changes: Vec::new(),
+            last: 0,
+            bit: u8::from(bit),
+            bytes: if bit { 0 } else { width.div_ceil(8) as u8 },
+            shift: (64 - width) as u8,
+        }
+    }
+
+    /// Records that the signal takes `value` at time index `index`: the difference from its
+    /// last change's index (and for a bit the value) as an integer, then a vector's bits
+    /// packed most significant first. The bytes recorded.
+    #[inline(always)]
+    fn record(&mut self, index: u32, value: u64) -> usize {
+        let delta = u64::from(index - self.last);
+        self.last = index;
+        let bit = u64::from(self.bit);
+        let head = (delta << (1 + bit)) | ((value & bit) << 1);
+        let top = value << self.shift;
+        if head >= 0x80 {
+            return record_long(&mut self.changes, head, usize::from(self.bytes), top);
+        }
+        // The integer is one byte (the signal changed within the last 63 times, 31 for a
+        // bit): it and the bits go in one 16-byte store, of which the bytes that count are
+        // kept.
+        let word = u128::from(head) | u128::from(top.swap_bytes()) << 8;
+        let n = 1 + usize::from(self.bytes);
+        append_word(&mut self.changes, word.to_le_bytes(), n);
+        n
+    }
 }
 
 /// Writes a netlist's waveform as FST as it is simulated.
@@ -165,18 +206,14 @@ impl<W: Write + Seek> FstTrace<W> {
         let signals = netlist.signals.len();
         let mut changing = vec![Changing::default(); signals];
         for var in &vars {
-            changing[var.signal] = Changing {
-                handle: var.handle as u32,
-                width: var.width,
-                last: 0,
-            };
+            changing[var.signal] = Changing::new(var.width);
         }
         let changes = Changes::of_traced(netlist, vars.iter().map(|v| v.signal));
         Ok(FstTrace {
             out,
             section: Section {
                 gathered: Gathered::new(declared.widths.len(), frames[declared.widths.len()]),
-                clk_last: 0,
+                clk: Changing::new(1),
                 pending: 0,
             },
             encoder: Encoder::new(),
@@ -307,6 +344,7 @@ struct Gathered {
     entries: u32,
     /// Per handle: its changes, each the time-table index since its previous change (and for
     /// one bit its value) as an integer, then a vector's bits packed most significant first.
+    /// Empty while the section is gathered (the changes are with [`Changing`]).
     changes: Vec<Vec<u8>>,
 }
 
@@ -420,8 +458,8 @@ fn lz4(data: &[u8]) -> Option<Vec<u8>> {
 /// The section being gathered, and what it needs that is not written.
 struct Section {
     gathered: Gathered,
-    /// The time-table index of the clock's last change (each variable keeps its own).
-    clk_last: u32,
+    /// How the clock's changes are recorded (each variable keeps its own).
+    clk: Changing,
     /// Bytes of changes gathered.
     pending: usize,
 }
@@ -441,52 +479,33 @@ impl Section {
     /// Records the clock's level at time index `index`.
     #[inline]
     fn clock(&mut self, index: u32, level: u64) {
-        let out = &mut self.gathered.changes[0];
-        self.pending += record(out, &mut self.clk_last, index, 1, level);
+        self.pending += self.clk.record(index, level);
     }
 }
 
-/// Appends to `out` that a signal of `width` bits, which last changed at time index `last`,
-/// takes `value` at time index `index`: the index's difference (and for one bit the value) as
-/// an integer, then a vector's bits packed most significant first. The bytes appended.
+/// Appends the first `n` (at most 16) of `word`'s bytes to `out`, as one store.
 #[inline(always)]
-fn record(out: &mut Vec<u8>, last: &mut u32, index: u32, width: u32, value: u64) -> usize {
-    let delta = u64::from(index - *last);
-    *last = index;
-    let head = if width == 1 {
-        (delta << 2) | ((value & 1) << 1)
-    } else {
-        delta << 1
-    };
-    if head >= 0x80 {
-        return record_long(out, head, width, value);
-    }
-    if width == 1 {
-        out.push(head as u8);
-        return 1;
-    }
-    // The integer is one byte (the signal changed within the last 63 times): it and the bits
-    // go in one word, appended whole and cut back to the bytes that count (cheaper than a
-    // copy of any length).
-    let mut word = [0u8; 16];
-    word[0] = head as u8;
-    word[1..9].copy_from_slice(&(value << (64 - width)).to_be_bytes());
-    let n = 1 + (width as usize).div_ceil(8);
+fn append_word(out: &mut Vec<u8>, word: [u8; 16], n: usize) {
+    assert!(n <= word.len());
+    out.reserve(word.len());
     let len = out.len();
-    out.extend_from_slice(&word);
-    out.truncate(len + n);
-    n
+    // SAFETY: `reserve` left room for the 16 bytes past `len`; the first `n` are kept.
+    unsafe {
+        out.as_mut_ptr()
+            .add(len)
+            .cast::<[u8; 16]>()
+            .write_unaligned(word);
+        out.set_len(len + n);
+    }
 }
 
-/// [`record`] of a change whose integer takes more than one byte.
+/// [`Changing::record`] of a change whose integer takes more than one byte: `head`, then
+/// `bytes` of `top` (the value's bits at the top of a word).
 #[cold]
-fn record_long(out: &mut Vec<u8>, head: u64, width: u32, value: u64) -> usize {
+fn record_long(out: &mut Vec<u8>, head: u64, bytes: usize, top: u64) -> usize {
     let len = out.len();
     varint(out, head);
-    if width > 1 {
-        let bytes = (width as usize).div_ceil(8);
-        out.extend_from_slice(&(value << (64 - width)).to_be_bytes()[..bytes]);
-    }
+    out.extend_from_slice(&top.to_be_bytes()[..bytes]);
     out.len() - len
 }
 
@@ -600,6 +619,7 @@ impl<W: Write + Seek> Trace for FstTrace<W> {
         if end > self.section.gathered.end_time {
             self.section.time(end);
         }
+        self.hand_over_changes();
         let last = std::mem::replace(&mut self.section.gathered, Gathered::new(0, 0));
         self.sections += 1;
         self.end_time = last.end_time;
@@ -631,20 +651,15 @@ impl<W: Write + Seek> FstTrace<W> {
             let section = &mut self.section;
             let index = section.time(time);
             section.clock(index, 1);
-            let lists = &mut section.gathered.changes;
             if self.started {
-                let changing = &mut self.changing;
+                let changing = &mut self.changing[..];
                 section.pending = self.changes.scan(values, section.pending, |pending, s, v| {
-                    let c = &mut changing[s];
-                    let out = &mut lists[c.handle as usize];
-                    pending + record(out, &mut c.last, index, c.width, v)
+                    pending + changing[s].record(index, v)
                 });
             } else {
                 // The run's first cycle past the section's start: every value is a change.
                 for var in &self.vars {
-                    let (out, v) = (&mut lists[var.handle], values[var.signal]);
-                    let last = &mut self.changing[var.signal].last;
-                    section.pending += record(out, last, index, var.width, v);
+                    section.pending += self.changing[var.signal].record(index, values[var.signal]);
                 }
             }
         }
@@ -660,6 +675,7 @@ impl<W: Write + Seek> FstTrace<W> {
 
     /// Hands the section gathered over to be written and starts the next from the values now.
     fn write_section(&mut self) -> std::io::Result<()> {
+        self.hand_over_changes();
         let g = &self.section.gathered;
         let end = g.end_time;
         let next = self
@@ -672,7 +688,7 @@ impl<W: Write + Seek> FstTrace<W> {
         self.end_time = end;
         let section = &mut self.section;
         section.gathered.restart(end);
-        section.clk_last = 0;
+        section.clk.last = 0;
         section.pending = 0;
         let frame = &mut section.gathered.frame;
         // The clock is low between cycles.
@@ -684,6 +700,19 @@ impl<W: Write + Seek> FstTrace<W> {
             frame[var.frame..var.frame + d.len()].copy_from_slice(d);
         }
         Ok(())
+    }
+
+    /// Swaps each signal's changes with the section's list of its handle (empty while the
+    /// section is gathered): the section takes the changes, the signal an empty list.
+    fn hand_over_changes(&mut self) {
+        let lists = &mut self.section.gathered.changes;
+        std::mem::swap(&mut self.section.clk.changes, &mut lists[0]);
+        for var in &self.vars {
+            std::mem::swap(
+                &mut self.changing[var.signal].changes,
+                &mut lists[var.handle],
+            );
+        }
     }
 
     /// Fills in the header's end time and counts, then writes everything out.
@@ -789,26 +818,34 @@ mod tests {
 
     #[test]
     fn changes_are_packed_as_the_crate_packs_digits() {
-        let mut out = Vec::new();
-        let mut last = 0;
+        let (mut bit, mut vector) = (Changing::new(1), Changing::new(12));
         // A bit: (delta << 2) | (value << 1), one byte while the delta is under 32.
-        assert_eq!(record(&mut out, &mut last, 3, 1, 1), 1);
-        assert_eq!(out, [(3 << 2) | 2]);
+        assert_eq!(bit.record(3, 1), 1);
+        assert_eq!(bit.changes, [(3 << 2) | 2]);
         // A vector: delta << 1, then the bits most significant first, the last byte padded.
-        out.clear();
-        assert_eq!(record(&mut out, &mut last, 4, 12, 0xA5C), 3);
-        assert_eq!(out, [1 << 1, 0xA5, 0xC0]);
-        out.clear();
-        assert_eq!(record(&mut out, &mut last, 5, 64, 1 << 63 | 1), 9);
-        assert_eq!(out, [2, 0x80, 0, 0, 0, 0, 0, 0, 1]);
+        vector.last = 3;
+        assert_eq!(vector.record(4, 0xA5C), 3);
+        assert_eq!(vector.changes, [1 << 1, 0xA5, 0xC0]);
+        let mut wide = Changing {
+            last: 4,
+            ..Changing::new(64)
+        };
+        assert_eq!(wide.record(5, 1 << 63 | 1), 9);
+        assert_eq!(wide.changes, [2, 0x80, 0, 0, 0, 0, 0, 0, 1]);
         // Far apart: the integer takes two bytes.
-        out.clear();
-        assert_eq!(record(&mut out, &mut last, 5 + 200, 1, 0), 2);
-        assert_eq!(out, [0xa0, 0x06]);
-        out.clear();
-        assert_eq!(record(&mut out, &mut last, 205 + 100, 9, 0x1FF), 4);
-        assert_eq!(out, [0xc8, 0x01, 0xFF, 0x80]);
-        assert_eq!(last, 305);
+        bit.last = 5;
+        assert_eq!(bit.record(5 + 200, 0), 2);
+        assert_eq!(bit.changes, [(3 << 2) | 2, 0xa0, 0x06]);
+        let mut nine = Changing {
+            last: 205,
+            ..Changing::new(9)
+        };
+        assert_eq!(nine.record(205 + 100, 0x1FF), 4);
+        assert_eq!(nine.changes, [0xc8, 0x01, 0xFF, 0x80]);
+        assert_eq!(nine.last, 305);
+        // Appended after the changes before, only the bytes that count.
+        assert_eq!(vector.record(6, 0x001), 3);
+        assert_eq!(vector.changes, [1 << 1, 0xA5, 0xC0, 2 << 1, 0x00, 0x10]);
     }
 
     #[test]
