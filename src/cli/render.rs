@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::format::Format;
 use crate::kernel::{Options, Program};
 use crate::netlist::{self, Driver, Netlist, Port, Signal};
-use crate::output::{atomic, gtkw, wave::WaveFormat, window::Window};
+use crate::output::{atomic, gtkw, offload::Offload, wave::WaveFormat, window::Window};
 use crate::render::skip::{Cache, Mode};
 use crate::render::{self, image, Binding, Rows};
 use crate::scene::{self, Frame};
@@ -500,9 +500,13 @@ fn write_window(
     let span = {
         let name = path.display().to_string();
         let mut trace = format.trace(&mut file, &net, &name, &Default::default())?;
-        let mut window = Window::new(&mut *trace, &net, 0, None);
-        Program::new(&net).run(&stimulus, Some(&mut window), None, Options::default())?;
-        window.span()
+        // Written on a thread of its own while this one simulates, as `glint sim` writes it.
+        std::thread::scope(|scope| -> Result<_> {
+            let mut offload = Offload::new(scope, &mut *trace, net.signals.len());
+            let mut window = Window::new(&mut offload, &net, 0, None);
+            Program::new(&net).run(&stimulus, Some(&mut window), None, Options::default())?;
+            Ok(window.span())
+        })?
     };
     file.commit()?;
     gtkw::write_files(&net, path, &span)
