@@ -49,6 +49,15 @@ impl Changes {
         self.previous[..self.signals].copy_from_slice(&values[..self.signals]);
     }
 
+    /// Whether the blocks are compared with AVX2 (the processor has it).
+    pub(super) fn has_avx2(&self) -> bool {
+        match self.compare {
+            Compare::Plain => false,
+            #[cfg(target_arch = "x86_64")]
+            Compare::Avx2 => true,
+        }
+    }
+
     /// `signal`'s value at the last cycle scanned (or reset).
     pub(super) fn last(&self, signal: usize) -> u64 {
         self.previous[signal]

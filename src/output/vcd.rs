@@ -171,11 +171,12 @@ impl Line {
 
     /// Appends the change line for `code`, without a branch on its value: a bit is its digit;
     /// a vector is `b`, its bits without leading zeros (a reader extends a short vector with
-    /// 0s; one digit is kept) and its tail. The digits are written from a byte table a word at
-    /// a time, four words (eight past 32 bits), and what lies past the last digit is
-    /// overwritten by the tail.
-    #[inline]
-    fn write(&self, bytes: &mut [u8], at: usize, code: u64) -> usize {
+    /// 0s; one digit is kept) and its tail. The digits are written 32 at a time (64 past 32
+    /// bits), with AVX2 where `AVX2` (only where the processor has it: see
+    /// [`write_changes`]), else from a byte table a word at a time; what lies past the last
+    /// digit is overwritten by the tail.
+    #[inline(always)]
+    fn write<const AVX2: bool>(&self, bytes: &mut [u8], at: usize, code: u64) -> usize {
         let room: &mut [u8; LINE_ROOM] = (&mut bytes[at..at + LINE_ROOM])
             .try_into()
             .expect("a line's room");
@@ -185,10 +186,13 @@ impl Line {
         let digits = (u64::BITS - (code | 1).leading_zeros()).min(self.width) as usize;
         // The digits at the top of a word, the first digit its most significant bit.
         let top = code << (64 - digits);
-        if self.width > 32 {
-            put_digits::<8>(&mut room[start..], top);
-        } else {
-            put_digits::<4>(&mut room[start..], top);
+        let (out, wide) = (&mut room[start..], self.width > 32);
+        match AVX2 {
+            // SAFETY: `write::<true>` runs only where the processor has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            true => unsafe { put_digits_avx2(out, top, wide) },
+            _ if wide => put_digits::<8>(out, top),
+            _ => put_digits::<4>(out, top),
         }
         let end = start + digits;
         room[end..end + 8].copy_from_slice(&self.tail);
@@ -208,6 +212,79 @@ fn put_digits<const WORDS: usize>(out: &mut [u8], top: u64) {
     {
         *word = BITS[(top >> (56 - 8 * w)) as u8 as usize];
     }
+}
+
+/// Writes the top 32 bits of `top` to `out` as binary digits (its 64 bits if `wide`), 32 a
+/// store: each byte takes the byte of `top` holding its bit, keeps that bit alone and becomes
+/// `0` or `1`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn put_digits_avx2(out: &mut [u8], top: u64, wide: bool) {
+    use std::arch::x86_64::{
+        __m256i, _mm256_and_si256, _mm256_cmpeq_epi8, _mm256_set1_epi32, _mm256_set1_epi64x,
+        _mm256_set1_epi8, _mm256_setr_epi8, _mm256_shuffle_epi8, _mm256_storeu_si256,
+        _mm256_sub_epi8,
+    };
+    assert!(out.len() >= 64);
+    let digits = |word: u32| {
+        // Both 128-bit halves hold the word's bytes; the first 8 digits come from its top
+        // byte (byte 3), the last 8 from byte 0.
+        let spread = _mm256_shuffle_epi8(
+            _mm256_set1_epi32(word as i32),
+            _mm256_setr_epi8(
+                3, 3, 3, 3, 3, 3, 3, 3, 2, 2, 2, 2, 2, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0,
+                0, 0, 0, 0,
+            ),
+        );
+        // Byte j of each 8 keeps bit 7 − j: all ones where it is set, and '0' − (−1) is '1'.
+        let bit = _mm256_set1_epi64x(0x0102_0408_1020_4080);
+        let set = _mm256_cmpeq_epi8(_mm256_and_si256(spread, bit), bit);
+        _mm256_sub_epi8(_mm256_set1_epi8(b'0' as i8), set)
+    };
+    let out = out.as_mut_ptr().cast::<__m256i>();
+    // SAFETY: `out` holds at least 64 bytes (asserted above), written unaligned.
+    unsafe {
+        _mm256_storeu_si256(out, digits((top >> 32) as u32));
+        if wide {
+            _mm256_storeu_si256(out.add(1), digits(top as u32));
+        }
+    }
+}
+
+/// Appends the change lines of the watched signals in `values` that changed to `bytes` from
+/// `at` (see [`Changes::scan`]); where the first line's room ends.
+#[inline]
+fn write_changes(
+    changes: &mut Changes,
+    lines: &[Line],
+    bytes: &mut [u8],
+    at: usize,
+    values: &[u64],
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if changes.has_avx2() {
+        // SAFETY: the processor has AVX2 (detected at run time).
+        return unsafe { write_changes_avx2(changes, lines, bytes, at, values) };
+    }
+    changes.scan(values, at, |at, signal, code| {
+        lines[signal].write::<false>(bytes, at, code)
+    })
+}
+
+/// [`write_changes`] compiled for AVX2, the digits 32 at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn write_changes_avx2(
+    changes: &mut Changes,
+    lines: &[Line],
+    bytes: &mut [u8],
+    at: usize,
+    values: &[u64],
+) -> usize {
+    changes.scan(values, at, |at, signal, code| {
+        lines[signal].write::<true>(bytes, at, code)
+    })
 }
 
 impl<W: Write> VcdTrace<W> {
@@ -316,16 +393,20 @@ impl<W: Write> Trace for VcdTrace<W> {
             self.started = true;
             block.put(b"$dumpvars\n1!\n");
             for &signal in &self.traced {
-                block.pos = self.lines[signal].write(&mut block.bytes, block.pos, values[signal]);
+                block.pos =
+                    self.lines[signal].write::<false>(&mut block.bytes, block.pos, values[signal]);
             }
             block.put(b"$end\n");
             self.changes.reset(values);
         } else {
             block.put(b"1!\n");
-            let (lines, bytes) = (&self.lines, &mut block.bytes[..]);
-            block.pos = self.changes.scan(values, block.pos, |at, signal, code| {
-                lines[signal].write(bytes, at, code)
-            });
+            block.pos = write_changes(
+                &mut self.changes,
+                &self.lines,
+                &mut block.bytes,
+                block.pos,
+                values,
+            );
         }
         if cycle == 0 {
             block.timestamp(PERIOD_NS / 2);
@@ -381,7 +462,7 @@ mod tests {
             (16, 0),
             (12, 0x05C),
         ] {
-            at = Line::new(3, width).write(&mut bytes, at, code);
+            at = writers()[0](&Line::new(3, width), &mut bytes, at, code);
         }
         let text = String::from_utf8(bytes[..at].to_vec()).unwrap();
         let want = format!(
@@ -393,6 +474,31 @@ mod tests {
 
     #[test]
     fn lines_are_the_formatted_ones_at_every_width() {
+        for write in writers() {
+            lines_at_every_width(write);
+        }
+    }
+
+    type WriteLine = fn(&Line, &mut [u8], usize, u64) -> usize;
+
+    /// [`Line::write`] as each processor runs it: from the byte table, and with AVX2 where
+    /// this one has it.
+    fn writers() -> Vec<WriteLine> {
+        let mut writers: Vec<WriteLine> =
+            vec![|line, bytes, at, code| line.write::<false>(bytes, at, code)];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            #[target_feature(enable = "avx2")]
+            fn with_avx2(line: &Line, bytes: &mut [u8], at: usize, code: u64) -> usize {
+                line.write::<true>(bytes, at, code)
+            }
+            // SAFETY: the processor has AVX2.
+            writers.push(|line, bytes, at, code| unsafe { with_avx2(line, bytes, at, code) });
+        }
+        writers
+    }
+
+    fn lines_at_every_width(write: WriteLine) {
         let mut seed = 0x2545_F491_4F6C_DD1Du64;
         let mut bytes = vec![0; 64 * LINE_ROOM];
         for width in 1..=64u32 {
@@ -406,7 +512,7 @@ mod tests {
                 seed ^= seed << 17;
                 // Codes of every length up to the width.
                 let code = (seed >> (seed % 64)) & (u64::MAX >> (64 - width));
-                at = line.write(&mut bytes, at, code);
+                at = write(&line, &mut bytes, at, code);
                 want += &match width {
                     1 => format!("{code}{id}\n"),
                     _ => format!("b{code:b} {id}\n"),
