@@ -114,6 +114,11 @@ struct Ctl {
     out_codes: u64,
     /// Results written.
     produced: u64,
+    /// Where each cycle's settled signal values are copied (traced), `signals` words a
+    /// cycle from the cycle of row `trace_from`; 0 when untraced.
+    trace: u64,
+    /// The row whose cycle's values go first at `trace`.
+    trace_from: u64,
 }
 
 impl Ctl {
@@ -136,6 +141,8 @@ impl Ctl {
     const OUT_CYCLES: usize = 7;
     const OUT_CODES: usize = 8;
     const PRODUCED: usize = 9;
+    const TRACE: usize = 10;
+    const TRACE_FROM: usize = 11;
 }
 
 /// The wide ops' helper: the component's own function on one or two codes, its misfit flag
@@ -967,9 +974,37 @@ impl Native {
             let zero = b.ins().iconst(I64, 0);
             b.ins().return_(&[zero]);
 
+            // Traced, the settled values are copied out, 16 bytes a load (the signals are the
+            // array's first words).
+            b.switch_to_block(take);
+            let (copy, copied) = (b.create_block(), b.create_block());
+            let trace = field(&mut b, Ctl::TRACE);
+            b.ins().brif(trace, copy, &[], copied, &[]);
+            b.switch_to_block(copy);
+            {
+                let at = b.use_var(at_var);
+                let from = field(&mut b, Ctl::TRACE_FROM);
+                let k = b.ins().isub(at, from);
+                let offset = times(&mut b, k, 8 * p.signals as i64);
+                let to = b.ins().iadd(trace, offset);
+                // Not trapping, but 8-byte aligned only.
+                let flags = MemFlagsData::new().with_notrap();
+                for w in (0..p.signals).step_by(2) {
+                    let at = (8 * w) as i32;
+                    if w + 1 < p.signals {
+                        let pair = b.ins().load(types::I64X2, flags, v, at);
+                        b.ins().store(flags, pair, to, at);
+                    } else {
+                        let word = b.ins().load(I64, flags, v, at);
+                        b.ins().store(flags, word, to, at);
+                    }
+                }
+                b.ins().jump(copied, &[]);
+            }
+
             // The row's result, where `out_valid` shows one (a valid row was applied this
             // cycle, so one is pending).
-            b.switch_to_block(take);
+            b.switch_to_block(copied);
             let record = b.create_block();
             let ov = b.ins().load(
                 I64,
@@ -1152,6 +1187,9 @@ impl State<'_> {
     }
 }
 
+/// Cycles a traced run of valid rows steps before their values go to the trace.
+const TRACE_ROWS: usize = 16;
+
 /// Cycles between checks for an interrupt.
 const CHECK_EVERY: u64 = 1 << 16;
 
@@ -1189,8 +1227,11 @@ pub fn run(
     let mut cycle = 0u64;
     let mut stepped = 0u64;
     let (in_valid, out_valid) = (p.in_valid as usize, p.out_valid as usize);
-    // Untraced and counting nothing, runs of valid rows are stepped inside the native code.
-    let fast = trace.is_none() && p.counted.is_empty();
+    // Counting nothing, runs of valid rows are stepped inside the native code; traced, a run
+    // copies each cycle's values to `trace_rows`, handed to the trace after it.
+    let fast = p.counted.is_empty();
+    let traced = trace.is_some();
+    let mut trace_rows = vec![0u64; if traced { TRACE_ROWS * p.signals } else { 0 }];
     let end = loop {
         let row = cycle as usize;
         if more && row >= base + chunk.rows() {
@@ -1237,6 +1278,11 @@ pub fn run(
             // A run of valid rows, stepped inside the native code (up to the next interrupt
             // check): no bubble row, so no stretch to skip, and a result always has its row.
             let end = (at as u64 + CHECK_EVERY - cycle % CHECK_EVERY).min(chunk.rows() as u64);
+            let end = if traced {
+                end.min((at + TRACE_ROWS) as u64)
+            } else {
+                end
+            };
             // The valid rows up to the first bubble.
             let valid = &chunk.valid[at..end as usize];
             let end = at as u64 + valid.iter().position(|&v| !v).unwrap_or(valid.len()) as u64;
@@ -1254,10 +1300,18 @@ pub fn run(
                 out_cycles: out_cycles.spare_capacity_mut().as_mut_ptr() as u64,
                 out_codes: out_codes.spare_capacity_mut().as_mut_ptr() as u64,
                 produced: 0,
+                trace: if traced {
+                    trace_rows.as_mut_ptr() as u64
+                } else {
+                    0
+                },
+                trace_from: at as u64,
             };
             // SAFETY: the array has the layout the code was compiled for; `codes` holds `end`
             // rows, every one from `at` on valid; each result takes one word of
-            // `out_cycles` and `outputs` of `out_codes`, at most one per row, reserved above.
+            // `out_cycles` and `outputs` of `out_codes`, at most one per row, reserved above;
+            // traced, each row's cycle takes `signals` words of `trace_rows`, which holds
+            // `TRACE_ROWS` cycles' (at most `TRACE_ROWS` rows are stepped).
             unsafe {
                 (n.step)(s.v.as_mut_ptr(), &mut ctl, MODE_RUN);
                 out_cycles.set_len(out_cycles.len() + ctl.produced as usize);
@@ -1266,6 +1320,9 @@ pub fn run(
             let k = ctl.at - at as u64;
             // The rows end before the next multiple of `CHECK_EVERY`: at most the first is one.
             let first = cycle;
+            if let Some(t) = trace.as_deref_mut() {
+                t.cycles(first, &trace_rows[..k as usize * p.signals], p.signals)?;
+            }
             (changed, pending) = (ctl.changed, ctl.pending);
             stepped += k;
             cycle += k;

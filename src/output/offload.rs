@@ -71,6 +71,19 @@ impl<'scope> Offload<'scope> {
         }
     }
 
+    /// Hands the batch being filled over once it is full, and starts the next.
+    fn hand_over_if_full(&mut self) -> Result<()> {
+        if self.filling.cycles.len() == BATCH_CYCLES {
+            let next = self
+                .spare
+                .try_recv()
+                .unwrap_or_else(|_| Batch::with_room(self.signals));
+            let full = std::mem::replace(&mut self.filling, next);
+            self.send(Message::Cycles(full))?;
+        }
+        Ok(())
+    }
+
     /// Hands `message` to the writer; where the writer has stopped, its error.
     fn send(&mut self, message: Message) -> Result<()> {
         let sent = match &self.to_writer {
@@ -112,13 +125,23 @@ impl Trace for Offload<'_> {
         self.filling
             .values
             .extend_from_slice(&values[..self.signals]);
-        if self.filling.cycles.len() == BATCH_CYCLES {
-            let next = self
-                .spare
-                .try_recv()
-                .unwrap_or_else(|_| Batch::with_room(self.signals));
-            let full = std::mem::replace(&mut self.filling, next);
-            self.send(Message::Cycles(full))?;
+        self.hand_over_if_full()
+    }
+
+    fn cycles(&mut self, first: u64, values: &[u64], signals: usize) -> Result<()> {
+        assert_eq!(
+            signals, self.signals,
+            "whole cycles of the signals handed over"
+        );
+        let (mut first, mut values) = (first, values);
+        while !values.is_empty() {
+            let room = BATCH_CYCLES - self.filling.cycles.len();
+            let (now, rest) = values.split_at((room * signals).min(values.len()));
+            let taken = (now.len() / signals) as u64;
+            self.filling.cycles.extend(first..first + taken);
+            self.filling.values.extend_from_slice(now);
+            self.hand_over_if_full()?;
+            (first, values) = (first + taken, rest);
         }
         Ok(())
     }
@@ -178,6 +201,33 @@ mod tests {
         for (k, (cycle, v)) in inner.seen.iter().enumerate() {
             assert_eq!(*cycle, k as u64);
             assert_eq!(v[..], values(k as u64)[..3]);
+        }
+    }
+
+    #[test]
+    fn runs_of_cycles_reach_the_writer_as_single_cycles_do() {
+        let signals = 3;
+        let mut inner = Record::default();
+        let mut cycle = 0u64;
+        std::thread::scope(|scope| {
+            let mut front = Offload::new(scope, &mut inner, signals);
+            // Runs shorter than a batch, across one, of several, and single cycles between.
+            for run in [1, 7, 300, 0, BATCH_CYCLES, 3 * BATCH_CYCLES + 5, 2, 255] {
+                let run_values: Vec<u64> = (cycle..cycle + run as u64)
+                    .flat_map(|c| values(c)[..signals].to_vec())
+                    .collect();
+                front.cycles(cycle, &run_values, signals).unwrap();
+                cycle += run as u64;
+                front.cycle(cycle, &values(cycle)).unwrap();
+                cycle += 1;
+            }
+            front.finish(cycle).unwrap();
+        });
+        assert_eq!(inner.finished, Some(cycle));
+        assert_eq!(inner.seen.len(), cycle as usize);
+        for (k, (c, v)) in inner.seen.iter().enumerate() {
+            assert_eq!(*c, k as u64);
+            assert_eq!(v[..], values(k as u64)[..signals]);
         }
     }
 

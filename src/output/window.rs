@@ -55,6 +55,24 @@ impl Trace for Window<'_> {
         self.inner.cycle(cycle, values)
     }
 
+    fn cycles(&mut self, first: u64, values: &[u64], signals: usize) -> Result<()> {
+        let end = first + (values.len() / signals) as u64;
+        let from = first.max(self.from);
+        let to = self.to.map_or(end, |to| end.min(to + 1));
+        if from >= to {
+            return Ok(());
+        }
+        let inside = &values[(from - first) as usize * signals..(to - first) as usize * signals];
+        self.first.get_or_insert(from);
+        if self.first_out.is_none() {
+            let out_valid = self.out_valid as usize;
+            let valid = inside.chunks_exact(signals).position(|v| v[out_valid] != 0);
+            self.first_out = valid.map(|k| from + k as u64);
+        }
+        self.end = to;
+        self.inner.cycles(from, inside, signals)
+    }
+
     fn finish(&mut self, cycles: u64) -> Result<()> {
         if self.first.is_none() && self.from > 0 {
             return Err(Error::new(format!(
@@ -64,5 +82,69 @@ impl Trace for Window<'_> {
             )));
         }
         self.inner.finish(cycles.min(self.end))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every cycle it is given and the finish.
+    #[derive(Default, PartialEq, Debug)]
+    struct Record {
+        seen: Vec<(u64, Vec<u64>)>,
+        finished: Option<u64>,
+    }
+
+    impl Trace for Record {
+        fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
+            self.seen.push((cycle, values.to_vec()));
+            Ok(())
+        }
+        fn finish(&mut self, cycles: u64) -> Result<()> {
+            self.finished = Some(cycles);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn runs_of_cycles_are_windowed_as_single_cycles_are() {
+        let net = crate::netlist::load("fig2_cosn").expect("a built-in pipeline");
+        let signals = net.signals.len();
+        let out_valid = net.out_valid as usize;
+        // 100 cycles; out_valid rises at cycles 40 and 41 and 90.
+        let values: Vec<u64> = (0..100u64)
+            .flat_map(|c| {
+                let mut v: Vec<u64> = (0..signals as u64).map(|s| c * 1000 + s).collect();
+                v[out_valid] = u64::from(matches!(c, 40 | 41 | 90));
+                v
+            })
+            .collect();
+        for (from, to) in [
+            (0, None),
+            (10, Some(50)),
+            (45, None),
+            (0, Some(0)),
+            (95, Some(200)),
+            (99, Some(99)),
+        ] {
+            let (mut single, mut runs) = (Record::default(), Record::default());
+            let mut one = Window::new(&mut single, &net, from, to);
+            for (c, v) in values.chunks_exact(signals).enumerate() {
+                one.cycle(c as u64, v).unwrap();
+            }
+            let mut many = Window::new(&mut runs, &net, from, to);
+            let mut first = 0;
+            for run in [3usize, 1, 36, 2, 17, 0, 41] {
+                let part = &values[first * signals..(first + run) * signals];
+                many.cycles(first as u64, part, signals).unwrap();
+                first += run;
+            }
+            assert_eq!(first, 100);
+            assert_eq!(one.span(), many.span(), "from {from} to {to:?}");
+            one.finish(100).unwrap();
+            many.finish(100).unwrap();
+            assert_eq!(single, runs, "from {from} to {to:?}");
+        }
     }
 }

@@ -16,6 +16,15 @@ use crate::netlist::{Netlist, NodeId, SignalId};
 pub trait Trace {
     /// Called once per cycle after the logic settles, with every signal's code.
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()>;
+    /// Consecutive cycles from `first` at once, `signals` values each (`values` holds whole
+    /// cycles): as [`Trace::cycle`] on each in turn, which is what it does unless a trace
+    /// takes them faster together.
+    fn cycles(&mut self, first: u64, values: &[u64], signals: usize) -> Result<()> {
+        for (cycle, values) in (first..).zip(values.chunks_exact(signals)) {
+            self.cycle(cycle, values)?;
+        }
+        Ok(())
+    }
     /// Called once after the last cycle; `cycles` is the number simulated.
     fn finish(&mut self, cycles: u64) -> Result<()>;
 }
