@@ -1,7 +1,8 @@
 //! `glint accuracy` from the outside: one JSON object with the figures, the same bytes on every
 //! run and thread count, plots written whole, and clear errors.
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::{Command, Output};
 
 fn glint(args: &[&str], threads: Option<&str>) -> Output {
@@ -23,11 +24,8 @@ fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint-accuracy-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp_dir(name: &str) -> common::Scratch {
+    common::temp_dir(&format!("accuracy-{name}"))
 }
 
 #[test]

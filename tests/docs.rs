@@ -300,7 +300,7 @@ fn copy_dir(from: &Path, to: &Path) {
 }
 
 /// A fresh folder for one page's commands, with the fixtures copied in.
-fn page_dir(page: &Path) -> PathBuf {
+fn page_dir(page: &Path) -> common::Scratch {
     let stem = page.file_stem().unwrap().to_string_lossy();
     let dir = common::temp_dir(&format!("docs-{stem}"));
     for fixture in FIXTURE_DIRS {

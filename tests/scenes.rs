@@ -1,6 +1,8 @@
 //! The scene front end against closed forms, the shipped meshes against their generators, OBJ
 //! edge cases and every bad scene's exact error.
 
+mod common;
+
 use glint::scene::math::{self, Vec3};
 use glint::scene::{self, generate, raster, Frame, Scene, Shape};
 use std::path::Path;
@@ -163,8 +165,7 @@ fn triangle_coverage_follows_the_top_left_rule() {
 #[test]
 fn normals_are_interpolated_perspective_correctly() {
     // A triangle slanted in depth, a different normal at each vertex.
-    let dir = std::env::temp_dir().join(format!("glint_scene_persp_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("scene-persp");
     let obj = "v -1.5 -1.0 1.0\nv 1.5 -1.2 -2.0\nv 0.0 1.4 -0.5\n\
                vn 1 0 1\nvn 0 1 1\nvn -1 -1 1\nf 1//1 2//2 3//3\n";
     std::fs::write(dir.join("t.obj"), obj).unwrap();
@@ -209,12 +210,7 @@ fn normals_are_interpolated_perspective_correctly() {
 }
 
 fn obj_mesh(obj: &str) -> glint::Result<scene::Mesh> {
-    let dir = std::env::temp_dir().join(format!(
-        "glint_scene_obj_{}_{}",
-        std::process::id(),
-        obj.len()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir(&format!("scene-obj-{}", obj.len()));
     std::fs::write(dir.join("m.obj"), obj).unwrap();
     let text = scene_text(r#"Mesh(obj: "m.obj", material: "red")"#, "");
     let s = scene::parse(&text, "m.ron", &scene::Files::Dir(&dir))?;
@@ -246,8 +242,7 @@ fn obj_polygons_normals_and_indices() {
     let m = obj_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 2\nf 1//1 2//1 3//1\n").unwrap();
     assert_eq!(m.normals, vec![[0.0, 0.0, 1.0]]);
     // A transformed mesh: scale, then rotate x then y then z, then translate.
-    let dir = std::env::temp_dir().join(format!("glint_scene_tr_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("scene-tr");
     std::fs::write(dir.join("m.obj"), "v 0 1 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n").unwrap();
     let text = scene_text(
         r#"Mesh(obj: "m.obj", material: "red", scale: 2.0, rotate: (90.0, 0.0, 0.0), translate: (1.0, 0.0, 0.0))"#,
@@ -334,8 +329,7 @@ fn bad_scenes_get_exact_errors() {
 
 #[test]
 fn the_nearest_surface_wins_whatever_the_order() {
-    let dir = std::env::temp_dir().join(format!("glint_scene_depth_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("scene-depth");
     // A big far triangle (normals +z) and a small near one (normals +x+z), in both orders.
     let far = "v -3 -3 -1\nv 3 -3 -1\nv 0 3 -1\n";
     let near = "v -0.5 -0.5 1\nv 0.5 -0.5 1\nv 0 0.5 1\n";

@@ -1,6 +1,8 @@
 //! Stimulus CSV: every bad row is an error naming the file, line, row and column; `--clamp`
 //! counts what it clamps; bubbles keep their place.
 
+mod common;
+
 use glint::netlist;
 use glint::stimulus::{parse_csv, parse_csv_with, CsvOptions};
 
@@ -140,8 +142,7 @@ fn a_fraction_for_an_integer_port_is_refused_unless_rounding_is_asked_for() {
 
 #[test]
 fn sim_refuses_a_fractional_n_and_says_how_to_round() {
-    let dir = std::env::temp_dir().join(format!("glint-round-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("round");
     std::fs::write(dir.join("s.csv"), "cos,n\n0.5,2.5\n").unwrap();
     let run = |extra: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_glint"))

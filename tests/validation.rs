@@ -1,6 +1,8 @@
 //! Good netlists load and flatten; validation errors through the command line (every broken
 //! netlist's exact error is checked in tests/fixtures.rs).
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -39,8 +41,7 @@ fn glint(args: &[&str], dir: &Path) -> std::process::Output {
 
 #[test]
 fn the_command_line_fails_cleanly_and_writes_nothing() {
-    let dir = std::env::temp_dir().join(format!("glint-validation-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("validation");
     let bad = std::fs::canonicalize("tests/fixtures/bad/unknown_signal.ron").unwrap();
     let out = glint(
         &[

@@ -57,12 +57,41 @@ pub fn ok(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).unwrap()
 }
 
-/// A fresh, empty temporary folder for one test.
-pub fn temp_dir(test: &str) -> PathBuf {
+/// A fresh, empty temporary folder for one test, removed with what it holds when dropped (a
+/// failing test's folder goes too: its assertion names what it needs).
+pub fn temp_dir(test: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("glint-{test}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
+}
+
+/// A test's temporary folder (see [`temp_dir`]).
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// Records every signal's code at every cycle.
