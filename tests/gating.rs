@@ -357,7 +357,8 @@ fn each_enable_is_its_own_source_group_and_gating_saves_ops() {
 #[test]
 fn render_json_counts_the_held_pixels_per_path() {
     let scene = "tests/render/small.ron";
-    let out = std::env::temp_dir().join(format!("glint_gating_{}.png", std::process::id()));
+    let tmp = common::temp_dir("gating-render");
+    let out = tmp.join("out.png");
     let run = |pipeline: &str| {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_glint"))
             .args(["render", scene, "--pipeline", pipeline, "--json", "-o"])

@@ -4,6 +4,8 @@
 //! what a render skips: `--no-skip` gives the same PNG bytes on every shipped scene, the ops
 //! and cycles add up, identical rows are reused only without a waveform, `glint bench --scene`.
 
+mod common;
+
 use glint::kernel::Program;
 use glint::render::{self, Binding};
 use glint::scene;
@@ -13,12 +15,6 @@ use std::process::Command;
 const FIXTURE: &str = "tests/render/shade_fixture.ron";
 /// A small scene: a sphere and the torus mesh, 48 × 36.
 const SMALL: &str = "tests/render/small.ron";
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("glint_render_{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 fn glint(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_glint"))
@@ -137,8 +133,9 @@ fn the_exact_image_is_the_formula_evaluated_independently() {
 
 #[test]
 fn render_equals_sim_on_the_inputs_it_writes() {
-    let csv = temp("small_inputs.csv");
-    let png = temp("small.png");
+    let tmp = common::temp_dir("render-equals-sim-on");
+    let csv = tmp.join("small_inputs.csv");
+    let png = tmp.join("small.png");
     let (ok, _, err) = glint(&[
         "render",
         SMALL,
@@ -149,7 +146,7 @@ fn render_equals_sim_on_the_inputs_it_writes() {
         "--json",
     ]);
     assert!(ok, "{err}");
-    let out = temp("small_sim.csv");
+    let out = tmp.join("small_sim.csv");
     let (ok, _, err) = glint(&[
         "sim",
         "shade_blinn",
@@ -181,10 +178,11 @@ fn render_equals_sim_on_the_inputs_it_writes() {
 
 #[test]
 fn the_same_png_on_one_and_two_threads() {
+    let tmp = common::temp_dir("render-the-same-png-on");
     let mut bytes = Vec::new();
     for threads in ["1", "2"] {
-        let png = temp(&format!("threads_{threads}.png"));
-        let err_png = temp(&format!("threads_{threads}_err.png"));
+        let png = tmp.join(format!("threads_{threads}.png"));
+        let err_png = tmp.join(format!("threads_{threads}_err.png"));
         let (ok, _, err) = glint(&[
             "render",
             "spheres",
@@ -210,7 +208,8 @@ fn the_same_png_on_one_and_two_threads() {
 
 #[test]
 fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
-    let dir = temp("nested/deeper");
+    let tmp = common::temp_dir("render-the-summary-has-exactly");
+    let dir = tmp.join("nested/deeper");
     let png = dir.join("out.png");
     let (ok, stdout, err) = glint(&[
         "render",
@@ -261,7 +260,7 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
         assert!(dir.join(f).exists(), "{f}");
     }
     // A bad scene: the error, a non-zero exit, nothing written.
-    let bad = temp("bad.ron");
+    let bad = tmp.join("bad.ron");
     std::fs::write(
         &bad,
         std::fs::read_to_string(SMALL)
@@ -269,7 +268,7 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
             .replace("fov_y: 40.0", "fov_y: 0.0"),
     )
     .unwrap();
-    let never = temp("never.png");
+    let never = tmp.join("never.png");
     let (ok, _, err) = glint(&[
         "render",
         bad.to_str().unwrap(),
@@ -286,7 +285,8 @@ fn the_summary_has_exactly_its_keys_and_outputs_land_in_new_folders() {
 
 #[test]
 fn the_window_waveform_has_x_and_y() {
-    let vcd = temp("window.vcd");
+    let tmp = common::temp_dir("render-the-window-waveform-has");
+    let vcd = tmp.join("window.vcd");
     let frame = scene::front_end(&scene::load(SMALL).unwrap());
     let s = frame.samples[frame.samples.len() / 2];
     let window = format!("{},{},{},{}", s.x, s.y, s.x + 3, s.y + 2);
@@ -294,7 +294,7 @@ fn the_window_waveform_has_x_and_y() {
         "render",
         SMALL,
         "-o",
-        temp("w.png").to_str().unwrap(),
+        tmp.join("w.png").to_str().unwrap(),
         "--vcd",
         vcd.to_str().unwrap(),
         "--window",
@@ -311,7 +311,7 @@ fn the_window_waveform_has_x_and_y() {
         "render",
         SMALL,
         "-o",
-        temp("w2.png").to_str().unwrap(),
+        tmp.join("w2.png").to_str().unwrap(),
         "--vcd",
         vcd.to_str().unwrap(),
         "--window",
@@ -332,9 +332,10 @@ fn json(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn no_skip_gives_the_same_png_bytes_on_every_shipped_scene() {
+    let tmp = common::temp_dir("render-no-skip-gives-the");
     for name in ["spheres", "torus", "teapot", "backlit"] {
-        let skip_png = temp(&format!("{name}_skip.png"));
-        let naive_png = temp(&format!("{name}_naive.png"));
+        let skip_png = tmp.join(format!("{name}_skip.png"));
+        let naive_png = tmp.join(format!("{name}_naive.png"));
         let skip = json(&["render", name, "-o", skip_png.to_str().unwrap(), "--json"]);
         let naive = json(&[
             "render",
@@ -383,14 +384,14 @@ fn no_skip_gives_the_same_png_bytes_on_every_shipped_scene() {
 
 /// A square facing a far camera with a narrow view: one normal, and a view vector that changes
 /// by less than a code between neighbouring pixels, so that most rows repeat.
-fn flat_scene() -> PathBuf {
-    let obj = temp("square.obj");
+fn flat_scene(dir: &Path) -> PathBuf {
+    let obj = dir.join("square.obj");
     std::fs::write(
         &obj,
         "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n",
     )
     .unwrap();
-    let scene = temp("flat.ron");
+    let scene = dir.join("flat.ron");
     let text = std::fs::read_to_string(SMALL)
         .unwrap()
         .replace("eye: (0.0, 0.0, 5.0)", "eye: (0.0, 0.0, 400.0)")
@@ -409,12 +410,13 @@ fn flat_scene() -> PathBuf {
 
 #[test]
 fn identical_rows_are_reused_only_without_a_waveform() {
-    let scene = flat_scene();
+    let tmp = common::temp_dir("render-identical-rows-are-reused");
+    let scene = flat_scene(&tmp);
     let scene = scene.to_str().unwrap();
     let (a, b, c) = (
-        temp("flat.png"),
-        temp("flat_naive.png"),
-        temp("flat_vcd.png"),
+        tmp.join("flat.png"),
+        tmp.join("flat_naive.png"),
+        tmp.join("flat_vcd.png"),
     );
     let skip = json(&["render", scene, "-o", a.to_str().unwrap(), "--json"]);
     let naive = json(&[
@@ -435,7 +437,7 @@ fn identical_rows_are_reused_only_without_a_waveform() {
     assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap());
     assert_eq!(naive["pixels_reused"], 0);
     // With a waveform every cycle is simulated.
-    let vcd = temp("flat.vcd");
+    let vcd = tmp.join("flat.vcd");
     let traced = json(&[
         "render",
         scene,
@@ -451,7 +453,7 @@ fn identical_rows_are_reused_only_without_a_waveform() {
     assert_eq!(traced["reuse_refused"], "--vcd: every cycle is simulated");
     assert!(std::fs::read(&a).unwrap() == std::fs::read(&c).unwrap());
     // A pipeline with feedback is not proven pure: no reuse, and the reason names it.
-    let acc = temp("acc_shade.ron");
+    let acc = tmp.join("acc_shade.ron");
     std::fs::write(
         &acc,
         std::fs::read_to_string(FIXTURE)

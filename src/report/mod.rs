@@ -348,9 +348,15 @@ mod tests {
             "Pipeline(name: \"t\", inputs: [{}], outputs: [], out_valid: \"in_valid\", components: [{components}])",
             inputs.join(", ")
         );
-        let file = dir.join(format!("t{}.ron", text.len()));
+        // One file a call: the tests run in parallel.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let file = dir.join(format!("t{call}.ron"));
         std::fs::write(&file, text).unwrap();
         let net = crate::netlist::load(file.to_str().unwrap()).unwrap();
+        // The folder goes with the last file (another test may be writing its own).
+        std::fs::remove_file(&file).unwrap();
+        let _ = std::fs::remove_dir(&dir);
         let n = net.nodes.iter().position(|n| n.name == "y").unwrap();
         node_cost(&net, n)
     }
