@@ -338,7 +338,10 @@ mod tests {
 
     /// The cost of the one component `y` of a pipeline with these inputs and components.
     fn cost_of(inputs: &[(&str, &str)], components: &str) -> Cost {
-        let dir = std::env::temp_dir().join(format!("glint-cost-{}", std::process::id()));
+        // A folder of its own a call (the tests run in parallel), removed once loaded.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("glint-cost-{}-{call}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let inputs: Vec<String> = inputs
             .iter()
@@ -348,15 +351,10 @@ mod tests {
             "Pipeline(name: \"t\", inputs: [{}], outputs: [], out_valid: \"in_valid\", components: [{components}])",
             inputs.join(", ")
         );
-        // One file a call: the tests run in parallel.
-        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let file = dir.join(format!("t{call}.ron"));
+        let file = dir.join("t.ron");
         std::fs::write(&file, text).unwrap();
         let net = crate::netlist::load(file.to_str().unwrap()).unwrap();
-        // The folder goes with the last file (another test may be writing its own).
-        std::fs::remove_file(&file).unwrap();
-        let _ = std::fs::remove_dir(&dir);
+        std::fs::remove_dir_all(&dir).unwrap();
         let n = net.nodes.iter().position(|n| n.name == "y").unwrap();
         node_cost(&net, n)
     }
