@@ -10,6 +10,7 @@ use crate::netlist::{Driver, Netlist};
 const BLOCK: usize = 64;
 
 /// The last cycle's values of the signals a waveform watches, and which those are.
+#[derive(Clone)]
 pub(super) struct Changes {
     /// One bit per signal, set for those watched (traced, and not constant).
     watched: Vec<u64>,

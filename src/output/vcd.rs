@@ -18,7 +18,7 @@ use super::changes::Changes;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::error::{Error, Result};
 use crate::netlist::{Netlist, SignalId};
-use crate::sim::Trace;
+use crate::sim::{Formatter, Split, Trace};
 use std::io::Write;
 use vcd::{IdCode, TimescaleUnit, VarType};
 
@@ -42,6 +42,7 @@ const LINE_ROOM: usize = 1 + 64 + 8;
 /// line writes whole 8-byte words and advances `pos` by the bytes that count; the rest is
 /// overwritten by what follows (the buffer has a cycle's worth of room past the block, and a
 /// line's room more).
+#[derive(Clone)]
 struct Block {
     bytes: Vec<u8>,
     pos: usize,
@@ -71,6 +72,7 @@ impl Block {
 
 /// A cycle's timestamp lines, `#<c>0` and `#<c>5` (one period is 10 ns): the digits of `c`
 /// kept by counting from one cycle to the next rather than formatted each time.
+#[derive(Clone)]
 struct CycleStamp {
     /// `#`, the digits, a digit for the half period and a newline.
     text: [u8; 24],
@@ -130,6 +132,14 @@ impl CycleStamp {
 /// Writes a netlist's waveform as it is simulated.
 pub struct VcdTrace<W: Write> {
     out: W,
+    body: Body,
+    error_name: String,
+}
+
+/// What formats the value changes: each signal's change line, the signals traced, their
+/// values the cycle before and the timestamps, into a block of bytes.
+#[derive(Clone)]
+struct Body {
     block: Block,
     stamp: CycleStamp,
     /// Each signal's change line, by signal (those of signals not traced are never written).
@@ -139,8 +149,12 @@ pub struct VcdTrace<W: Write> {
     /// The traced signals that are not constants, compared from one cycle to the next.
     changes: Changes,
     started: bool,
-    error_name: String,
+    /// Room one cycle may take: both timestamps, the clock, every variable.
+    cycle_bytes: usize,
 }
+
+/// Formats runs of a [`VcdTrace`]'s cycles on another thread (see [`Split`]).
+struct VcdFormatter(Body);
 
 fn id_of(signal: SignalId) -> IdCode {
     IdCode::from(signal as u64 + 1)
@@ -332,15 +346,18 @@ impl<W: Write> VcdTrace<W> {
         let changes = Changes::of_traced(netlist, traced.iter().copied());
         let mut trace = VcdTrace {
             out,
-            block: Block {
-                bytes: vec![0; BLOCK + cycle_bytes],
-                pos: 0,
+            body: Body {
+                block: Block {
+                    bytes: vec![0; BLOCK + cycle_bytes],
+                    pos: 0,
+                },
+                stamp: CycleStamp::new(1),
+                lines,
+                traced,
+                changes,
+                started: false,
+                cycle_bytes,
             },
-            stamp: CycleStamp::new(1),
-            lines,
-            traced,
-            changes,
-            started: false,
             error_name: name.to_string(),
         };
         let header = header.writer().split_off(0);
@@ -352,36 +369,29 @@ impl<W: Write> VcdTrace<W> {
         Error::new(format!("cannot write the waveform: {e}")).in_file(self.error_name.clone())
     }
 
-    fn spill(&mut self) -> Result<()> {
-        if self.block.pos >= BLOCK {
-            let written = self.out.write_all(&self.block.bytes[..self.block.pos]);
-            self.block.pos = 0;
+    /// Writes the bytes gathered, once there are `at_least`.
+    fn spill(&mut self, at_least: usize) -> Result<()> {
+        let block = &mut self.body.block;
+        if block.pos >= at_least {
+            let written = self.out.write_all(&block.bytes[..block.pos]);
+            block.pos = 0;
             written.map_err(|e| self.error(e))?;
         }
         Ok(())
     }
 }
 
-fn write_scope<W: Write>(
-    w: &mut vcd::Writer<W>,
-    scope: &Scope,
-    netlist: &Netlist,
-) -> std::io::Result<()> {
-    for (name, signal) in &scope.vars {
-        let width = netlist.signals[*signal as usize].format.width;
-        w.var_def(VarType::Wire, width, id_of(*signal), name, None)?;
-    }
-    for (name, child) in &scope.children {
-        w.add_module(name)?;
-        write_scope(w, child, netlist)?;
-        w.upscope()?;
-    }
-    Ok(())
-}
-
-impl<W: Write> Trace for VcdTrace<W> {
-    fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
+impl Body {
+    /// Appends cycle `cycle`'s lines: its timestamps and clock, and the values that changed
+    /// (every value, for the run's first cycle). The block grows where it has not a cycle's
+    /// room left.
+    #[inline]
+    fn cycle(&mut self, cycle: u64, values: &[u64]) {
         let block = &mut self.block;
+        if block.bytes.len() < block.pos + self.cycle_bytes {
+            let room = (block.pos + self.cycle_bytes).max(2 * block.bytes.len());
+            block.bytes.resize(room, 0);
+        }
         // Cycle 0's times, 0 and 5, have one digit.
         if cycle == 0 {
             block.timestamp(0);
@@ -414,17 +424,86 @@ impl<W: Write> Trace for VcdTrace<W> {
             self.stamp.write(block, b'5');
         }
         block.put(b"0!\n");
-        self.spill()
+    }
+}
+
+impl Formatter for VcdFormatter {
+    fn format(
+        &mut self,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        bytes: &mut Vec<u8>,
+    ) -> usize {
+        let body = &mut self.0;
+        std::mem::swap(&mut body.block.bytes, bytes);
+        body.block.pos = 0;
+        body.started = before.is_some();
+        if let Some(before) = before {
+            body.changes.reset(before);
+        }
+        for (&cycle, values) in cycles.iter().zip(values.chunks_exact(signals)) {
+            body.cycle(cycle, values);
+        }
+        std::mem::swap(&mut body.block.bytes, bytes);
+        body.block.pos
+    }
+}
+
+impl<W: Write> Split for VcdTrace<W> {
+    fn formatter(&self) -> Box<dyn Formatter + Send> {
+        let mut body = self.body.clone();
+        body.block = Block {
+            bytes: Vec::new(),
+            pos: 0,
+        };
+        Box::new(VcdFormatter(body))
+    }
+
+    fn write_formatted(&mut self, bytes: &[u8]) -> Result<()> {
+        // Any cycles written here before come first.
+        self.spill(1)?;
+        self.out.write_all(bytes).map_err(|e| self.error(e))
+    }
+}
+
+fn write_scope<W: Write>(
+    w: &mut vcd::Writer<W>,
+    scope: &Scope,
+    netlist: &Netlist,
+) -> std::io::Result<()> {
+    for (name, signal) in &scope.vars {
+        let width = netlist.signals[*signal as usize].format.width;
+        w.var_def(VarType::Wire, width, id_of(*signal), name, None)?;
+    }
+    for (name, child) in &scope.children {
+        w.add_module(name)?;
+        write_scope(w, child, netlist)?;
+        w.upscope()?;
+    }
+    Ok(())
+}
+
+impl<W: Write> Trace for VcdTrace<W> {
+    fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
+        self.body.cycle(cycle, values);
+        self.spill(BLOCK)
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
-        self.block.timestamp(cycles * PERIOD_NS);
+        let block = &mut self.body.block;
+        block.timestamp(cycles * PERIOD_NS);
         let written = self
             .out
-            .write_all(&self.block.bytes[..self.block.pos])
+            .write_all(&block.bytes[..block.pos])
             .and_then(|()| self.out.flush());
-        self.block.pos = 0;
+        block.pos = 0;
         written.map_err(|e| self.error(e))
+    }
+
+    fn as_split(&mut self) -> Option<&mut dyn Split> {
+        Some(self)
     }
 }
 

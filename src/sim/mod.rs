@@ -27,6 +27,36 @@ pub trait Trace {
     }
     /// Called once after the last cycle; `cycles` is the number simulated.
     fn finish(&mut self, cycles: u64) -> Result<()>;
+    /// This trace as one whose cycles can be formatted on other threads ([`Split`]), where it
+    /// is one.
+    fn as_split(&mut self) -> Option<&mut dyn Split> {
+        None
+    }
+}
+
+/// A trace whose runs of cycles [`Formatter`]s turn into its bytes apart from it (on another
+/// thread); the trace writes the bytes in the cycles' order.
+pub trait Split {
+    /// A formatter of this trace's cycles.
+    fn formatter(&self) -> Box<dyn Formatter + Send>;
+    /// Writes the bytes a formatter made of the cycles that follow those already written.
+    fn write_formatted(&mut self, bytes: &[u8]) -> Result<()>;
+}
+
+/// Turns runs of cycles into a [`Split`] trace's bytes.
+pub trait Formatter {
+    /// Formats `cycles` (their values `values`, whole cycles of `signals` each), which follow
+    /// a cycle whose values were `before` (`None` where the first is the run's first), as
+    /// [`Trace::cycle`] on each would write them, into `bytes` from its start (it is grown as
+    /// needed, and may end past what was written); returns how many were written.
+    fn format(
+        &mut self,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        bytes: &mut Vec<u8>,
+    ) -> usize;
 }
 
 /// A trace that records nothing.
