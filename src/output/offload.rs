@@ -93,15 +93,7 @@ impl<'scope> Offload<'scope> {
                     Message::Cycles(mut batch) => {
                         match own.as_mut() {
                             Some(own) => {
-                                let before =
-                                    (!batch.before.is_empty()).then_some(&batch.before[..]);
-                                let len = own.format(
-                                    before,
-                                    &batch.cycles,
-                                    &batch.values,
-                                    signals,
-                                    &mut bytes,
-                                );
+                                let len = batch.format(own.as_mut(), signals, &mut bytes);
                                 split(inner).write_formatted(&bytes[..len])?;
                             }
                             None => {
@@ -175,8 +167,7 @@ impl<'scope> Offload<'scope> {
         let mut full = full;
         let mut bytes = self.spare_bytes.pop().unwrap_or_default();
         let formatter = self.formatter.as_mut().expect("a split trace's formatter");
-        let before = (!full.before.is_empty()).then_some(&full.before[..]);
-        let len = formatter.format(before, &full.cycles, &full.values, self.signals, &mut bytes);
+        let len = full.format(formatter.as_mut(), self.signals, &mut bytes);
         full.clear();
         self.formatted_batch = Some(full);
         self.send(Message::Formatted(bytes, len))
@@ -237,6 +228,12 @@ impl Batch {
             cycles: Vec::with_capacity(cycles),
             values: Vec::with_capacity(cycles * signals),
         }
+    }
+
+    /// This batch's bytes, formatted by `formatter` into `bytes`; how many were written.
+    fn format(&self, formatter: &mut dyn Formatter, signals: usize, bytes: &mut Vec<u8>) -> usize {
+        let before = (!self.before.is_empty()).then_some(&self.before[..]);
+        formatter.format(before, &self.cycles, &self.values, signals, bytes)
     }
 
     fn clear(&mut self) {
