@@ -60,8 +60,6 @@ pub struct Offload<'scope> {
     /// Where the trace is split: a formatter of its batches on this thread.
     formatter: Option<Box<dyn Formatter + Send>>,
     help: Help,
-    /// Batches handed over.
-    sent: u64,
     writer: Option<ScopedJoinHandle<'scope, Result<()>>>,
 }
 
@@ -70,9 +68,10 @@ pub struct Offload<'scope> {
 enum Help {
     /// When the writer's queue is full.
     WhenBehind,
-    /// Every `k`-th batch (from the first), whatever the writer's queue: for tests.
+    /// Every `k`-th batch (from the first), whatever the writer's queue, with the batches
+    /// handed over so far: for tests.
     #[cfg(test)]
-    Every(u64),
+    Every(u64, u64),
 }
 
 impl<'scope> Offload<'scope> {
@@ -127,7 +126,6 @@ impl<'scope> Offload<'scope> {
             formatted_batch: None,
             formatter,
             help: Help::WhenBehind,
-            sent: 0,
             writer: Some(writer),
         }
     }
@@ -147,24 +145,22 @@ impl<'scope> Offload<'scope> {
             return self.send(Message::Cycles(full));
         };
         // Where the writer has room, it formats the batch; else this thread does.
-        let full = match self.help {
+        let mut full = match self.help {
             Help::WhenBehind => match to_writer.try_send(Message::Cycles(full)) {
-                Ok(()) => {
-                    self.sent += 1;
-                    return Ok(());
-                }
+                Ok(()) => return Ok(()),
                 Err(TrySendError::Full(Message::Cycles(full))) => full,
                 Err(TrySendError::Full(_)) => unreachable!("the message tried is a batch"),
                 Err(TrySendError::Disconnected(message)) => return self.send(message),
             },
             #[cfg(test)]
-            Help::Every(k) if !self.sent.is_multiple_of(k) => {
-                return self.send(Message::Cycles(full));
+            Help::Every(k, sent) => {
+                self.help = Help::Every(k, sent + 1);
+                if !sent.is_multiple_of(k) {
+                    return self.send(Message::Cycles(full));
+                }
+                full
             }
-            #[cfg(test)]
-            Help::Every(_) => full,
         };
-        let mut full = full;
         let mut bytes = self.spare_bytes.pop().unwrap_or_default();
         let formatter = self.formatter.as_mut().expect("a split trace's formatter");
         let len = full.format(formatter.as_mut(), self.signals, &mut bytes);
@@ -194,7 +190,6 @@ impl<'scope> Offload<'scope> {
             None => false,
         };
         if sent {
-            self.sent += 1;
             return Ok(());
         }
         self.to_writer = None;
@@ -465,9 +460,9 @@ mod tests {
     /// batch (the two formatters' batches interleaved), every third.
     const HELPS: [Help; 4] = [
         Help::WhenBehind,
-        Help::Every(1),
-        Help::Every(2),
-        Help::Every(3),
+        Help::Every(1, 0),
+        Help::Every(2, 0),
+        Help::Every(3, 0),
     ];
 
     #[test]
