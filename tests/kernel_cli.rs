@@ -265,10 +265,27 @@ fn bench_reports_every_rate_as_json() {
             .len(),
         3
     );
+    // A speed's ratio is the median of its rounds' ratios: repetition k of each side was timed
+    // in round k.
+    let reps = |v: &serde_json::Value| -> Vec<f64> {
+        v["reps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let mut rounds: Vec<f64> = reps(&json["measurements"]["cycles_per_s"])
+        .iter()
+        .zip(reps(&json["baselines"][0]["cycles_per_s"]))
+        .map(|(kernel, reference)| kernel / reference)
+        .collect();
+    rounds.sort_by(f64::total_cmp);
     let ratio = json["ratios"]["single_lane_vs_reference"].as_f64().unwrap();
-    let want =
-        json["cycles_per_s"].as_f64().unwrap() / json["reference_cycles_per_s"].as_f64().unwrap();
-    assert!((ratio - want).abs() <= 1e-9 * want);
+    assert!(
+        (ratio - rounds[1]).abs() <= 1e-9 * rounds[1],
+        "{ratio} {rounds:?}"
+    );
     // a pipeline with no hand-written function still has the functional ceiling
     let small = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/good/small.ron");
     let table = ok(&glint(

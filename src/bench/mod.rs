@@ -22,6 +22,7 @@ use crate::output::vcd::VcdTrace;
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus;
 use plain::Plain;
+use std::cell::Cell;
 use std::io::{Seek, SeekFrom, Write};
 use std::time::Instant;
 
@@ -48,16 +49,36 @@ pub struct Rate {
 }
 
 impl Rate {
-    /// The median of `reps` (which it keeps, sorted).
-    pub(crate) fn of(mut reps: Vec<f64>) -> Rate {
-        reps.sort_by(f64::total_cmp);
-        let n = reps.len();
-        let median = if n % 2 == 1 {
-            reps[n / 2]
-        } else {
-            (reps[n / 2 - 1] + reps[n / 2]) / 2.0
-        };
-        Rate { median, reps }
+    /// The median of `reps`, which it keeps in the order run.
+    pub(crate) fn of(reps: Vec<f64>) -> Rate {
+        Rate {
+            median: median(reps.clone()),
+            reps,
+        }
+    }
+
+    /// This rate over `base`, round by round: the median of the ratios of the repetitions
+    /// taken in the same round (see [`Rounds`]), which holds where the machine's speed drifts
+    /// between rounds.
+    pub fn paired(&self, base: &Rate) -> f64 {
+        median(
+            self.reps
+                .iter()
+                .zip(&base.reps)
+                .map(|(a, b)| a / b)
+                .collect(),
+        )
+    }
+}
+
+/// The median of `xs` (0 of none).
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => xs[n / 2],
+        _ => (xs[n / 2 - 1] + xs[n / 2]) / 2.0,
     }
 }
 
@@ -175,18 +196,48 @@ impl Seek for SeekCounter {
     }
 }
 
-/// Runs `f` `reps` times after one warm-up, returning `work / seconds` of each repetition.
-fn time(reps: usize, work: f64, mut f: impl FnMut()) -> Rate {
-    f();
-    Rate::of(
-        (0..reps)
-            .map(|_| {
-                let start = Instant::now();
-                f();
-                work / start.elapsed().as_secs_f64()
-            })
-            .collect(),
-    )
+/// One measurement: does its work once and gives its rate, work per second.
+type Measure<'a> = Box<dyn FnMut() -> Result<f64> + 'a>;
+
+/// `f` timed by the clock: `work` over the seconds of one call.
+fn timed<'a>(work: f64, mut f: impl FnMut() + 'a) -> Measure<'a> {
+    Box::new(move || {
+        let start = Instant::now();
+        f();
+        Ok(work / start.elapsed().as_secs_f64())
+    })
+}
+
+/// Measurements taken in rounds: each once to warm up, then `reps` rounds of every one in
+/// turn. Any two measurements' repetitions of a round are seconds apart, so that their ratio
+/// round by round ([`Rate::paired`]) holds on a machine whose speed drifts by 2–4× over
+/// minutes, where blocks of repetitions one after another did not.
+#[derive(Default)]
+struct Rounds<'a> {
+    measures: Vec<Measure<'a>>,
+}
+
+impl<'a> Rounds<'a> {
+    /// Adds a measurement; returns its index among the rates [`Rounds::run`] gives.
+    fn add(&mut self, measure: Measure<'a>) -> usize {
+        self.measures.push(measure);
+        self.measures.len() - 1
+    }
+
+    /// Every measurement's rates, in the order added, each repetition in round order.
+    fn run(mut self, reps: usize) -> Result<Vec<Rate>> {
+        for measure in &mut self.measures {
+            measure()?;
+        }
+        let mut rates = vec![Vec::with_capacity(reps); self.measures.len()];
+        for _ in 0..reps {
+            crate::interrupt::check()?;
+            for (measure, rates) in self.measures.iter_mut().zip(&mut rates) {
+                rates.push(measure()?);
+            }
+        }
+        Ok(rates.into_iter().map(Rate::of).collect())
+    }
 }
 
 /// Splits `codes` (`rows × width`) into streams of `per` rows each.
@@ -204,8 +255,9 @@ fn streams_of(codes: &[u64], width: usize, per: usize) -> Vec<Stream> {
         .collect()
 }
 
-/// Measures a pipeline.
-pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
+/// Measures a pipeline, and Verilator's models of it where given, every measurement in the
+/// same rounds.
+pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> Result<Report> {
     let program = Program::new(net);
     let width = net.inputs.len();
     let stimulus = stimulus::random(net, plan.rows, plan.seed);
@@ -226,26 +278,75 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         Backend::Native => (0..plan.reps)
             .map(|_| Program::new(net).native_compile_ms())
             .collect::<Option<Vec<f64>>>()
-            .map(|ms| Rate::of(ms).median),
+            .map(median),
         Backend::Lanes => None,
     };
-
-    // The reference simulator, on a tenth of the rows.
+    let program = &program;
+    // Everything the measurements borrow, and every check that may fail, before the rounds.
     let ref_cycles = sim::run(net, &small, &mut NoTrace, None)?.cycles as f64;
-    let reference = time(plan.reps, ref_cycles, || {
-        sim::run(net, &small, &mut NoTrace, None).expect("the reference runs");
-    });
-
-    // One lane.
     let cycles = program.run_stream(&stream, options)?.cycles as f64;
-    let cycles_per_s = time(plan.reps, cycles, || {
-        program.run_stream(&stream, options).expect("runs");
+    let small_cycles = program.run_stream(&small_stream, options)?.cycles as f64;
+    let checked = verilator
+        .map(|v| v.check(net, program, &stream, &small_stream))
+        .transpose()?;
+    // Many lanes: the same rows split into streams, LANES per core in lockstep.
+    let streams = streams_of(&stream.codes, width, 4096);
+    let results = plan.rows as f64;
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a thread pool");
+    let lanes = Options {
+        backend: Backend::Lanes,
+        ..options
+    };
+    // A waveform as `glint sim` writes one, on a thread of its own; the bytes written are
+    // counted, not kept. Every signal, then only the ports and the registers' outputs (an RTL
+    // designer's trace of the pipeline's state).
+    let traced = |trace: &mut (dyn Trace + Send)| {
+        std::thread::scope(|scope| {
+            let mut offload = Offload::new(scope, trace, net.signals.len());
+            program
+                .trace_stream(&small_stream, &mut offload, options)
+                .expect("runs");
+        })
+    };
+    let every_signal = WaveOptions::default();
+    let registers_only = WaveOptions {
+        signals: Some(registers_pattern(net)),
+    };
+    let (vcd_bytes, register_vcd_bytes, fst_bytes) = (Cell::new(0), Cell::new(0), Cell::new(0));
+    // The functional evaluator and the hand-written function, on the same chunks of rows on
+    // one thread and on every thread.
+    let functional = Functional::new(net);
+    let plain = Plain::of(net);
+    let chunk = 1 << 14;
+    let functional_rows = functional.as_ref().map(|f| {
+        move |codes: &[u64]| {
+            let mut out = Vec::with_capacity(chunk * net.outputs.len());
+            f.eval_rows(codes, &mut out);
+        }
+    });
+    let plain_rows = plain.as_ref().map(|p| {
+        move |codes: &[u64]| {
+            let mut out = vec![0; codes.len() / width.max(1)];
+            p.eval_rows(codes, &mut out);
+        }
     });
 
+    let mut rounds = Rounds::default();
+    // The reference simulator, on a tenth of the rows.
+    let reference = rounds.add(timed(ref_cycles, || {
+        sim::run(net, &small, &mut NoTrace, None).expect("the reference runs");
+    }));
+    // One lane.
+    let single_lane = rounds.add(timed(cycles, || {
+        program.run_stream(&stream, options).expect("runs");
+    }));
     // End to end, as `glint sim --random N --no-vcd` (and `--out`) runs: the rows drawn in
     // chunks as they are needed, not the stimulus above.
     let end_to_end = |csv: bool| {
-        time(plan.reps, plan.rows as f64, || {
+        timed(plan.rows as f64, move || {
             let mut source = crate::streaming::RandomRows::new(net, plan.rows, plan.seed);
             let mut sink = Counter::default();
             let csv = csv.then_some((
@@ -253,7 +354,7 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
                 std::path::Path::new("bench.csv"),
             ));
             crate::streaming::run(
-                &program,
+                program,
                 net,
                 &mut source,
                 csv,
@@ -264,114 +365,72 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
             .expect("runs");
         })
     };
-    let end_to_end_rows_per_s = end_to_end(false);
-    let end_to_end_csv_rows_per_s = end_to_end(true);
-
-    // Many lanes: the same rows split into streams, LANES per core in lockstep.
-    let per_stream = 4096;
-    let streams = streams_of(&stream.codes, width, per_stream);
-    let results = plan.rows as f64;
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("a thread pool");
+    let end_to_end_plain = rounds.add(end_to_end(false));
+    let end_to_end_csv = rounds.add(end_to_end(true));
     // As batches run them (each stream in native code), and on the lanes.
-    let batch_results_per_s_one_thread = time(plan.reps, results, || {
+    let batch_one = rounds.add(timed(results, || {
         one.install(|| program.run_batch(&streams, options));
-    });
-    let batch_results_per_s = time(plan.reps, results, || {
+    }));
+    let batch_all = rounds.add(timed(results, || {
         program.run_batch(&streams, options);
-    });
-    let lanes = Options {
-        backend: Backend::Lanes,
-        ..options
-    };
-    let lane_results_per_s_one_thread = time(plan.reps, results, || {
+    }));
+    let lanes_one = rounds.add(timed(results, || {
         one.install(|| program.run_batch(&streams, lanes));
-    });
-    let lane_results_per_s = time(plan.reps, results, || {
+    }));
+    let lanes_all = rounds.add(timed(results, || {
         program.run_batch(&streams, lanes);
-    });
-
-    // One lane writing a VCD of every signal, on a tenth of the rows: as `glint sim` writes a
-    // waveform, on a thread of its own.
-    let traced = |trace: &mut (dyn Trace + Send)| {
-        std::thread::scope(|scope| {
-            let mut offload = Offload::new(scope, trace, net.signals.len());
-            program
-                .trace_stream(&small_stream, &mut offload, options)
-                .expect("runs");
-        })
-    };
-    let mut vcd_bytes = 0;
-    let small_cycles = program.run_stream(&small_stream, options)?.cycles as f64;
-    let vcd_cycles_per_s = time(plan.reps, small_cycles, || {
-        let mut sink = Counter::default();
-        let mut trace = VcdTrace::with_options(&mut sink, net, "bench", &WaveOptions::default())
-            .expect("header");
-        traced(&mut trace);
-        drop(trace);
-        vcd_bytes = sink.0;
-    });
-
-    // The same with only the ports and the registers' outputs, as an RTL designer's trace of
-    // the pipeline's state.
-    let registers_only = WaveOptions {
-        signals: Some(registers_pattern(net)),
-    };
-    let mut register_vcd_bytes = 0;
-    let vcd_registers_cycles_per_s = time(plan.reps, small_cycles, || {
-        let mut sink = Counter::default();
-        let mut trace =
-            VcdTrace::with_options(&mut sink, net, "bench", &registers_only).expect("header");
-        traced(&mut trace);
-        drop(trace);
-        register_vcd_bytes = sink.0;
-    });
-
-    // One lane writing an FST of every signal, on the same rows as the VCD.
-    let mut fst_bytes = 0;
-    let fst_cycles_per_s = time(plan.reps, small_cycles, || {
+    }));
+    // One lane writing a waveform, on a tenth of the rows.
+    let vcd_all = rounds.add(vcd(net, &every_signal, &vcd_bytes, small_cycles, &traced));
+    let vcd_registers = rounds.add(vcd(
+        net,
+        &registers_only,
+        &register_vcd_bytes,
+        small_cycles,
+        &traced,
+    ));
+    let fst = rounds.add(timed(small_cycles, || {
         let mut sink = SeekCounter::default();
         let mut trace = FstTrace::new(&mut sink, net, "bench").expect("header");
         traced(&mut trace);
         drop(trace);
-        fst_bytes = sink.len;
+        fst_bytes.set(sink.len);
+    }));
+    let functional_at = functional_rows.as_ref().map(|f| {
+        let (one_thread, all) = on_chunks(&one, &stream.codes, width, chunk, f);
+        (rounds.add(one_thread), rounds.add(all))
+    });
+    let plain_at = plain_rows.as_ref().map(|f| {
+        let (one_thread, all) = on_chunks(&one, &stream.codes, width, chunk, f);
+        (rounds.add(one_thread), rounds.add(all))
+    });
+    // Verilator's two models on the same rows.
+    let verilator_at = verilator.zip(checked).map(|(v, checked)| {
+        (
+            rounds.add(v.timed(false, &stream, &checked)),
+            rounds.add(v.timed(true, &small_stream, &checked)),
+        )
     });
 
-    // The functional evaluator and the hand-written function.
-    let functional = Functional::new(net);
-    let chunk = 1 << 14;
-    let (functional_one, functional_all) = match &functional {
-        Some(f) => {
-            // The same chunks of rows on one thread and on every thread.
-            let run = || {
-                par_rows(&stream.codes, width, chunk, |codes| {
-                    let mut out = Vec::with_capacity(chunk * net.outputs.len());
-                    f.eval_rows(codes, &mut out);
-                });
-            };
-            let one_thread = time(plan.reps, results, || one.install(run));
-            let all = time(plan.reps, results, run);
-            (Some(one_thread), Some(all))
-        }
-        None => (None, None),
-    };
-    let plain = Plain::of(net);
-    let (plain_one, plain_all) = match &plain {
-        Some(p) => {
-            let run = || {
-                par_rows(&stream.codes, width, chunk, |codes| {
-                    let mut out = vec![0; codes.len() / width.max(1)];
-                    p.eval_rows(codes, &mut out);
-                });
-            };
-            let one_thread = time(plan.reps, results, || one.install(run));
-            let all = time(plan.reps, results, run);
-            (Some(one_thread), Some(all))
-        }
-        None => (None, None),
-    };
+    let rates = rounds.run(plan.reps)?;
+    let rate = |i: usize| rates[i].clone();
+    let pair = |at: Option<(usize, usize)>| at.map(|(one, all)| (rate(one), rate(all)));
+    let (functional_one, functional_all) = pair(functional_at).unzip();
+    let (plain_one, plain_all) = pair(plain_at).unzip();
+    let verilator = verilator
+        .zip(checked)
+        .zip(verilator_at)
+        .map(|((v, checked), (plain, traced))| v.figures(checked, rate(plain), rate(traced)));
+    let mut baselines = vec![Baseline {
+        name: "reference simulator".into(),
+        cycles_per_s: rate(reference),
+    }];
+    if let Some(v) = &verilator {
+        baselines.push(Baseline {
+            name: format!("{}, no trace", v.version),
+            cycles_per_s: v.cycles_per_s.clone(),
+        });
+    }
     Ok(Report {
         pipeline: net.name.clone(),
         rows: plan.rows,
@@ -380,29 +439,62 @@ pub fn run(net: &Netlist, plan: Plan) -> Result<Report> {
         lanes: crate::kernel::LANES,
         backend,
         jit_compile_ms,
-        cycles_per_s,
-        end_to_end_rows_per_s,
-        end_to_end_csv_rows_per_s,
-        batch_results_per_s_one_thread,
-        batch_results_per_s,
-        lane_results_per_s_one_thread,
-        lane_results_per_s,
-        vcd_cycles_per_s,
-        vcd_bytes_per_cycle: vcd_bytes as f64 / small_cycles,
-        vcd_registers_cycles_per_s,
-        vcd_registers_bytes_per_cycle: register_vcd_bytes as f64 / small_cycles,
-        fst_cycles_per_s,
-        fst_bytes_per_cycle: fst_bytes as f64 / small_cycles,
+        cycles_per_s: rate(single_lane),
+        end_to_end_rows_per_s: rate(end_to_end_plain),
+        end_to_end_csv_rows_per_s: rate(end_to_end_csv),
+        batch_results_per_s_one_thread: rate(batch_one),
+        batch_results_per_s: rate(batch_all),
+        lane_results_per_s_one_thread: rate(lanes_one),
+        lane_results_per_s: rate(lanes_all),
+        vcd_cycles_per_s: rate(vcd_all),
+        vcd_bytes_per_cycle: vcd_bytes.get() as f64 / small_cycles,
+        vcd_registers_cycles_per_s: rate(vcd_registers),
+        vcd_registers_bytes_per_cycle: register_vcd_bytes.get() as f64 / small_cycles,
+        fst_cycles_per_s: rate(fst),
+        fst_bytes_per_cycle: fst_bytes.get() as f64 / small_cycles,
         functional_results_per_s_one_thread: functional_one,
         functional_results_per_s: functional_all,
         plain_results_per_s_one_thread: plain_one,
         plain_results_per_s: plain_all,
-        baselines: vec![Baseline {
-            name: "reference simulator".into(),
-            cycles_per_s: reference,
-        }],
-        verilator: None,
+        baselines,
+        verilator,
     })
+}
+
+/// A VCD of `options`' signals written by `traced` (a run of `cycles` cycles), its bytes
+/// counted into `bytes`.
+fn vcd<'a>(
+    net: &'a Netlist,
+    options: &'a WaveOptions,
+    bytes: &'a Cell<u64>,
+    cycles: f64,
+    traced: &'a impl Fn(&mut (dyn Trace + Send)),
+) -> Measure<'a> {
+    timed(cycles, move || {
+        let mut sink = Counter::default();
+        let mut trace = VcdTrace::with_options(&mut sink, net, "bench", options).expect("header");
+        traced(&mut trace);
+        drop(trace);
+        bytes.set(sink.0);
+    })
+}
+
+/// `f` on chunks of `chunk` rows of `codes`, on the pool `one` (one thread) and on every
+/// thread: results per second.
+fn on_chunks<'a>(
+    one: &'a rayon::ThreadPool,
+    codes: &'a [u64],
+    width: usize,
+    chunk: usize,
+    f: &'a (dyn Fn(&[u64]) + Sync),
+) -> (Measure<'a>, Measure<'a>) {
+    let results = (codes.len() / width.max(1)) as f64;
+    (
+        timed(results, move || {
+            one.install(|| par_rows(codes, width, chunk, f))
+        }),
+        timed(results, move || par_rows(codes, width, chunk, f)),
+    )
 }
 
 /// The `--vcd-signals` pattern of the ports, the valid bits and every register's output.
@@ -419,7 +511,7 @@ pub fn registers_pattern(net: &Netlist) -> String {
 }
 
 /// Runs `f` on chunks of `chunk` rows over rayon's pool.
-fn par_rows(codes: &[u64], width: usize, chunk: usize, f: impl Fn(&[u64]) + Sync + Send) {
+fn par_rows(codes: &[u64], width: usize, chunk: usize, f: &(dyn Fn(&[u64]) + Sync)) {
     use rayon::prelude::*;
     codes.par_chunks(chunk * width.max(1)).for_each(f);
 }

@@ -12,12 +12,11 @@
 //! and the model is evaluated again (the edge that ends cycle `c`). With tracing, the VCD is
 //! dumped after each of the two evaluations, as a conventional Verilator testbench does.
 
-use super::{Plan, Rate};
+use super::Rate;
 use crate::error::{Error, Result};
 use crate::export::verilog::{self, RomStyle};
 use crate::kernel::{Options, Program, Run, Stream};
 use crate::netlist::Netlist;
-use crate::stimulus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -362,42 +361,75 @@ impl Bench {
         })
     }
 
-    /// Runs both models on the stimulus `glint bench` uses (`plan.rows` random rows from
-    /// `plan.seed`; the traced model on the first tenth, as the kernel's VCD runs), checks every
-    /// result against the kernel's and times `plan.reps` repetitions of each.
-    pub fn measure(&self, net: &Netlist, plan: Plan) -> Result<Figures> {
-        let program = Program::new(net);
-        let all = stimulus::random(net, plan.rows, plan.seed);
-        let stream = Stream::from_stimulus(&all);
-        let small = Stream::from_stimulus(&stimulus::Stimulus {
-            rows: all.rows[..plan.rows.div_ceil(10)].to_vec(),
-            clamped: 0,
-        });
-        let mut compared = 0;
-        let mut rates = Vec::new();
-        for (model, stream) in [(&self.plain, &stream), (&self.traced, &small)] {
+    /// Runs both models once, the plain one on `stream` and the traced one on `small` (as the
+    /// kernel's waveform runs), and checks every result against the kernel's.
+    pub fn check(
+        &self,
+        net: &Netlist,
+        program: &Program,
+        stream: &Stream,
+        small: &Stream,
+    ) -> Result<Checked> {
+        let mut checked = Checked::default();
+        for (model, stream, cycles) in [
+            (&self.plain, stream, &mut checked.cycles),
+            (&self.traced, small, &mut checked.traced_cycles),
+        ] {
             crate::interrupt::check()?;
             let glint = program.run_stream(stream, Options::default())?;
-            let run = model.run(&[stream], glint.cycles, plan.reps)?;
+            let run = model.run(&[stream], glint.cycles, 1)?;
             compare(net, stream, &glint, &run.results[0])?;
-            compared += glint.out_cycles.len();
-            rates.push((
-                Rate::of(run.seconds.iter().map(|s| run.cycles as f64 / s).collect()),
-                run.vcd_bytes.map(|b| b as f64 / run.cycles as f64),
-            ));
+            *cycles = glint.cycles;
+            checked.results_compared += glint.out_cycles.len();
+            if let Some(bytes) = run.vcd_bytes {
+                checked.vcd_bytes_per_cycle = bytes as f64 / run.cycles as f64;
+            }
         }
-        let (traced, vcd_bytes) = rates.pop().expect("two runs");
-        let (plain, _) = rates.pop().expect("two runs");
-        Ok(Figures {
+        Ok(checked)
+    }
+
+    /// One timed run of the plain or the traced model on the stream [`Bench::check`] ran it
+    /// on, as a measurement of `glint bench`'s rounds: cycles per second, timed inside the
+    /// model.
+    pub(super) fn timed<'a>(
+        &'a self,
+        traced: bool,
+        stream: &'a Stream,
+        checked: &Checked,
+    ) -> super::Measure<'a> {
+        let (model, cycles) = if traced {
+            (&self.traced, checked.traced_cycles)
+        } else {
+            (&self.plain, checked.cycles)
+        };
+        Box::new(move || {
+            let run = model.run(&[stream], cycles, 1)?;
+            Ok(run.cycles as f64 / run.seconds[0])
+        })
+    }
+
+    /// The figures of a run: the check's and the two models' rates.
+    pub(super) fn figures(&self, checked: Checked, plain: Rate, traced: Rate) -> Figures {
+        Figures {
             version: self.version.clone(),
             flags: flags(false).join(" "),
             roms: self.roms,
             cycles_per_s: plain,
             vcd_cycles_per_s: traced,
-            vcd_bytes_per_cycle: vcd_bytes.expect("a traced run counts its bytes"),
-            results_compared: compared,
-        })
+            vcd_bytes_per_cycle: checked.vcd_bytes_per_cycle,
+            results_compared: checked.results_compared,
+        }
     }
+}
+
+/// What [`Bench::check`] found: the results compared, the cycles each model runs and the
+/// traced model's VCD bytes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Checked {
+    results_compared: usize,
+    cycles: u64,
+    traced_cycles: u64,
+    vcd_bytes_per_cycle: f64,
 }
 
 /// Checks Verilator's results against glint's run of the same stream: the same number of

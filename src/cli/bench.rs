@@ -29,7 +29,7 @@ pub struct BenchArgs {
     /// Random rows per measurement (the reference simulator and the VCD run use a tenth).
     #[arg(long, value_name = "N", default_value_t = 2_000_000)]
     pub rows: usize,
-    /// Timed repetitions of each measurement; medians are reported.
+    /// Timed rounds of every measurement in turn; medians are reported.
     #[arg(long, value_name = "R", default_value_t = 5)]
     pub reps: usize,
     /// Seed of the random stimulus.
@@ -122,15 +122,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     } else {
         None
     };
-    let mut report = bench::run(&net, plan)?;
-    if let Some(models) = models {
-        let figures = models.measure(&net, plan)?;
-        report.baselines.push(Baseline {
-            name: format!("{}, no trace", figures.version),
-            cycles_per_s: figures.cycles_per_s.clone(),
-        });
-        report.verilator = Some(figures);
-    }
+    let report = bench::run(&net, plan, models.as_ref())?;
     let output = BenchOutput::of(&report);
     if args.json {
         print_json(&output)?;
@@ -265,7 +257,8 @@ struct VerilatorOutput<'a> {
     vcd_bytes_per_cycle: f64,
 }
 
-/// Speeds and sizes against one another (`None` where the other side was not measured).
+/// Speeds and sizes against one another (`None` where the other side was not measured): a
+/// speed's ratio is the median of its rounds' ratios ([`Rate::paired`]).
 #[derive(Debug, Serialize)]
 struct Ratios {
     single_lane_vs_reference: f64,
@@ -313,29 +306,29 @@ impl<'a> BenchOutput<'a> {
         let opt = |r: &Option<Rate>| r.as_ref().map(|r| r.median);
         let v = r.verilator.as_ref();
         let ceiling = ceiling(r);
-        let reference = r.baselines[0].cycles_per_s.median;
+        let reference = &r.baselines[0].cycles_per_s;
         let ratios = Ratios {
-            single_lane_vs_reference: r.cycles_per_s.median / reference,
-            end_to_end_vs_single_lane: r.end_to_end_rows_per_s.median / r.cycles_per_s.median,
-            lanes_vs_single_lane: r.lane_results_per_s.median / r.cycles_per_s.median,
-            vcd_vs_no_vcd: r.vcd_cycles_per_s.median / r.cycles_per_s.median,
-            fst_vs_vcd: r.fst_cycles_per_s.median / r.vcd_cycles_per_s.median,
+            single_lane_vs_reference: r.cycles_per_s.paired(reference),
+            end_to_end_vs_single_lane: r.end_to_end_rows_per_s.paired(&r.cycles_per_s),
+            lanes_vs_single_lane: r.lane_results_per_s.paired(&r.cycles_per_s),
+            vcd_vs_no_vcd: r.vcd_cycles_per_s.paired(&r.cycles_per_s),
+            fst_vs_vcd: r.fst_cycles_per_s.paired(&r.vcd_cycles_per_s),
             fst_bytes_vs_vcd: r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
-            lanes_vs_ceiling: ceiling.map(|c| r.lane_results_per_s.median / c.1.median),
+            lanes_vs_ceiling: ceiling.map(|c| r.lane_results_per_s.paired(c.1)),
             lanes_vs_ceiling_one_thread: ceiling
-                .map(|c| r.lane_results_per_s_one_thread.median / c.2.median),
-            batch_vs_ceiling: ceiling.map(|c| r.batch_results_per_s.median / c.1.median),
+                .map(|c| r.lane_results_per_s_one_thread.paired(c.2)),
+            batch_vs_ceiling: ceiling.map(|c| r.batch_results_per_s.paired(c.1)),
             batch_vs_ceiling_one_thread: ceiling
-                .map(|c| r.batch_results_per_s_one_thread.median / c.2.median),
+                .map(|c| r.batch_results_per_s_one_thread.paired(c.2)),
             ceiling: ceiling.map(|c| c.0),
-            single_lane_vs_verilator: v.map(|v| r.cycles_per_s.median / v.cycles_per_s.median),
-            lanes_vs_verilator: v.map(|v| r.lane_results_per_s.median / v.cycles_per_s.median),
+            single_lane_vs_verilator: v.map(|v| r.cycles_per_s.paired(&v.cycles_per_s)),
+            lanes_vs_verilator: v.map(|v| r.lane_results_per_s.paired(&v.cycles_per_s)),
             lanes_one_thread_vs_verilator: v
-                .map(|v| r.lane_results_per_s_one_thread.median / v.cycles_per_s.median),
-            vcd_vs_verilator_vcd: v.map(|v| r.vcd_cycles_per_s.median / v.vcd_cycles_per_s.median),
+                .map(|v| r.lane_results_per_s_one_thread.paired(&v.cycles_per_s)),
+            vcd_vs_verilator_vcd: v.map(|v| r.vcd_cycles_per_s.paired(&v.vcd_cycles_per_s)),
             vcd_bytes_vs_verilator: v.map(|v| r.vcd_bytes_per_cycle / v.vcd_bytes_per_cycle),
             vcd_registers_vs_verilator_vcd: v
-                .map(|v| r.vcd_registers_cycles_per_s.median / v.vcd_cycles_per_s.median),
+                .map(|v| r.vcd_registers_cycles_per_s.paired(&v.vcd_cycles_per_s)),
             vcd_registers_bytes_vs_verilator: v
                 .map(|v| r.vcd_registers_bytes_per_cycle / v.vcd_bytes_per_cycle),
         };
@@ -364,7 +357,7 @@ impl<'a> BenchOutput<'a> {
             functional_results_per_s_one_thread: opt(&r.functional_results_per_s_one_thread),
             plain_results_per_s: opt(&r.plain_results_per_s),
             plain_results_per_s_one_thread: opt(&r.plain_results_per_s_one_thread),
-            reference_cycles_per_s: reference,
+            reference_cycles_per_s: reference.median,
             verilator_cycles_per_s: v.map(|v| v.cycles_per_s.median),
             verilator_vcd_cycles_per_s: v.map(|v| v.vcd_cycles_per_s.median),
             verilator_vcd_bytes_per_cycle: v.map(|v| v.vcd_bytes_per_cycle),
