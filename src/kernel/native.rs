@@ -542,7 +542,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             };
             let t = e.rescale(t, *rescale);
             // A sum of unsigned integers rounded up or down stays non-negative.
-            let nonneg = !*sub && ia.shift() == 0 && ib.shift() == 0 && rescale.bias >= 0;
+            let nonneg = !*sub && ia.unsigned() && ib.unsigned() && rescale.bias >= 0;
             e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Mul {
@@ -560,7 +560,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             let t = e.b.ins().imul(x, z);
             let t = e.rescale(t, *rescale);
             // A product of unsigned integers, or a square, is non-negative.
-            let nonneg = (ia.shift() == 0 && ib.shift() == 0 || a == b && ia.shift() == ib.shift())
+            let nonneg = (ia.unsigned() && ib.unsigned() || a == b && ia.shift() == ib.shift())
                 && rescale.bias >= 0;
             e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
@@ -574,7 +574,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
         } => {
             let x = e.int(*a, *ia);
             let t = e.rescale(x, *rescale);
-            let nonneg = ia.shift() == 0 && rescale.bias >= 0;
+            let nonneg = ia.unsigned() && rescale.bias >= 0;
             e.limit(l, *y, t, *limits, *counter, time, nonneg);
         }
         Op::Shift {

@@ -34,6 +34,8 @@ fn fits(lo: i128, hi: i128, bits: u32) -> bool {
 #[derive(Clone, Copy, Debug)]
 pub struct IntOf {
     shift: u32,
+    /// Whether the code is signed (a signed code as wide as the word has a shift of 0 too).
+    signed: bool,
 }
 
 impl IntOf {
@@ -44,12 +46,18 @@ impl IntOf {
             } else {
                 0
             },
+            signed: format.signed,
         }
     }
 
     /// The sign-extending shift (0 for unsigned codes).
     pub fn shift(self) -> u32 {
         self.shift
+    }
+
+    /// Whether the code's integer is never negative.
+    pub fn unsigned(self) -> bool {
+        !self.signed
     }
 
     /// The integer of a code.
