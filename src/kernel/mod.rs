@@ -205,8 +205,8 @@ pub struct Program {
     /// path there that it does not need on `u64`.
     narrow: Option<Vec<Op>>,
     /// The ops compiled to native code, on first use (`None` where Cranelift has no backend
-    /// for this host).
-    native: std::sync::OnceLock<Option<std::sync::Arc<native::Native>>>,
+    /// for this host): for untraced runs, and storing every value for traced ones.
+    native: [std::sync::OnceLock<Option<std::sync::Arc<native::Native>>>; 2],
     args: Vec<u32>,
     segments: Vec<Segment>,
     regs: Vec<RegOp>,
@@ -358,7 +358,7 @@ impl Program {
             consts,
             resets,
             narrow: None,
-            native: std::sync::OnceLock::new(),
+            native: Default::default(),
             ops,
             args,
             segments,
@@ -507,25 +507,25 @@ impl Program {
         Ok(run.into_outcome(&stream, self.outputs.len()))
     }
 
-    /// The program's native code, compiled on the first call; `None` where Cranelift has no
-    /// backend for this host.
-    fn native(&self) -> Option<&native::Native> {
-        self.native
-            .get_or_init(|| native::Native::new(self).map(std::sync::Arc::new))
+    /// The program's native code for untraced or `traced` runs, compiled on the first call;
+    /// `None` where Cranelift has no backend for this host.
+    fn native(&self, traced: bool) -> Option<&native::Native> {
+        self.native[traced as usize]
+            .get_or_init(|| native::Native::new(self, traced).map(std::sync::Arc::new))
             .as_deref()
     }
 
-    /// Compiles the native code if not yet done; the time that took, in milliseconds (`None`
-    /// where Cranelift has no backend for this host).
+    /// Compiles the native code for untraced runs if not yet done; the time that took, in
+    /// milliseconds (`None` where Cranelift has no backend for this host).
     pub fn native_compile_ms(&self) -> Option<f64> {
-        self.native().map(native::Native::compile_ms)
+        self.native(false).map(native::Native::compile_ms)
     }
 
     /// What runs a single stream with `options`: the backend asked for, or the lane engine
     /// where native code cannot be had.
     pub fn single_backend(&self, options: Options) -> Backend {
         match options.backend {
-            Backend::Native if self.native().is_some() => Backend::Native,
+            Backend::Native if self.native(false).is_some() => Backend::Native,
             _ => Backend::Lanes,
         }
     }
@@ -538,7 +538,7 @@ impl Program {
         progress: Option<&indicatif::ProgressBar>,
         options: Options,
     ) -> Result<Run> {
-        match (options.backend, self.native()) {
+        match (options.backend, self.native(trace.is_some())) {
             (Backend::Native, Some(n)) => {
                 native::run(self, n, Rows::Whole(stream), trace, progress, options)
             }
@@ -558,7 +558,7 @@ impl Program {
         progress: Option<&indicatif::ProgressBar>,
         options: Options,
     ) -> Result<Run> {
-        if let (Backend::Native, Some(n)) = (options.backend, self.native()) {
+        if let (Backend::Native, Some(n)) = (options.backend, self.native(trace.is_some())) {
             return native::run(self, n, Rows::Fed(feed), trace, progress, options);
         }
         let mut stream = Stream::default();
@@ -600,7 +600,7 @@ impl Program {
     /// had). The results come back in stream order whatever the number of threads.
     pub fn run_batch(&self, streams: &[Stream], options: Options) -> Vec<Result<Run>> {
         use rayon::prelude::*;
-        if let (Backend::Native, Some(n)) = (options.backend, self.native()) {
+        if let (Backend::Native, Some(n)) = (options.backend, self.native(false)) {
             return streams
                 .par_iter()
                 .map(|s| native::run(self, n, Rows::Whole(s), None, None, options))

@@ -16,7 +16,7 @@
 //! on the lane engine with one lane.
 
 use super::op::{range, Barrel, IntOf, Limits, MisfitCounters, Op, Rescale, Wide};
-use super::{Feed, Options, Program, Rows, Run, Stream, INPUT_GROUP, UNREAD_GROUP};
+use super::{Feed, Options, Program, RegOp, Rows, Run, Stream, INPUT_GROUP, UNREAD_GROUP};
 use crate::component::CmpOp;
 use crate::error::{Error, Result};
 use crate::format::Limited;
@@ -172,6 +172,8 @@ impl Drop for Code {
 pub struct Native {
     step: StepFn,
     layout: Layout,
+    /// Every signal's value is stored each cycle (the code a traced run needs).
+    every_value: bool,
     /// Compile time, milliseconds.
     compile_ms: f64,
     // Owned by the code: tables it reads and wide ops it passes to the helper.
@@ -204,6 +206,8 @@ struct Emitter<'a, 'b> {
     v: Value,
     /// The constant signals' codes: immediates, never loaded.
     constants: &'a HashMap<u32, u64>,
+    /// Per signal, whether its value is stored (see [`stored_signals`]).
+    stored: &'a [bool],
     known: HashMap<u32, Value>,
     /// Signals' integers (sign-extended codes) made so far, with their sign-extending shift.
     ints: HashMap<u32, (u32, Value)>,
@@ -216,12 +220,14 @@ impl<'a, 'b> Emitter<'a, 'b> {
         b: &'a mut FunctionBuilder<'b>,
         v: Value,
         constants: &'a HashMap<u32, u64>,
+        stored: &'a [bool],
         call_conv: cranelift_codegen::isa::CallConv,
     ) -> Self {
         Emitter {
             b,
             v,
             constants,
+            stored,
             known: HashMap::new(),
             ints: HashMap::new(),
             call_conv,
@@ -263,9 +269,37 @@ impl<'a, 'b> Emitter<'a, 'b> {
     }
 
     fn set(&mut self, s: u32, x: Value) {
-        self.set_word(s as usize, x);
+        if self.stored[s as usize] {
+            self.set_word(s as usize, x);
+        }
         self.known.insert(s, x);
         self.ints.remove(&s);
+    }
+
+    /// Words `index` and `index + 1` as one vector (8-byte aligned only).
+    fn pair(&mut self, index: u32) -> Value {
+        let flags = MemFlagsData::new().with_notrap();
+        self.b
+            .ins()
+            .load(types::I64X2, flags, self.v, (8 * index) as i32)
+    }
+
+    /// Stores a vector of two words at signals `s` and `s + 1`, which are then reloaded
+    /// where next needed.
+    fn set_pair(&mut self, s: u32, x: Value) {
+        let flags = MemFlagsData::new().with_notrap();
+        self.b.ins().store(flags, x, self.v, (8 * s) as i32);
+        for s in [s, s + 1] {
+            self.known.remove(&s);
+            self.ints.remove(&s);
+        }
+    }
+
+    /// The OR of a vector's two words.
+    fn either(&mut self, pair: Value) -> Value {
+        let low = self.b.ins().extractlane(pair, 0);
+        let high = self.b.ins().extractlane(pair, 1);
+        self.b.ins().bor(low, high)
     }
 
     fn konst(&mut self, k: i64) -> Value {
@@ -741,6 +775,15 @@ fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
     changed
 }
 
+/// Whether `r` and `s`, clocked one after the other, copy two adjacent words to two adjacent
+/// words apart from them: then one vector load and store do both. (Clocked in order, `s` does
+/// not read `r`'s output; the words apart, loading both before storing either changes nothing.)
+fn copies_as_pair(r: &RegOp, s: &RegOp) -> bool {
+    let step = |a: u32, b: u32| b as i64 - a as i64;
+    let (d, q) = (r.d.min(s.d), r.q.min(s.q));
+    step(r.q, s.q).abs() == 1 && step(r.d, s.d) == step(r.q, s.q) && (d + 1 < q || q + 1 < d)
+}
+
 /// The clock edge in the program's order, in which each register is written after every
 /// register that reads it has read; each run of registers sharing an enable is loaded only
 /// when the enable is high. Returns the source groups that changed; unless `exact` (inside the
@@ -767,15 +810,40 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
             join
         });
         let mut moved = Vec::new();
-        for r in run {
+        // Per group, the XOR of pairs loaded together, two words a vector.
+        let mut moved_pairs = Vec::new();
+        let diffs = |r: &RegOp| exact || r.group != UNREAD_GROUP;
+        let mut k = 0;
+        while k < run.len() {
+            let r = &run[k];
+            let pair = run.get(k + 1).filter(|s| {
+                copies_as_pair(r, s) && diffs(r) == diffs(s) && (!diffs(r) || r.group == s.group)
+            });
+            if let Some(s) = pair {
+                let (d, q) = (r.d.min(s.d), r.q.min(s.q));
+                let x = e.pair(d);
+                if diffs(r) {
+                    let old = e.pair(q);
+                    let diff = e.b.ins().bxor(old, x);
+                    note_move(e, &mut moved_pairs, r.group, diff);
+                }
+                e.set_pair(q, x);
+                k += 2;
+                continue;
+            }
             let d = e.get(r.d);
-            if exact || r.group != UNREAD_GROUP {
+            if diffs(r) {
                 // `q ^ d`, not `d ^ q`: the old value dies here, `d` is stored.
                 let q = e.get(r.q);
                 let diff = e.b.ins().bxor(q, d);
                 note_move(e, &mut moved, r.group, diff);
             }
             e.set(r.q, d);
+            k += 1;
+        }
+        for (group, pairs) in moved_pairs {
+            let diff = e.either(pairs);
+            note_move(e, &mut moved, group, diff);
         }
         if moved.is_empty() {
             continue_join(e, join);
@@ -805,6 +873,49 @@ fn continue_join(e: &mut Emitter, join: Option<cranelift_codegen::ir::Block>) {
     }
 }
 
+/// Per signal, whether the code stores its value: every signal but the outputs of ops that
+/// only later ops of their own segment read, which take the value from a register. Those are
+/// stored too with `every_value` (a traced run copies every signal out).
+fn stored_signals(p: &Program, every_value: bool) -> Vec<bool> {
+    let mut stored = vec![true; p.signals];
+    if every_value {
+        return stored;
+    }
+    let mut segment_of = vec![usize::MAX; p.signals];
+    for (k, seg) in p.segments.iter().enumerate() {
+        for op in &p.ops[seg.ops.clone()] {
+            segment_of[op.output() as usize] = k;
+            stored[op.output() as usize] = false;
+        }
+    }
+    let mut read_elsewhere = |s: u32| stored[s as usize] = true;
+    for (k, seg) in p.segments.iter().enumerate() {
+        for op in &p.ops[seg.ops.clone()] {
+            for s in op.reads(&p.args) {
+                if segment_of[s as usize] != k {
+                    read_elsewhere(s);
+                }
+            }
+        }
+    }
+    // The clock, the cycle loop (results, valid bits, counted signals) and the ops a skipped
+    // stretch of bubbles evaluates read the array.
+    for r in &p.regs {
+        read_elsewhere(r.d);
+        r.en.map(&mut read_elsewhere);
+    }
+    for &s in p.outputs.iter().chain(&p.counted) {
+        read_elsewhere(s);
+    }
+    read_elsewhere(p.out_valid);
+    for &(_, o) in p.bubble.iter().flatten() {
+        for s in p.ops[o].reads(&p.args) {
+            read_elsewhere(s);
+        }
+    }
+    stored
+}
+
 /// Flags for the code generator: the IR kept in the order it is built, not verified.
 fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
     let mut flags = settings::builder();
@@ -823,9 +934,11 @@ fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
 }
 
 impl Native {
-    /// Compiles a program, or `None` where Cranelift has no backend for this host.
-    pub fn new(p: &Program) -> Option<Native> {
+    /// Compiles a program, or `None` where Cranelift has no backend for this host; with
+    /// `every_value` for traced runs, which read every signal's value every cycle.
+    pub fn new(p: &Program, every_value: bool) -> Option<Native> {
         let start = Instant::now();
+        let stored = stored_signals(p, every_value);
         let layout = Layout::new(p);
         let mut module = JITModule::new(JITBuilder::with_isa(isa()?, default_libcall_names()));
         let call_conv = module.isa().default_call_conv();
@@ -904,12 +1017,38 @@ impl Native {
                 let width = p.inputs.len() as i64;
                 // The fast clock enters here too, past the loop's head.
                 let at = b.use_var(at_var);
-                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
                 let row = times(e.b, at, 8 * width);
                 let codes = field(e.b, Ctl::CODES);
                 let row = e.b.ins().iadd(codes, row);
                 let mut diff = None;
-                for (port, &(signal, mask)) in p.inputs.iter().enumerate() {
+                // Two ports a vector where their signals are adjacent words.
+                let mut pairs = None;
+                let mut port = 0;
+                while port < p.inputs.len() {
+                    let (signal, mask) = p.inputs[port];
+                    if let Some(&(next, next_mask)) = p.inputs.get(port + 1) {
+                        if next == signal + 1 {
+                            let flags = MemFlagsData::new().with_notrap();
+                            let code = e.b.ins().load(types::I64X2, flags, row, (8 * port) as i32);
+                            let bytes: Vec<u8> = [mask, next_mask]
+                                .iter()
+                                .flat_map(|m| m.to_le_bytes())
+                                .collect();
+                            let masks = e.b.func.dfg.constants.insert(bytes.into());
+                            let masks = e.b.ins().vconst(types::I64X2, masks);
+                            let code = e.b.ins().band(code, masks);
+                            let old = e.pair(signal);
+                            let d = e.b.ins().bxor(old, code);
+                            pairs = Some(match pairs {
+                                Some(pairs) => e.b.ins().bor(pairs, d),
+                                None => d,
+                            });
+                            e.set_pair(signal, code);
+                            port += 2;
+                            continue;
+                        }
+                    }
                     let code =
                         e.b.ins()
                             .load(I64, Emitter::flags(), row, (8 * port) as i32);
@@ -921,6 +1060,14 @@ impl Native {
                         None => d,
                     });
                     e.set_word(signal as usize, code);
+                    port += 1;
+                }
+                if let Some(pairs) = pairs {
+                    let d = e.either(pairs);
+                    diff = Some(match diff {
+                        Some(diff) => e.b.ins().bor(diff, d),
+                        None => d,
+                    });
                 }
                 if let Some(diff) = diff {
                     let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
@@ -954,7 +1101,7 @@ impl Native {
                 };
                 b.ins().brif(stale, body, &[], next, &[count.into()]);
                 b.switch_to_block(body);
-                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
                 for op in &p.ops[seg.ops.clone()] {
                     emit_op(&mut e, p, &layout, op, time, &mut owned);
                 }
@@ -963,7 +1110,7 @@ impl Native {
                 b.switch_to_block(next);
                 count = after;
             }
-            let mut e = Emitter::new(&mut b, v, &constants, call_conv);
+            let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
             let total = e.word(layout.ops_evaluated);
             let total = e.b.ins().iadd(total, count);
             e.set_word(layout.ops_evaluated, total);
@@ -975,13 +1122,14 @@ impl Native {
             b.ins().return_(&[zero]);
 
             // Traced, the settled values are copied out, 16 bytes a load (the signals are the
-            // array's first words).
+            // array's first words). Only code that stores every value is traced.
             b.switch_to_block(take);
-            let (copy, copied) = (b.create_block(), b.create_block());
-            let trace = field(&mut b, Ctl::TRACE);
-            b.ins().brif(trace, copy, &[], copied, &[]);
-            b.switch_to_block(copy);
-            {
+            let copied = b.create_block();
+            if every_value {
+                let copy = b.create_block();
+                let trace = field(&mut b, Ctl::TRACE);
+                b.ins().brif(trace, copy, &[], copied, &[]);
+                b.switch_to_block(copy);
                 let at = b.use_var(at_var);
                 let from = field(&mut b, Ctl::TRACE_FROM);
                 let k = b.ins().isub(at, from);
@@ -999,8 +1147,8 @@ impl Native {
                         b.ins().store(flags, word, to, at);
                     }
                 }
-                b.ins().jump(copied, &[]);
             }
+            b.ins().jump(copied, &[]);
 
             // The row's result, where `out_valid` shows one (a valid row was applied this
             // cycle, so one is pending).
@@ -1056,7 +1204,7 @@ impl Native {
                 let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
                 b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
                 b.switch_to_block(fast_clock);
-                let mut e = Emitter::new(&mut b, v, &constants, call_conv);
+                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
                 let changed = clock_in_order(&mut e, p, false);
                 b.def_var(changed_var, changed);
                 b.def_var(at_var, next);
@@ -1068,7 +1216,7 @@ impl Native {
 
             // The clock edge.
             b.switch_to_block(clock_blk);
-            let mut e = Emitter::new(&mut b, v, &constants, call_conv);
+            let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
             let changed = if p.two_phase {
                 clock_two_phase(&mut e, p)
             } else {
@@ -1118,6 +1266,7 @@ impl Native {
         Some(Native {
             step,
             layout,
+            every_value,
             compile_ms: start.elapsed().as_secs_f64() * 1e3,
             _tables: owned.tables,
             _wides: owned.wides,
@@ -1202,6 +1351,11 @@ pub fn run(
     progress: Option<&indicatif::ProgressBar>,
     options: Options,
 ) -> Result<Run> {
+    if trace.is_some() && !n.every_value {
+        return Err(Error::new(
+            "internal: a traced run needs the native code that stores every value",
+        ));
+    }
     let width = p.inputs.len();
     let outputs = p.outputs.len();
     // The rows in hand: the whole stream, or the feed's current chunk starting at row `base`.
