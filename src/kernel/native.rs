@@ -48,6 +48,8 @@ struct Layout {
     ops_evaluated: usize,
     /// A word the wide ops' helper writes its misfit flag to.
     scratch: usize,
+    /// The source groups a settle counts as changed.
+    stale: usize,
     /// Words in all.
     len: usize,
 }
@@ -70,7 +72,8 @@ impl Layout {
             counters,
             ops_evaluated,
             scratch: ops_evaluated + 1,
-            len: ops_evaluated + 2,
+            stale: ops_evaluated + 2,
+            len: ops_evaluated + 3,
         }
     }
 }
@@ -468,6 +471,12 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.b.ins().sshr(x, right)
     }
 }
+
+/// Segments from which a settle keeps the changed groups in memory rather than in a register
+/// (kernel instructions a cycle, callgrind, in memory against in a register: shade_blinn (15
+/// segments) 1,752 against 1,806, shade_phong (14) 1,639 against 1,696, shade_blinn_gated
+/// (28) 2,016 against 2,101; fig2_cosn (5) 233 against 228, fig5_exp2 (3) 201 against 199).
+const STALE_IN_MEMORY: usize = 8;
 
 /// `k · x` for a constant `k`: a shift where `k` is a power of two.
 fn times(b: &mut FunctionBuilder, x: Value, k: i64) -> Value {
@@ -1088,6 +1097,17 @@ impl Native {
             // With `every`, every group counts as changed.
             let every = field(&mut b, Ctl::EVERY);
             let changed = b.ins().bor(changed, every);
+            // With many segments, kept in memory and loaded by each segment's test: held in a
+            // register across them, it was spilled and reloaded two or three times a segment.
+            let in_memory = p.segments.len() >= STALE_IN_MEMORY;
+            if in_memory {
+                b.ins().store(
+                    MemFlagsData::trusted(),
+                    changed,
+                    v,
+                    (8 * layout.stale) as i32,
+                );
+            }
             let mut count = b.ins().iconst(I64, 0);
             for seg in &p.segments {
                 let body = b.create_block();
@@ -1095,8 +1115,14 @@ impl Native {
                 let after = b.append_block_param(next, I64);
                 // A segment of no source (constants only) is evaluated only with `every`.
                 let stale = if seg.sources == 0 {
-                    every
+                    field(&mut b, Ctl::EVERY)
                 } else {
+                    let changed = if in_memory {
+                        b.ins()
+                            .load(I64, MemFlagsData::trusted(), v, (8 * layout.stale) as i32)
+                    } else {
+                        changed
+                    };
                     b.ins().band_imm_s(changed, seg.sources as i64)
                 };
                 b.ins().brif(stale, body, &[], next, &[count.into()]);
