@@ -910,8 +910,9 @@ fn stored_signals(p: &Program, every_value: bool) -> Vec<bool> {
     // The clock, the cycle loop (results, valid bits, counted signals) and the ops a skipped
     // stretch of bubbles evaluates read the array.
     for r in &p.regs {
-        read_elsewhere(r.d);
-        r.en.map(&mut read_elsewhere);
+        for s in std::iter::once(r.d).chain(r.en) {
+            read_elsewhere(s);
+        }
     }
     for &s in p.outputs.iter().chain(&p.counted) {
         read_elsewhere(s);
