@@ -396,19 +396,17 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
         drop(trace);
         fst_bytes.set(sink.len);
     }));
-    let functional_at = functional_rows.as_ref().map(|f| {
-        let (one_thread, all) = on_chunks(&one, &stream.codes, width, chunk, f);
-        (rounds.add(one_thread), rounds.add(all))
-    });
-    let plain_at = plain_rows.as_ref().map(|f| {
-        let (one_thread, all) = on_chunks(&one, &stream.codes, width, chunk, f);
-        (rounds.add(one_thread), rounds.add(all))
-    });
+    let functional_at = functional_rows
+        .as_ref()
+        .map(|f| on_chunks(&mut rounds, &one, &stream.codes, width, chunk, f));
+    let plain_at = plain_rows
+        .as_ref()
+        .map(|f| on_chunks(&mut rounds, &one, &stream.codes, width, chunk, f));
     // Verilator's two models on the same rows.
     let verilator_at = verilator.zip(checked).map(|(v, checked)| {
         (
-            rounds.add(v.timed(false, &stream, &checked)),
-            rounds.add(v.timed(true, &small_stream, &checked)),
+            rounds.add(v.timed(false, &checked)),
+            rounds.add(v.timed(true, &checked)),
         )
     });
 
@@ -479,21 +477,22 @@ fn vcd<'a>(
     })
 }
 
-/// `f` on chunks of `chunk` rows of `codes`, on the pool `one` (one thread) and on every
-/// thread: results per second.
+/// Adds `f` on chunks of `chunk` rows of `codes` to the rounds, on the pool `one` (one thread)
+/// and on every thread (results per second); returns the two measurements' indices.
 fn on_chunks<'a>(
+    rounds: &mut Rounds<'a>,
     one: &'a rayon::ThreadPool,
     codes: &'a [u64],
     width: usize,
     chunk: usize,
     f: &'a (dyn Fn(&[u64]) + Sync),
-) -> (Measure<'a>, Measure<'a>) {
+) -> (usize, usize) {
     let results = (codes.len() / width.max(1)) as f64;
     (
-        timed(results, move || {
+        rounds.add(timed(results, move || {
             one.install(|| par_rows(codes, width, chunk, f))
-        }),
-        timed(results, move || par_rows(codes, width, chunk, f)),
+        })),
+        rounds.add(timed(results, move || par_rows(codes, width, chunk, f))),
     )
 }
 

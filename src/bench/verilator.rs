@@ -248,35 +248,8 @@ impl Model {
             let path = dir.join(format!("stim{k}.bin"));
             std::fs::write(&path, bytes).map_err(|e| Error::io(&path, "write", e))?;
         }
+        let seconds = self.time(cycles, reps, true)?;
         let vcd = dir.join("trace.vcd");
-        let mut cmd = Command::new(&self.binary);
-        cmd.arg(dir).arg(cycles.to_string()).arg(reps.to_string());
-        if self.trace {
-            cmd.arg(&vcd);
-        }
-        let out = cmd
-            .output()
-            .map_err(|e| Error::new(format!("cannot run {}: {e}", self.binary.display())))?;
-        if !out.status.success() {
-            return Err(Error::new(format!(
-                "the Verilator model failed ({}): {}",
-                out.status,
-                String::from_utf8_lossy(&out.stderr).trim()
-            )));
-        }
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        let seconds: Vec<f64> = stdout
-            .lines()
-            .filter_map(|l| l.strip_prefix("seconds "))
-            .map(|s| s.trim().parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::new(format!("the Verilator model printed a bad time: {e}")))?;
-        if seconds.len() != reps {
-            return Err(Error::new(format!(
-                "the Verilator model printed {} times for {reps} repetitions",
-                seconds.len()
-            )));
-        }
         let mut results = Vec::new();
         for (k, shape) in self.shapes.iter().enumerate() {
             let path = dir.join(format!("out{k}.bin"));
@@ -307,6 +280,42 @@ impl Model {
             seconds,
             vcd_bytes,
         })
+    }
+
+    /// Runs the model again on the stimulus the last [`Model::run`] wrote: a warm-up run (its
+    /// VCD kept for `run` with `vcd`, else written to `/dev/null`), then `reps` timed ones;
+    /// their seconds.
+    pub fn time(&self, cycles: u64, reps: usize, vcd: bool) -> Result<Vec<f64>> {
+        let dir = &self.scratch.0;
+        let mut cmd = Command::new(&self.binary);
+        cmd.arg(dir).arg(cycles.to_string()).arg(reps.to_string());
+        if self.trace && vcd {
+            cmd.arg(dir.join("trace.vcd"));
+        }
+        let out = cmd
+            .output()
+            .map_err(|e| Error::new(format!("cannot run {}: {e}", self.binary.display())))?;
+        if !out.status.success() {
+            return Err(Error::new(format!(
+                "the Verilator model failed ({}): {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim()
+            )));
+        }
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let seconds: Vec<f64> = stdout
+            .lines()
+            .filter_map(|l| l.strip_prefix("seconds "))
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| Error::new(format!("the Verilator model printed a bad time: {e}")))?;
+        if seconds.len() != reps {
+            return Err(Error::new(format!(
+                "the Verilator model printed {} times for {reps} repetitions",
+                seconds.len()
+            )));
+        }
+        Ok(seconds)
     }
 
     /// The names of the pipelines the model holds, in order.
@@ -389,23 +398,15 @@ impl Bench {
     }
 
     /// One timed run of the plain or the traced model on the stream [`Bench::check`] ran it
-    /// on, as a measurement of `glint bench`'s rounds: cycles per second, timed inside the
-    /// model.
-    pub(super) fn timed<'a>(
-        &'a self,
-        traced: bool,
-        stream: &'a Stream,
-        checked: &Checked,
-    ) -> super::Measure<'a> {
+    /// on (and wrote for it), as a measurement of `glint bench`'s rounds: cycles per second,
+    /// timed inside the model.
+    pub(super) fn timed(&self, traced: bool, checked: &Checked) -> super::Measure<'_> {
         let (model, cycles) = if traced {
             (&self.traced, checked.traced_cycles)
         } else {
             (&self.plain, checked.cycles)
         };
-        Box::new(move || {
-            let run = model.run(&[stream], cycles, 1)?;
-            Ok(run.cycles as f64 / run.seconds[0])
-        })
+        Box::new(move || Ok(cycles as f64 / model.time(cycles, 1, false)?[0]))
     }
 
     /// The figures of a run: the check's and the two models' rates.
