@@ -5,8 +5,8 @@
 //! does both with the row applied before and its result taken after, one cycle per row, with
 //! no call per cycle (see [`StepFn`]).
 //!
-//! The words are laid out as the signals, a spare word, each misfit counter's held flag, total
-//! and time of its last change, the count of ops evaluated and a scratch word (see
+//! The words are laid out as the signals, a spare word, each misfit counter's held flag, total,
+//! time of its last change and bound, the count of ops evaluated and a scratch word (see
 //! [`Layout`]). The cycle loop around the function (bubbles, the drain,
 //! tracing, the bubble fast-forward, errors) follows [`super::engine`] step for step: the same
 //! skipping, the same misfit credits, the same errors at the same cycles; the tests hold both
@@ -38,10 +38,15 @@ const I64: cranelift_codegen::ir::Type = types::I64;
 /// time steps it misfitted before the flag last rose (`total`) and the time it last changed
 /// (`since`): its count at time `t` is `total + held · (t − since)`. The code touches the
 /// total and the time only when the flag changes, which it seldom does.
+///
+/// A counter of a limited op has a bound word beside: one past its span while the flag is
+/// clear, 0 while it is set, so that one unsigned compare against it tells a value that fits
+/// and changes nothing (see [`Emitter::limit`]).
 #[derive(Clone, Copy, Debug)]
 struct Layout {
     signals: usize,
-    /// First held flag; the totals follow the held flags, the times follow the totals.
+    /// First held flag; the totals follow the held flags, the times follow the totals, the
+    /// bounds follow the times.
     held: usize,
     counters: usize,
     /// Ops evaluated so far.
@@ -62,10 +67,15 @@ impl Layout {
         (held, held + self.counters, held + 2 * self.counters)
     }
 
+    /// Counter `c`'s bound word.
+    fn bound(&self, c: u32) -> usize {
+        self.held + 3 * self.counters + c as usize
+    }
+
     fn new(p: &Program) -> Layout {
         let held = p.signals + 1;
         let counters = p.counters.len();
-        let ops_evaluated = held + 3 * counters;
+        let ops_evaluated = held + 4 * counters;
         Layout {
             signals: p.signals,
             held,
@@ -179,6 +189,8 @@ pub struct Native {
     every_value: bool,
     /// Compile time, milliseconds.
     compile_ms: f64,
+    /// The limited ops' counters and their bounds while their flags are clear.
+    clear_bounds: Vec<(u32, u64)>,
     // Owned by the code: tables it reads and wide ops it passes to the helper.
     _tables: Vec<Box<[u64]>>,
     // Boxed: the code holds their addresses, which a growing `Vec` would move.
@@ -364,37 +376,63 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
     }
 
+    /// Counter `c`'s held flag, as a boolean byte (the word is 0 or 1).
+    fn held(&mut self, l: &Layout, c: u32) -> Value {
+        let (held, _, _) = l.counter(c);
+        self.b
+            .ins()
+            .load(types::I8, Self::flags(), self.v, (8 * held) as i32)
+    }
+
+    /// Ends the stretch counter `c` held `was` (0 or 1) at time `time` and holds `now`.
+    fn end_stretch(&mut self, l: &Layout, c: u32, was: Value, now: Value, time: Value) {
+        let (held, total, since) = l.counter(c);
+        let was = self.b.ins().uextend(I64, was);
+        let now = self.b.ins().uextend(I64, now);
+        let t = self.word(total);
+        let from = self.word(since);
+        let stretch = self.b.ins().isub(time, from);
+        let stretch = self.b.ins().imul(was, stretch);
+        let t = self.b.ins().iadd(t, stretch);
+        self.set_word(total, t);
+        self.set_word(since, time);
+        self.set_word(held, now);
+    }
+
+    /// Sets the flag of a limited op's counter `c`, known to be `!now`, to `now` at time
+    /// `time`, and its bound word to match (`clear` while the flag is clear).
+    fn change(&mut self, l: &Layout, c: u32, now: bool, time: Value, clear: u64) {
+        let was = self.b.ins().iconst(types::I8, !now as i64);
+        let flag = self.b.ins().iconst(types::I8, now as i64);
+        self.end_stretch(l, c, was, flag, time);
+        let bound = self.konst(if now { 0 } else { clear as i64 });
+        self.set_word(l.bound(c), bound);
+    }
+
     /// Holds `misfit` (a boolean byte) in counter `c` at time `time`: where the flag changes
     /// (a cold path), the stretch it held ends in the total.
     fn record(&mut self, l: &Layout, c: Option<u32>, misfit: Value, time: Value) {
         let Some(c) = c else { return };
-        let (held, total, since) = l.counter(c);
-        // The held flag's low byte (the word is 0 or 1).
-        let h = self
-            .b
-            .ins()
-            .load(types::I8, Self::flags(), self.v, (8 * held) as i32);
+        // Loaded once for the compare alone, which can then read it from memory.
+        let h = self.held(l, c);
         let moved = self.b.ins().icmp(IntCC::NotEqual, h, misfit);
         let (change, after) = (self.b.create_block(), self.b.create_block());
         self.b.set_cold_block(change);
         self.b.ins().brif(moved, change, &[], after, &[]);
         self.b.switch_to_block(change);
-        let h = self.b.ins().uextend(I64, h);
-        let misfit = self.b.ins().uextend(I64, misfit);
-        let t = self.word(total);
-        let from = self.word(since);
-        let stretch = self.b.ins().isub(time, from);
-        let stretch = self.b.ins().imul(h, stretch);
-        let t = self.b.ins().iadd(t, stretch);
-        self.set_word(total, t);
-        self.set_word(since, time);
-        self.set_word(held, misfit);
+        let h = self.held(l, c);
+        self.end_stretch(l, c, h, misfit, time);
         self.b.ins().jump(after, &[]);
         self.b.switch_to_block(after);
     }
 
     /// Limits `t` into `y` as [`Limits::code64`] does, counting a misfit in `c`; `nonneg`
     /// where `t` cannot be negative.
+    ///
+    /// With a counter, one compare against the counter's bound word and one branch take a
+    /// value that fits while the flag is clear (the common case) straight on, with no clamp;
+    /// every other case goes through cold blocks that tell a fall, a rise or a held misfit
+    /// apart and clamp.
     #[allow(clippy::too_many_arguments)]
     fn limit(
         &mut self,
@@ -406,38 +444,80 @@ impl<'a, 'b> Emitter<'a, 'b> {
         time: Value,
         nonneg: bool,
     ) {
-        if c.is_some() {
-            // Outside [min, max] exactly where `t − min` exceeds `max − min` unsigned.
-            let above = match f.min {
-                0 => t,
-                min => self.b.ins().iadd_imm_s(t, min.wrapping_neg()),
-            };
-            let span = f.max.wrapping_sub(f.min);
-            let m = self
-                .b
-                .ins()
-                .icmp_imm_s(IntCC::UnsignedGreaterThan, above, span);
-            self.record(l, c, m, time);
-        }
-        if !f.clamp {
-            let code = self.b.ins().band_imm_s(t, f.mask as i64);
-            self.set(y, code);
-            return;
-        }
-        let t = if nonneg && f.min <= 0 {
-            t
-        } else {
-            let min = self.konst(f.min);
-            self.b.ins().smax(t, min)
-        };
-        let max = self.konst(f.max);
-        let t = self.b.ins().smin(t, max);
         // Clamped into [min, max] within the mask: the mask changes nothing.
-        let code = if f.min >= 0 && f.max as u64 <= f.mask {
-            t
-        } else {
-            self.b.ins().band_imm_s(t, f.mask as i64)
+        let within_mask = f.min >= 0 && f.max as u64 <= f.mask;
+        let t = match c.zip(clear_bound(f)) {
+            Some((c, clear)) => {
+                let span = clear - 1;
+                // Outside [min, max] exactly where `t − min` exceeds `max − min` unsigned.
+                let above = match f.min {
+                    0 => t,
+                    min => self.b.ins().iadd_imm_s(t, min.wrapping_neg()),
+                };
+                let bound = self.word(l.bound(c));
+                let fits_clear = self.b.ins().icmp(IntCC::UnsignedLessThan, above, bound);
+                // Out of line, in the order a held misfit runs through them without a jump
+                // until it rejoins.
+                let [slow, out, clamp, fall, rise] = [0; 5].map(|_| {
+                    let block = self.b.create_block();
+                    self.b.set_cold_block(block);
+                    block
+                });
+                let join = self.b.create_block();
+                let limited = self.b.append_block_param(join, I64);
+                self.b.ins().brif(fits_clear, join, &[t.into()], slow, &[]);
+                // Not a fit with the flag clear: a fit with it set, or a misfit.
+                self.b.switch_to_block(slow);
+                let outside =
+                    self.b
+                        .ins()
+                        .icmp_imm_s(IntCC::UnsignedGreaterThan, above, span as i64);
+                self.b.ins().brif(outside, out, &[], fall, &[]);
+                self.b.switch_to_block(out);
+                let held = self.held(l, c);
+                self.b.ins().brif(held, clamp, &[], rise, &[]);
+                self.b.switch_to_block(clamp);
+                let bound = if !f.clamp {
+                    t
+                } else if nonneg && f.min <= 0 {
+                    self.konst(f.max)
+                } else {
+                    let below = self.b.ins().icmp_imm_s(IntCC::SignedLessThan, t, f.min);
+                    let (min, max) = (self.konst(f.min), self.konst(f.max));
+                    self.b.ins().select(below, min, max)
+                };
+                self.b.ins().jump(join, &[bound.into()]);
+                self.b.switch_to_block(fall);
+                self.change(l, c, false, time, clear);
+                self.b.ins().jump(join, &[t.into()]);
+                self.b.switch_to_block(rise);
+                self.change(l, c, true, time, clear);
+                self.b.ins().jump(clamp, &[]);
+                self.b.switch_to_block(join);
+                if f.clamp && within_mask {
+                    self.set(y, limited);
+                    return;
+                }
+                limited
+            }
+            _ if !f.clamp => t,
+            _ => {
+                let t = if nonneg && f.min <= 0 {
+                    t
+                } else {
+                    let min = self.konst(f.min);
+                    self.b.ins().smax(t, min)
+                };
+                let max = self.konst(f.max);
+                let t = self.b.ins().smin(t, max);
+                if within_mask {
+                    self.set(y, t);
+                    return;
+                }
+                t
+            }
         };
+        let code = self.b.ins().band_imm_s(t, f.mask as i64);
         self.set(y, code);
     }
 
@@ -732,6 +812,42 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
             e.set(*y, code);
         }
     }
+}
+
+/// A limited op's counter bound while its flag is clear (see [`Layout`]): one past the span of
+/// `f`; `None` for a span of 2^64, which every value fits, so nothing is counted.
+fn clear_bound(f: Limits) -> Option<u64> {
+    (f.max.wrapping_sub(f.min) as u64).checked_add(1)
+}
+
+/// The limited ops' counters and their bounds while their flags are clear.
+fn clear_bounds(p: &Program) -> Vec<(u32, u64)> {
+    p.ops
+        .iter()
+        .filter_map(|op| match op {
+            Op::AddSub {
+                limits, counter, ..
+            }
+            | Op::Mul {
+                limits, counter, ..
+            }
+            | Op::Convert {
+                limits, counter, ..
+            }
+            | Op::Shift {
+                limits, counter, ..
+            } => counter.zip(clear_bound(*limits)),
+            Op::Slice { .. }
+            | Op::Concat { .. }
+            | Op::Cmp { .. }
+            | Op::CmpConst { .. }
+            | Op::Table { .. }
+            | Op::Mux2 { .. }
+            | Op::MuxN { .. }
+            | Op::Priority { .. }
+            | Op::Wide { .. } => None,
+        })
+        .collect()
 }
 
 /// Per source group among `regs`, the OR of every register's `next ^ q`: the groups that
@@ -1295,6 +1411,7 @@ impl Native {
             layout,
             every_value,
             compile_ms: start.elapsed().as_secs_f64() * 1e3,
+            clear_bounds: clear_bounds(p),
             _tables: owned.tables,
             _wides: owned.wides,
             _code: Code(Some(module)),
@@ -1322,8 +1439,18 @@ impl State<'_> {
         for &(signal, code) in p.consts.iter().chain(&p.resets) {
             s.v[signal as usize] = code;
         }
+        s.match_bounds();
         s.settle(u64::MAX, 0, true);
         s
+    }
+
+    /// Sets the limited ops' bound words to match their held flags (see [`Layout`]).
+    fn match_bounds(&mut self) {
+        let l = self.n.layout;
+        for &(c, clear) in &self.n.clear_bounds {
+            let held = self.v[l.counter(c).0];
+            self.v[l.bound(c)] = if held == 0 { clear } else { 0 };
+        }
     }
 
     /// Evaluates the segments whose sources meet `changed` (all of them with `all`), at time
@@ -1613,7 +1740,7 @@ fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, at: usize, cycle: u
     let (front, rest) = s.v.split_at_mut(l.held);
     let (held, rest) = rest.split_at_mut(l.counters);
     let (total, rest) = rest.split_at_mut(l.counters);
-    let (since, rest) = rest.split_at_mut(l.counters);
+    let (since, _) = rest.split_at_mut(l.counters);
     let (values, _) = front[..l.signals].as_chunks_mut::<1>();
     let (held, _) = held.as_chunks_mut::<1>();
     // The lane ops credit each held flag for `dt` steps before setting it; with none they only
@@ -1641,6 +1768,7 @@ fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, at: usize, cycle: u
                 }
             }
         }
-        rest[0] += plan.len() as u64;
     }
+    s.v[l.ops_evaluated] += k * plan.len() as u64;
+    s.match_bounds();
 }
