@@ -24,7 +24,7 @@ use crate::sim::Trace;
 use cranelift_codegen::ir::condcodes::IntCC;
 use cranelift_codegen::ir::{types, AbiParam, InstBuilder, MemFlagsData, UserFuncName, Value};
 use cranelift_codegen::settings::{self, Configurable};
-use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext, Variable};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{default_libcall_names, Linkage, Module};
 use std::collections::HashMap;
@@ -1059,6 +1059,219 @@ fn isa() -> Option<cranelift_codegen::isa::OwnedTargetIsa> {
     builder.finish(settings::Flags::new(flags)).ok()
 }
 
+/// What the emitters of the loop's parts share: the program and its layout, which signals are
+/// stored, the value array and the control words, and the loop's variables.
+#[derive(Clone, Copy)]
+struct Cx<'a> {
+    p: &'a Program,
+    layout: Layout,
+    /// The constant signals' codes.
+    constants: &'a HashMap<u32, u64>,
+    stored: &'a [bool],
+    call_conv: cranelift_codegen::isa::CallConv,
+    v: Value,
+    ctl: Value,
+    changed: Variable,
+    time: Variable,
+    at: Variable,
+    pending: Variable,
+    produced: Variable,
+}
+
+/// Loads control word `f`.
+fn field(b: &mut FunctionBuilder, ctl: Value, f: usize) -> Value {
+    b.ins()
+        .load(I64, MemFlagsData::trusted(), ctl, (8 * f) as i32)
+}
+
+/// Applies the row at `at`: each port's code masked and stored, the inputs' group changed where
+/// one differs, one more row pending.
+fn emit_apply(b: &mut FunctionBuilder, cx: &Cx) {
+    let Cx {
+        p,
+        v,
+        stored,
+        call_conv,
+        ctl,
+        changed: changed_var,
+        at: at_var,
+        pending: pending_var,
+        constants,
+        ..
+    } = *cx;
+    let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
+    let width = p.inputs.len() as i64;
+    // The fast clock enters here too, past the loop's head.
+    let at = b.use_var(at_var);
+    let mut e = Emitter::new(b, v, constants, stored, call_conv);
+    let row = times(e.b, at, 8 * width);
+    let codes = field(e.b, Ctl::CODES);
+    let row = e.b.ins().iadd(codes, row);
+    let mut diff = None;
+    // Two ports a vector where their signals are adjacent words.
+    let mut pairs = None;
+    let mut port = 0;
+    while port < p.inputs.len() {
+        let (signal, mask) = p.inputs[port];
+        if let Some(&(next, next_mask)) = p.inputs.get(port + 1) {
+            if next == signal + 1 {
+                let flags = MemFlagsData::new().with_notrap();
+                let code = e.b.ins().load(types::I64X2, flags, row, (8 * port) as i32);
+                let bytes: Vec<u8> = [mask, next_mask]
+                    .iter()
+                    .flat_map(|m| m.to_le_bytes())
+                    .collect();
+                let masks = e.b.func.dfg.constants.insert(bytes.into());
+                let masks = e.b.ins().vconst(types::I64X2, masks);
+                let code = e.b.ins().band(code, masks);
+                let old = e.pair(signal);
+                let d = e.b.ins().bxor(old, code);
+                pairs = Some(match pairs {
+                    Some(pairs) => e.b.ins().bor(pairs, d),
+                    None => d,
+                });
+                e.set_pair(signal, code);
+                port += 2;
+                continue;
+            }
+        }
+        let code =
+            e.b.ins()
+                .load(I64, Emitter::flags(), row, (8 * port) as i32);
+        let code = e.b.ins().band_imm_s(code, mask as i64);
+        let old = e.word(signal as usize);
+        let d = e.b.ins().bxor(old, code);
+        diff = Some(match diff {
+            Some(diff) => e.b.ins().bor(diff, d),
+            None => d,
+        });
+        e.set_word(signal as usize, code);
+        port += 1;
+    }
+    if let Some(pairs) = pairs {
+        let d = e.either(pairs);
+        diff = Some(match diff {
+            Some(diff) => e.b.ins().bor(diff, d),
+            None => d,
+        });
+    }
+    if let Some(diff) = diff {
+        let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
+        let moved = e.b.ins().uextend(I64, moved);
+        let changed = e.b.use_var(changed_var);
+        let changed = e.b.ins().bor(changed, moved);
+        e.b.def_var(changed_var, changed);
+    }
+    let pending = e.b.use_var(pending_var);
+    let pending = e.b.ins().iadd_imm_s(pending, 1);
+    e.b.def_var(pending_var, pending);
+}
+
+/// Settles: every segment whose sources changed (every one with `every`), with `constants`
+/// folded; counts the ops evaluated.
+fn emit_settle(
+    b: &mut FunctionBuilder,
+    cx: &Cx,
+    constants: &HashMap<u32, u64>,
+    owned: &mut Owned,
+) {
+    let Cx {
+        p,
+        layout,
+        v,
+        stored,
+        call_conv,
+        ctl,
+        changed: changed_var,
+        time: time_var,
+        ..
+    } = *cx;
+    let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
+    let (changed, time) = (b.use_var(changed_var), b.use_var(time_var));
+    // With `every`, every group counts as changed.
+    let every = field(b, Ctl::EVERY);
+    let changed = b.ins().bor(changed, every);
+    // With many segments, kept in memory and loaded by each segment's test: held in a
+    // register across them, it was spilled and reloaded two or three times a segment.
+    let in_memory = p.segments.len() >= STALE_IN_MEMORY;
+    if in_memory {
+        b.ins().store(
+            MemFlagsData::trusted(),
+            changed,
+            v,
+            (8 * layout.stale) as i32,
+        );
+    }
+    let mut count = b.ins().iconst(I64, 0);
+    for seg in &p.segments {
+        let body = b.create_block();
+        let next = b.create_block();
+        let after = b.append_block_param(next, I64);
+        // A segment of no source (constants only) is evaluated only with `every`.
+        let stale = if seg.sources == 0 {
+            field(b, Ctl::EVERY)
+        } else {
+            let changed = if in_memory {
+                b.ins()
+                    .load(I64, MemFlagsData::trusted(), v, (8 * layout.stale) as i32)
+            } else {
+                changed
+            };
+            b.ins().band_imm_s(changed, seg.sources as i64)
+        };
+        b.ins().brif(stale, body, &[], next, &[count.into()]);
+        b.switch_to_block(body);
+        let mut e = Emitter::new(b, v, constants, stored, call_conv);
+        for op in &p.ops[seg.ops.clone()] {
+            emit_op(&mut e, p, &layout, op, time, owned);
+        }
+        let n = b.ins().iadd_imm_s(count, seg.ops.len() as i64);
+        b.ins().jump(next, &[n.into()]);
+        b.switch_to_block(next);
+        count = after;
+    }
+    let mut e = Emitter::new(b, v, constants, stored, call_conv);
+    let total = e.word(layout.ops_evaluated);
+    let total = e.b.ins().iadd(total, count);
+    e.set_word(layout.ops_evaluated, total);
+}
+
+/// Writes the row's result: its cycle and output codes, one fewer pending, one more produced.
+fn emit_record(b: &mut FunctionBuilder, cx: &Cx) {
+    let Cx {
+        p,
+        v,
+        ctl,
+        time: time_var,
+        pending: pending_var,
+        produced: produced_var,
+        ..
+    } = *cx;
+    let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
+    let pending = b.use_var(pending_var);
+    let pending = b.ins().iadd_imm_s(pending, -1);
+    b.def_var(pending_var, pending);
+    let produced = b.use_var(produced_var);
+    let at_cycle = b.ins().ishl_imm_s(produced, 3);
+    let out_cycles = field(b, Ctl::OUT_CYCLES);
+    let at_cycle = b.ins().iadd(out_cycles, at_cycle);
+    let cycle = b.use_var(time_var);
+    let cycle = b.ins().iadd_imm_s(cycle, -1);
+    b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
+    let at_codes = times(b, produced, 8 * p.outputs.len() as i64);
+    let out_codes = field(b, Ctl::OUT_CODES);
+    let at_codes = b.ins().iadd(out_codes, at_codes);
+    for (j, &o) in p.outputs.iter().enumerate() {
+        let x = b
+            .ins()
+            .load(I64, MemFlagsData::trusted(), v, (8 * o as usize) as i32);
+        b.ins()
+            .store(MemFlagsData::trusted(), x, at_codes, (8 * j) as i32);
+    }
+    let produced = b.ins().iadd_imm_s(produced, 1);
+    b.def_var(produced_var, produced);
+}
+
 impl Native {
     /// Compiles a program, or `None` where Cranelift has no backend for this host; with
     /// `every_value` for traced runs, which read every signal's value every cycle.
@@ -1095,6 +1308,20 @@ impl Native {
             };
             let vars = [(); 5].map(|()| b.declare_var(I64));
             let [changed_var, time_var, at_var, pending_var, produced_var] = vars;
+            let cx = Cx {
+                p,
+                layout,
+                constants: &constants,
+                stored: &stored,
+                call_conv,
+                v,
+                ctl,
+                changed: changed_var,
+                time: time_var,
+                at: at_var,
+                pending: pending_var,
+                produced: produced_var,
+            };
             for (var, f) in [
                 (changed_var, Ctl::CHANGED),
                 (time_var, Ctl::TIME),
@@ -1139,124 +1366,12 @@ impl Native {
                 b.ins().jump(apply, &[]);
             }
             b.switch_to_block(apply);
-            {
-                let width = p.inputs.len() as i64;
-                // The fast clock enters here too, past the loop's head.
-                let at = b.use_var(at_var);
-                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
-                let row = times(e.b, at, 8 * width);
-                let codes = field(e.b, Ctl::CODES);
-                let row = e.b.ins().iadd(codes, row);
-                let mut diff = None;
-                // Two ports a vector where their signals are adjacent words.
-                let mut pairs = None;
-                let mut port = 0;
-                while port < p.inputs.len() {
-                    let (signal, mask) = p.inputs[port];
-                    if let Some(&(next, next_mask)) = p.inputs.get(port + 1) {
-                        if next == signal + 1 {
-                            let flags = MemFlagsData::new().with_notrap();
-                            let code = e.b.ins().load(types::I64X2, flags, row, (8 * port) as i32);
-                            let bytes: Vec<u8> = [mask, next_mask]
-                                .iter()
-                                .flat_map(|m| m.to_le_bytes())
-                                .collect();
-                            let masks = e.b.func.dfg.constants.insert(bytes.into());
-                            let masks = e.b.ins().vconst(types::I64X2, masks);
-                            let code = e.b.ins().band(code, masks);
-                            let old = e.pair(signal);
-                            let d = e.b.ins().bxor(old, code);
-                            pairs = Some(match pairs {
-                                Some(pairs) => e.b.ins().bor(pairs, d),
-                                None => d,
-                            });
-                            e.set_pair(signal, code);
-                            port += 2;
-                            continue;
-                        }
-                    }
-                    let code =
-                        e.b.ins()
-                            .load(I64, Emitter::flags(), row, (8 * port) as i32);
-                    let code = e.b.ins().band_imm_s(code, mask as i64);
-                    let old = e.word(signal as usize);
-                    let d = e.b.ins().bxor(old, code);
-                    diff = Some(match diff {
-                        Some(diff) => e.b.ins().bor(diff, d),
-                        None => d,
-                    });
-                    e.set_word(signal as usize, code);
-                    port += 1;
-                }
-                if let Some(pairs) = pairs {
-                    let d = e.either(pairs);
-                    diff = Some(match diff {
-                        Some(diff) => e.b.ins().bor(diff, d),
-                        None => d,
-                    });
-                }
-                if let Some(diff) = diff {
-                    let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
-                    let moved = e.b.ins().uextend(I64, moved);
-                    let changed = e.b.use_var(changed_var);
-                    let changed = e.b.ins().bor(changed, moved);
-                    e.b.def_var(changed_var, changed);
-                }
-                let pending = e.b.use_var(pending_var);
-                let pending = e.b.ins().iadd_imm_s(pending, 1);
-                e.b.def_var(pending_var, pending);
-            }
+            emit_apply(&mut b, &cx);
             b.ins().jump(settle_blk, &[]);
 
             // Settle: every stale segment.
             b.switch_to_block(settle_blk);
-            let (changed, time) = (b.use_var(changed_var), b.use_var(time_var));
-            // With `every`, every group counts as changed.
-            let every = field(&mut b, Ctl::EVERY);
-            let changed = b.ins().bor(changed, every);
-            // With many segments, kept in memory and loaded by each segment's test: held in a
-            // register across them, it was spilled and reloaded two or three times a segment.
-            let in_memory = p.segments.len() >= STALE_IN_MEMORY;
-            if in_memory {
-                b.ins().store(
-                    MemFlagsData::trusted(),
-                    changed,
-                    v,
-                    (8 * layout.stale) as i32,
-                );
-            }
-            let mut count = b.ins().iconst(I64, 0);
-            for seg in &p.segments {
-                let body = b.create_block();
-                let next = b.create_block();
-                let after = b.append_block_param(next, I64);
-                // A segment of no source (constants only) is evaluated only with `every`.
-                let stale = if seg.sources == 0 {
-                    field(&mut b, Ctl::EVERY)
-                } else {
-                    let changed = if in_memory {
-                        b.ins()
-                            .load(I64, MemFlagsData::trusted(), v, (8 * layout.stale) as i32)
-                    } else {
-                        changed
-                    };
-                    b.ins().band_imm_s(changed, seg.sources as i64)
-                };
-                b.ins().brif(stale, body, &[], next, &[count.into()]);
-                b.switch_to_block(body);
-                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
-                for op in &p.ops[seg.ops.clone()] {
-                    emit_op(&mut e, p, &layout, op, time, &mut owned);
-                }
-                let n = b.ins().iadd_imm_s(count, seg.ops.len() as i64);
-                b.ins().jump(next, &[n.into()]);
-                b.switch_to_block(next);
-                count = after;
-            }
-            let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
-            let total = e.word(layout.ops_evaluated);
-            let total = e.b.ins().iadd(total, count);
-            e.set_word(layout.ops_evaluated, total);
+            emit_settle(&mut b, &cx, &constants, &mut owned);
             let (settled, take) = (b.create_block(), b.create_block());
             let is_settle = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_SETTLE as i64);
             b.ins().brif(is_settle, settled, &[], take, &[]);
@@ -1306,30 +1421,7 @@ impl Native {
             let choose = b.create_block();
             b.ins().brif(ov, record, &[], choose, &[]);
             b.switch_to_block(record);
-            {
-                let pending = b.use_var(pending_var);
-                let pending = b.ins().iadd_imm_s(pending, -1);
-                b.def_var(pending_var, pending);
-                let produced = b.use_var(produced_var);
-                let at_cycle = b.ins().ishl_imm_s(produced, 3);
-                let out_cycles = field(&mut b, Ctl::OUT_CYCLES);
-                let at_cycle = b.ins().iadd(out_cycles, at_cycle);
-                let cycle = b.use_var(time_var);
-                let cycle = b.ins().iadd_imm_s(cycle, -1);
-                b.ins().store(MemFlagsData::trusted(), cycle, at_cycle, 0);
-                let at_codes = times(&mut b, produced, 8 * p.outputs.len() as i64);
-                let out_codes = field(&mut b, Ctl::OUT_CODES);
-                let at_codes = b.ins().iadd(out_codes, at_codes);
-                for (j, &o) in p.outputs.iter().enumerate() {
-                    let x = b
-                        .ins()
-                        .load(I64, MemFlagsData::trusted(), v, (8 * o as usize) as i32);
-                    b.ins()
-                        .store(MemFlagsData::trusted(), x, at_codes, (8 * j) as i32);
-                }
-                let produced = b.ins().iadd_imm_s(produced, 1);
-                b.def_var(produced_var, produced);
-            }
+            emit_record(&mut b, &cx);
             b.ins().jump(choose, &[]);
 
             // Where a row follows, the loop goes on: the clock need not tell whether registers
