@@ -22,7 +22,9 @@ use crate::error::{Error, Result};
 use crate::format::Limited;
 use crate::sim::Trace;
 use cranelift_codegen::ir::condcodes::IntCC;
-use cranelift_codegen::ir::{types, AbiParam, InstBuilder, MemFlagsData, UserFuncName, Value};
+use cranelift_codegen::ir::{
+    types, AbiParam, Block, InstBuilder, MemFlagsData, UserFuncName, Value,
+};
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext, Variable};
 use cranelift_jit::{JITBuilder, JITModule};
@@ -900,6 +902,26 @@ fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
     changed
 }
 
+/// Per signal, whether it is a register that holds 1 once enough valid rows have run in a row,
+/// and keeps holding it while they go on: a register whose input is `in_valid` or another such
+/// register (whatever its enable, it then takes or keeps a 1). These are the stages' valid bits.
+fn steady_registers(p: &Program) -> Vec<bool> {
+    let mut steady = vec![false; p.signals];
+    let one = |steady: &[bool], s: u32| s == p.in_valid || steady[s as usize];
+    loop {
+        let mut grew = false;
+        for r in &p.regs {
+            if !steady[r.q as usize] && one(&steady, r.d) {
+                steady[r.q as usize] = true;
+                grew = true;
+            }
+        }
+        if !grew {
+            return steady;
+        }
+    }
+}
+
 /// Whether `r` and `s`, clocked one after the other, copy two adjacent words to two adjacent
 /// words apart from them: then one vector load and store do both. (Clocked in order, `s` does
 /// not read `r`'s output; the words apart, loading both before storing either changes nothing.)
@@ -913,8 +935,11 @@ fn copies_as_pair(r: &RegOp, s: &RegOp) -> bool {
 /// register that reads it has read; each run of registers sharing an enable is loaded only
 /// when the enable is high. Returns the source groups that changed; unless `exact` (inside the
 /// loop over valid rows, where a row follows), without the bit of the registers no logic reads
-/// ([`UNREAD_GROUP`]), and with `in_valid` known high.
-fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
+/// ([`UNREAD_GROUP`]), and with `in_valid` known high. With `steady` (see [`steady_registers`]),
+/// the registers it marks are known to hold 1 and stay so: they are left as they are, and an
+/// enable among them is known high.
+fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool, steady: Option<&[bool]>) -> Value {
+    let holds_one = |s: u32| steady.is_some_and(|steady| steady[s as usize]);
     // Accumulated in a variable, so that each run's bits are ORed in where they are made
     // rather than all kept alive to the end.
     let changed = e.b.declare_var(I64);
@@ -923,10 +948,16 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool) -> Value {
     // No run has set a bit yet: the first one without an enable sets rather than ORs.
     let mut none_yet = true;
     for run in p.regs.chunk_by(|a, b| a.en == b.en) {
+        let run: Vec<RegOp> = run.iter().filter(|r| !holds_one(r.q)).copied().collect();
+        if run.is_empty() {
+            continue;
+        }
         // A value loaded for an earlier run is reloaded rather than kept alive (and spilled)
         // across the runs between.
         e.forget();
-        let enable = run[0].en.filter(|&en| exact || en != p.in_valid);
+        let enable = run[0]
+            .en
+            .filter(|&en| (exact || en != p.in_valid) && !holds_one(en));
         let join = enable.map(|en| {
             let en = e.get(en);
             let (load, join) = (e.b.create_block(), e.b.create_block());
@@ -1169,12 +1200,7 @@ fn emit_apply(b: &mut FunctionBuilder, cx: &Cx) {
 
 /// Settles: every segment whose sources changed (every one with `every`), with `constants`
 /// folded; counts the ops evaluated.
-fn emit_settle(
-    b: &mut FunctionBuilder,
-    cx: &Cx,
-    constants: &HashMap<u32, u64>,
-    owned: &mut Owned,
-) {
+fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, owned: &mut Owned) {
     let Cx {
         p,
         layout,
@@ -1272,6 +1298,73 @@ fn emit_record(b: &mut FunctionBuilder, cx: &Cx) {
     b.def_var(produced_var, produced);
 }
 
+/// The loop over valid rows with the stages' valid bits (`steady`) all high: entered at
+/// `check`, which goes on to the general loop's `apply` where one is low; the run's last row
+/// leaves for the exact clock at `clock`.
+fn emit_steady_loop(
+    b: &mut FunctionBuilder,
+    cx: &Cx,
+    steady: &[bool],
+    [check, apply, clock]: [Block; 3],
+    owned: &mut Owned,
+) {
+    let Cx { p, v, ctl, .. } = *cx;
+    let high = || (0..p.signals as u32).filter(|&s| steady[s as usize]);
+    let steady_apply = b.create_block();
+    b.switch_to_block(check);
+    let mut all = None;
+    for s in high() {
+        let x = b
+            .ins()
+            .load(I64, MemFlagsData::trusted(), v, (8 * s as usize) as i32);
+        all = Some(match all {
+            Some(all) => b.ins().band(all, x),
+            None => x,
+        });
+    }
+    let all = all.expect("a steady register");
+    b.ins().brif(all, steady_apply, &[], apply, &[]);
+
+    b.switch_to_block(steady_apply);
+    emit_apply(b, cx);
+    let mut known = cx.constants.clone();
+    known.extend(high().chain([p.in_valid]).map(|s| (s, 1)));
+    emit_settle(b, cx, &known, owned);
+    let choose = b.create_block();
+    if known.get(&p.out_valid) == Some(&1) {
+        emit_record(b, cx);
+    } else {
+        let record = b.create_block();
+        let ov = b.ins().load(
+            I64,
+            MemFlagsData::trusted(),
+            v,
+            (8 * p.out_valid as usize) as i32,
+        );
+        b.ins().brif(ov, record, &[], choose, &[]);
+        b.switch_to_block(record);
+        emit_record(b, cx);
+    }
+    b.ins().jump(choose, &[]);
+
+    b.switch_to_block(choose);
+    let fast_clock = b.create_block();
+    let next = b.use_var(cx.at);
+    let next = b.ins().iadd_imm_s(next, 1);
+    let rows = field(b, ctl, Ctl::ROWS);
+    let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
+    b.ins().brif(ends, clock, &[], fast_clock, &[]);
+    b.switch_to_block(fast_clock);
+    let mut e = Emitter::new(b, v, cx.constants, cx.stored, cx.call_conv);
+    let changed = clock_in_order(&mut e, p, false, Some(steady));
+    b.def_var(cx.changed, changed);
+    b.def_var(cx.at, next);
+    let time = b.use_var(cx.time);
+    let time = b.ins().iadd_imm_s(time, 1);
+    b.def_var(cx.time, time);
+    b.ins().jump(steady_apply, &[]);
+}
+
 impl Native {
     /// Compiles a program, or `None` where Cranelift has no backend for this host; with
     /// `every_value` for traced runs, which read every signal's value every cycle.
@@ -1350,6 +1443,13 @@ impl Native {
             let rows = field(&mut b, Ctl::ROWS);
             let done = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, at, rows);
             b.ins().brif(done, exit_blk, &[], first, &[]);
+            // Once the stages' valid bits are all high (see `steady_registers`), a second copy
+            // of the loop runs with them known: no enable among them tested, none of them
+            // clocked. Untraced code only: a traced run's time goes to the waveform.
+            let steady = steady_registers(p);
+            let steady_check =
+                (!every_value && !p.two_phase && steady.contains(&true)).then(|| b.create_block());
+            let enter = steady_check.unwrap_or(apply);
             // The run's first row raises `in_valid`, which then stays high.
             b.switch_to_block(first);
             {
@@ -1363,7 +1463,7 @@ impl Native {
                 let changed = b.use_var(changed_var);
                 let changed = b.ins().bor(changed, moved);
                 b.def_var(changed_var, changed);
-                b.ins().jump(apply, &[]);
+                b.ins().jump(enter, &[]);
             }
             b.switch_to_block(apply);
             emit_apply(&mut b, &cx);
@@ -1440,13 +1540,16 @@ impl Native {
                 b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
                 b.switch_to_block(fast_clock);
                 let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
-                let changed = clock_in_order(&mut e, p, false);
+                let changed = clock_in_order(&mut e, p, false, None);
                 b.def_var(changed_var, changed);
                 b.def_var(at_var, next);
                 let time = b.use_var(time_var);
                 let time = b.ins().iadd_imm_s(time, 1);
                 b.def_var(time_var, time);
-                b.ins().jump(apply, &[]);
+                b.ins().jump(enter, &[]);
+            }
+            if let Some(check) = steady_check {
+                emit_steady_loop(&mut b, &cx, &steady, [check, apply, clock_blk], &mut owned);
             }
 
             // The clock edge.
@@ -1455,7 +1558,7 @@ impl Native {
             let changed = if p.two_phase {
                 clock_two_phase(&mut e, p)
             } else {
-                clock_in_order(&mut e, p, true)
+                clock_in_order(&mut e, p, true, None)
             };
             let (clocked, again) = (b.create_block(), b.create_block());
             let is_clock = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_CLOCK as i64);
