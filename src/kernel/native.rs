@@ -228,6 +228,9 @@ struct Emitter<'a, 'b> {
     known: HashMap<u32, Value>,
     /// Signals' integers (sign-extended codes) made so far, with their sign-extending shift.
     ints: HashMap<u32, (u32, Value)>,
+    /// The largest code of signals set so far whose ops bound them (a slice's mask, a limit's
+    /// mask or clamp): a table read at such an address needs no clamp to its end.
+    largest: HashMap<u32, u64>,
     call_conv: cranelift_codegen::isa::CallConv,
 }
 
@@ -247,6 +250,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
             stored,
             known: HashMap::new(),
             ints: HashMap::new(),
+            largest: HashMap::new(),
             call_conv,
         }
     }
@@ -291,6 +295,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
         }
         self.known.insert(s, x);
         self.ints.remove(&s);
+        self.largest.remove(&s);
     }
 
     /// Words `index` and `index + 1` as one vector (8-byte aligned only).
@@ -497,7 +502,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 self.b.ins().jump(clamp, &[]);
                 self.b.switch_to_block(join);
                 if f.clamp && within_mask {
-                    self.set(y, limited);
+                    self.set_largest(y, limited, f.max as u64);
                     return;
                 }
                 limited
@@ -513,14 +518,20 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 let max = self.konst(f.max);
                 let t = self.b.ins().smin(t, max);
                 if within_mask {
-                    self.set(y, t);
+                    self.set_largest(y, t, f.max as u64);
                     return;
                 }
                 t
             }
         };
         let code = self.b.ins().band_imm_s(t, f.mask as i64);
-        self.set(y, code);
+        self.set_largest(y, code, f.mask);
+    }
+
+    /// Sets signal `s` to `x`, whose code is at most `largest`.
+    fn set_largest(&mut self, s: u32, x: Value, largest: u64) {
+        self.set(s, x);
+        self.largest.insert(s, largest);
     }
 
     /// `(x << left + bias) >> right` with the amount `k` of a barrel shifter.
@@ -601,7 +612,7 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
                 e.b.ins().ushr_imm_s(x, *shift as i64)
             };
             let x = e.b.ins().band_imm_s(x, *mask as i64);
-            e.set(*y, x);
+            e.set_largest(*y, x, *mask);
         }
         Op::Concat { y, parts } => {
             let mut out = e.konst(0);
@@ -730,8 +741,13 @@ fn emit_op(e: &mut Emitter, p: &Program, l: &Layout, op: &Op, time: Value, owned
                 let table: Box<[u64]> = words.iter().copied().chain([0]).collect();
                 let base = e.konst(table.as_ptr() as i64);
                 owned.tables.push(table);
-                let end = e.konst(words.len() as i64);
-                let index = e.b.ins().umin(addr, end);
+                let index = match e.largest.get(a) {
+                    Some(&largest) if largest < words.len() as u64 => addr,
+                    _ => {
+                        let end = e.konst(words.len() as i64);
+                        e.b.ins().umin(addr, end)
+                    }
+                };
                 let offset = e.b.ins().ishl_imm_s(index, 3);
                 let at = e.b.ins().iadd(base, offset);
                 e.b.ins()
