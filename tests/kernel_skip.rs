@@ -73,6 +73,26 @@ fn idle_stages_are_not_evaluated() {
     assert_eq!(all.misfits, run.misfits);
 }
 
+/// Without skipping every op runs every cycle also in long runs of valid rows, where native
+/// code steps a copy of its loop that knows the stages' valid bits high.
+#[test]
+fn without_skipping_long_valid_runs_evaluate_every_op() {
+    let net = netlist::load("fig2_cosn").unwrap();
+    let program = Program::new(&net);
+    let stimulus = bursts(&net, 4000, 500, 3);
+    let run = same_as_reference(&net, &stimulus);
+    let stream = Stream::from_stimulus(&stimulus);
+    let off = Options {
+        skip_stages: false,
+        skip_stretches: false,
+        ..Options::default()
+    };
+    let all = program.run_stream(&stream, off).unwrap();
+    assert_eq!(all.ops_evaluated, program.ops() as u64 * (all.cycles + 1));
+    assert_eq!(all.out_cycles, run.out_cycles);
+    assert_eq!(all.outputs, run.outputs);
+}
+
 #[test]
 fn registers_that_take_data_while_idle_forbid_fast_forwarding() {
     // `last` loads x every clock, valid or not: a bubble row changes the state.

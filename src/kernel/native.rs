@@ -868,20 +868,31 @@ fn clear_bounds(p: &Program) -> Vec<(u32, u64)> {
         .collect()
 }
 
-/// Per source group among `regs`, the OR of every register's `next ^ q`: the groups that
-/// changed, as bits.
-fn changed_groups(e: &mut Emitter, moved: Vec<(u64, Value)>) -> Value {
-    let mut changed = None;
+/// `changed` with the bit of each group in `moved` (a group and the OR of its registers'
+/// `next ^ q`) set where that is not 0. `maybe_set` holds the bits `changed` may already have,
+/// and gains the groups'.
+///
+/// A group's bit is added where `changed` cannot have it (a `lea`) and ORed where it may; a
+/// `cmov` on the group's word keeps it: three instructions a group.
+fn add_changed_groups(
+    e: &mut Emitter,
+    mut changed: Value,
+    maybe_set: &mut u64,
+    moved: Vec<(u64, Value)>,
+) -> Value {
     for (group, m) in moved {
-        let any = e.b.ins().icmp_imm_s(IntCC::NotEqual, m, 0);
-        let any = e.b.ins().uextend(I64, any);
-        let bits = e.shl(any, group.trailing_zeros());
-        changed = Some(match changed {
-            Some(c) => e.b.ins().bor(c, bits),
-            None => bits,
-        });
+        let with = if *maybe_set == 0 {
+            // No bit yet: `changed` is 0.
+            e.konst(group as i64)
+        } else if *maybe_set & group == 0 {
+            e.b.ins().iadd_imm_s(changed, group as i64)
+        } else {
+            e.b.ins().bor_imm_s(changed, group as i64)
+        };
+        *maybe_set |= group;
+        changed = e.b.ins().select(m, with, changed);
     }
-    changed.unwrap_or_else(|| e.konst(0))
+    changed
 }
 
 /// ORs `diff` into `group`'s entry of `moved`.
@@ -911,7 +922,8 @@ fn clock_two_phase(e: &mut Emitter, p: &Program) -> Value {
         note_move(e, &mut moved, r.group, diff);
         next.push(n);
     }
-    let changed = changed_groups(e, moved);
+    let zero = e.konst(0);
+    let changed = add_changed_groups(e, zero, &mut 0, moved);
     for (r, n) in p.regs.iter().zip(next) {
         e.set(r.q, n);
     }
@@ -961,8 +973,8 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool, steady: Option<&[bo
     let changed = e.b.declare_var(I64);
     let zero = e.konst(0);
     e.b.def_var(changed, zero);
-    // No run has set a bit yet: the first one without an enable sets rather than ORs.
-    let mut none_yet = true;
+    // The group bits `changed` may have so far.
+    let mut maybe_set = 0;
     for run in p.regs.chunk_by(|a, b| a.en == b.en) {
         let run: Vec<RegOp> = run.iter().filter(|r| !holds_one(r.q)).copied().collect();
         if run.is_empty() {
@@ -1021,14 +1033,8 @@ fn clock_in_order(e: &mut Emitter, p: &Program, exact: bool, steady: Option<&[bo
             continue_join(e, join);
             continue;
         }
-        let bits = changed_groups(e, moved);
-        let so_far = if none_yet && join.is_none() {
-            bits
-        } else {
-            let so_far = e.b.use_var(changed);
-            e.b.ins().bor(so_far, bits)
-        };
-        none_yet = false;
+        let so_far = e.b.use_var(changed);
+        let so_far = add_changed_groups(e, so_far, &mut maybe_set, moved);
         e.b.def_var(changed, so_far);
         continue_join(e, join);
     }
@@ -1132,8 +1138,8 @@ fn field(b: &mut FunctionBuilder, ctl: Value, f: usize) -> Value {
 }
 
 /// Applies the row at `at`: each port's code masked and stored, the inputs' group changed where
-/// one differs, one more row pending.
-fn emit_apply(b: &mut FunctionBuilder, cx: &Cx) {
+/// one differs; with `pending`, one more row pending.
+fn emit_apply(b: &mut FunctionBuilder, cx: &Cx, pending: bool) {
     let Cx {
         p,
         v,
@@ -1209,14 +1215,23 @@ fn emit_apply(b: &mut FunctionBuilder, cx: &Cx) {
         let changed = e.b.ins().bor(changed, moved);
         e.b.def_var(changed_var, changed);
     }
-    let pending = e.b.use_var(pending_var);
-    let pending = e.b.ins().iadd_imm_s(pending, 1);
-    e.b.def_var(pending_var, pending);
+    if pending {
+        let pending = e.b.use_var(pending_var);
+        let pending = e.b.ins().iadd_imm_s(pending, 1);
+        e.b.def_var(pending_var, pending);
+    }
 }
 
-/// Settles: every segment whose sources changed (every one with `every`), with `constants`
-/// folded; counts the ops evaluated.
-fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, owned: &mut Owned) {
+/// Settles: every segment whose sources changed (every one where the control word `every` is
+/// set, unless `every` says it is known clear), with `constants` folded; counts the ops
+/// evaluated.
+fn emit_settle(
+    b: &mut FunctionBuilder,
+    cx: &Cx,
+    constants: &HashMap<u32, u64>,
+    owned: &mut Owned,
+    every: bool,
+) {
     let Cx {
         p,
         layout,
@@ -1231,8 +1246,12 @@ fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, 
     let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
     let (changed, time) = (b.use_var(changed_var), b.use_var(time_var));
     // With `every`, every group counts as changed.
-    let every = field(b, Ctl::EVERY);
-    let changed = b.ins().bor(changed, every);
+    let changed = if every {
+        let every = field(b, Ctl::EVERY);
+        b.ins().bor(changed, every)
+    } else {
+        changed
+    };
     // With many segments, kept in memory and loaded by each segment's test: held in a
     // register across them, it was spilled and reloaded two or three times a segment.
     let in_memory = p.segments.len() >= STALE_IN_MEMORY;
@@ -1245,7 +1264,12 @@ fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, 
         );
     }
     let mut count = b.ins().iconst(I64, 0);
+    // The count while it is a constant (before the first segment that may be skipped).
+    let mut counted = Some(0);
     for seg in &p.segments {
+        if seg.sources == 0 && !every {
+            continue;
+        }
         let body = b.create_block();
         let next = b.create_block();
         let after = b.append_block_param(next, I64);
@@ -1267,7 +1291,10 @@ fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, 
         for op in &p.ops[seg.ops.clone()] {
             emit_op(&mut e, p, &layout, op, time, owned);
         }
-        let n = b.ins().iadd_imm_s(count, seg.ops.len() as i64);
+        let n = match counted.take() {
+            Some(k) => b.ins().iconst(I64, (k + seg.ops.len()) as i64),
+            None => b.ins().iadd_imm_s(count, seg.ops.len() as i64),
+        };
         b.ins().jump(next, &[n.into()]);
         b.switch_to_block(next);
         count = after;
@@ -1278,8 +1305,9 @@ fn emit_settle(b: &mut FunctionBuilder, cx: &Cx, constants: &HashMap<u32, u64>, 
     e.set_word(layout.ops_evaluated, total);
 }
 
-/// Writes the row's result: its cycle and output codes, one fewer pending, one more produced.
-fn emit_record(b: &mut FunctionBuilder, cx: &Cx) {
+/// Writes the row's result: its cycle and output codes, one more produced; with `pending`, one
+/// fewer pending.
+fn emit_record(b: &mut FunctionBuilder, cx: &Cx, pending: bool) {
     let Cx {
         p,
         v,
@@ -1290,9 +1318,11 @@ fn emit_record(b: &mut FunctionBuilder, cx: &Cx) {
         ..
     } = *cx;
     let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
-    let pending = b.use_var(pending_var);
-    let pending = b.ins().iadd_imm_s(pending, -1);
-    b.def_var(pending_var, pending);
+    if pending {
+        let pending = b.use_var(pending_var);
+        let pending = b.ins().iadd_imm_s(pending, -1);
+        b.def_var(pending_var, pending);
+    }
     let produced = b.use_var(produced_var);
     let at_cycle = b.ins().ishl_imm_s(produced, 3);
     let out_cycles = field(b, Ctl::OUT_CYCLES);
@@ -1339,16 +1369,24 @@ fn emit_steady_loop(
         });
     }
     let all = all.expect("a steady register");
-    b.ins().brif(all, steady_apply, &[], apply, &[]);
+    let all = b.ins().icmp_imm_s(IntCC::NotEqual, all, 0);
+    // Not when every segment is to be evaluated (no skipping): the copy tests no `every`.
+    let every = field(b, ctl, Ctl::EVERY);
+    let skipping = b.ins().icmp_imm_s(IntCC::Equal, every, 0);
+    let enter = b.ins().band(all, skipping);
+    b.ins().brif(enter, steady_apply, &[], apply, &[]);
 
     b.switch_to_block(steady_apply);
-    emit_apply(b, cx);
     let mut known = cx.constants.clone();
     known.extend(high().chain([p.in_valid]).map(|s| (s, 1)));
-    emit_settle(b, cx, &known, owned);
+    // With `out_valid` known high, each row's result comes out as the next goes in: the count
+    // of rows pending stays.
+    let out_every_cycle = known.get(&p.out_valid) == Some(&1);
+    emit_apply(b, cx, !out_every_cycle);
+    emit_settle(b, cx, &known, owned, false);
     let choose = b.create_block();
-    if known.get(&p.out_valid) == Some(&1) {
-        emit_record(b, cx);
+    if out_every_cycle {
+        emit_record(b, cx, false);
     } else {
         let record = b.create_block();
         let ov = b.ins().load(
@@ -1359,7 +1397,7 @@ fn emit_steady_loop(
         );
         b.ins().brif(ov, record, &[], choose, &[]);
         b.switch_to_block(record);
-        emit_record(b, cx);
+        emit_record(b, cx, true);
     }
     b.ins().jump(choose, &[]);
 
@@ -1482,12 +1520,12 @@ impl Native {
                 b.ins().jump(enter, &[]);
             }
             b.switch_to_block(apply);
-            emit_apply(&mut b, &cx);
+            emit_apply(&mut b, &cx, true);
             b.ins().jump(settle_blk, &[]);
 
             // Settle: every stale segment.
             b.switch_to_block(settle_blk);
-            emit_settle(&mut b, &cx, &constants, &mut owned);
+            emit_settle(&mut b, &cx, &constants, &mut owned, true);
             let (settled, take) = (b.create_block(), b.create_block());
             let is_settle = b.ins().icmp_imm_s(IntCC::Equal, mode, MODE_SETTLE as i64);
             b.ins().brif(is_settle, settled, &[], take, &[]);
@@ -1537,7 +1575,7 @@ impl Native {
             let choose = b.create_block();
             b.ins().brif(ov, record, &[], choose, &[]);
             b.switch_to_block(record);
-            emit_record(&mut b, &cx);
+            emit_record(&mut b, &cx, true);
             b.ins().jump(choose, &[]);
 
             // Where a row follows, the loop goes on: the clock need not tell whether registers
