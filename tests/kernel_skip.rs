@@ -59,8 +59,16 @@ fn idle_stages_are_not_evaluated() {
         "{} of {full}",
         run.ops_evaluated
     );
-    // without skipping every op runs every cycle, and the results are the same
-    let stream = Stream::from_stimulus(&stimulus);
+    every_op_runs_without_skipping(&program, &stimulus, &run);
+}
+
+/// Without skipping, every op runs every cycle, with `run`'s results and misfits.
+fn every_op_runs_without_skipping(
+    program: &Program,
+    stimulus: &Stimulus,
+    run: &glint::kernel::Run,
+) {
+    let stream = Stream::from_stimulus(stimulus);
     let off = Options {
         skip_stages: false,
         skip_stretches: false,
@@ -81,16 +89,7 @@ fn without_skipping_long_valid_runs_evaluate_every_op() {
     let program = Program::new(&net);
     let stimulus = bursts(&net, 4000, 500, 3);
     let run = same_as_reference(&net, &stimulus);
-    let stream = Stream::from_stimulus(&stimulus);
-    let off = Options {
-        skip_stages: false,
-        skip_stretches: false,
-        ..Options::default()
-    };
-    let all = program.run_stream(&stream, off).unwrap();
-    assert_eq!(all.ops_evaluated, program.ops() as u64 * (all.cycles + 1));
-    assert_eq!(all.out_cycles, run.out_cycles);
-    assert_eq!(all.outputs, run.outputs);
+    every_op_runs_without_skipping(&program, &stimulus, &run);
 }
 
 #[test]
