@@ -463,8 +463,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 };
                 let bound = self.word(l.bound(c));
                 let fits_clear = self.b.ins().icmp(IntCC::UnsignedLessThan, above, bound);
-                // Out of line, in the order a held misfit runs through them without a jump
-                // until it rejoins.
+                // Out of line (Cranelift orders them: a held misfit takes four jumps).
                 let [slow, out, clamp, fall, rise] = [0; 5].map(|_| {
                     let block = self.b.create_block();
                     self.b.set_cold_block(block);
