@@ -483,7 +483,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                 let held = self.held(l, c);
                 self.b.ins().brif(held, clamp, &[], rise, &[]);
                 self.b.switch_to_block(clamp);
-                let bound = if !f.clamp {
+                let clamped = if !f.clamp {
                     t
                 } else if nonneg && f.min <= 0 {
                     self.konst(f.max)
@@ -492,7 +492,7 @@ impl<'a, 'b> Emitter<'a, 'b> {
                     let (min, max) = (self.konst(f.min), self.konst(f.max));
                     self.b.ins().select(below, min, max)
                 };
-                self.b.ins().jump(join, &[bound.into()]);
+                self.b.ins().jump(join, &[clamped.into()]);
                 self.b.switch_to_block(fall);
                 self.change(l, c, false, time, clear);
                 self.b.ins().jump(join, &[t.into()]);
@@ -1378,44 +1378,59 @@ fn emit_steady_loop(
     b.switch_to_block(steady_apply);
     let mut known = cx.constants.clone();
     known.extend(high().chain([p.in_valid]).map(|s| (s, 1)));
-    // With `out_valid` known high, each row's result comes out as the next goes in: the count
-    // of rows pending stays.
+    // With `out_valid` known high, each row's result comes out as the next goes in.
     let out_every_cycle = known.get(&p.out_valid) == Some(&1);
     emit_apply(b, cx, !out_every_cycle);
     emit_settle(b, cx, &known, owned, false);
-    let choose = b.create_block();
-    if out_every_cycle {
+    emit_result(b, cx, out_every_cycle);
+    emit_next_row(b, cx, Some(steady), clock, steady_apply);
+}
+
+/// The row's result, where `out_valid` shows one (a valid row was applied this cycle, so one is
+/// pending); every cycle with `out_valid_high`, where the count of rows pending stays (the row
+/// applied is not counted either). Goes on in a block of its own.
+fn emit_result(b: &mut FunctionBuilder, cx: &Cx, out_valid_high: bool) {
+    let next = b.create_block();
+    if out_valid_high {
         emit_record(b, cx, false);
     } else {
         let record = b.create_block();
-        let ov = b.ins().load(
-            I64,
-            MemFlagsData::trusted(),
-            v,
-            (8 * p.out_valid as usize) as i32,
-        );
-        b.ins().brif(ov, record, &[], choose, &[]);
+        let out_valid = (8 * cx.p.out_valid as usize) as i32;
+        let ov = b.ins().load(I64, MemFlagsData::trusted(), cx.v, out_valid);
+        b.ins().brif(ov, record, &[], next, &[]);
         b.switch_to_block(record);
         emit_record(b, cx, true);
     }
-    b.ins().jump(choose, &[]);
+    b.ins().jump(next, &[]);
+    b.switch_to_block(next);
+}
 
-    b.switch_to_block(choose);
+/// Where a row follows, the loop goes on at `then` after a fast clock (with `steady`, see
+/// [`clock_in_order`]): the clock need not tell whether registers no logic reads changed (no
+/// segment depends on them), and the next row's `in_valid` is already high. The last row's
+/// clock is the exact one, at `clock`.
+fn emit_next_row(
+    b: &mut FunctionBuilder,
+    cx: &Cx,
+    steady: Option<&[bool]>,
+    clock: Block,
+    then: Block,
+) {
     let fast_clock = b.create_block();
     let next = b.use_var(cx.at);
     let next = b.ins().iadd_imm_s(next, 1);
-    let rows = field(b, ctl, Ctl::ROWS);
+    let rows = field(b, cx.ctl, Ctl::ROWS);
     let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
     b.ins().brif(ends, clock, &[], fast_clock, &[]);
     b.switch_to_block(fast_clock);
-    let mut e = Emitter::new(b, v, cx.constants, cx.stored, cx.call_conv);
-    let changed = clock_in_order(&mut e, p, false, Some(steady));
+    let mut e = Emitter::new(b, cx.v, cx.constants, cx.stored, cx.call_conv);
+    let changed = clock_in_order(&mut e, cx.p, false, steady);
     b.def_var(cx.changed, changed);
     b.def_var(cx.at, next);
     let time = b.use_var(cx.time);
     let time = b.ins().iadd_imm_s(time, 1);
     b.def_var(cx.time, time);
-    b.ins().jump(steady_apply, &[]);
+    b.ins().jump(then, &[]);
 }
 
 impl Native {
@@ -1448,10 +1463,7 @@ impl Native {
                 let ps = b.block_params(entry);
                 (ps[0], ps[1], ps[2])
             };
-            let field = |b: &mut FunctionBuilder, f: usize| {
-                b.ins()
-                    .load(I64, MemFlagsData::trusted(), ctl, (8 * f) as i32)
-            };
+            let field = |b: &mut FunctionBuilder, f: usize| field(b, ctl, f);
             let vars = [(); 5].map(|()| b.declare_var(I64));
             let [changed_var, time_var, at_var, pending_var, produced_var] = vars;
             let cx = Cx {
@@ -1564,42 +1576,12 @@ impl Native {
             // The row's result, where `out_valid` shows one (a valid row was applied this
             // cycle, so one is pending).
             b.switch_to_block(copied);
-            let record = b.create_block();
-            let ov = b.ins().load(
-                I64,
-                MemFlagsData::trusted(),
-                v,
-                (8 * p.out_valid as usize) as i32,
-            );
-            let choose = b.create_block();
-            b.ins().brif(ov, record, &[], choose, &[]);
-            b.switch_to_block(record);
-            emit_record(&mut b, &cx, true);
-            b.ins().jump(choose, &[]);
-
-            // Where a row follows, the loop goes on: the clock need not tell whether registers
-            // no logic reads changed (no segment depends on them), and the next row's
-            // `in_valid` is already high. The last row's clock is the exact one.
-            b.switch_to_block(choose);
+            emit_result(&mut b, &cx, false);
             if p.two_phase {
                 // Registers that read one another in a loop: one clock, the exact one.
                 b.ins().jump(clock_blk, &[]);
             } else {
-                let fast_clock = b.create_block();
-                let next = b.use_var(at_var);
-                let next = b.ins().iadd_imm_s(next, 1);
-                let rows = field(&mut b, Ctl::ROWS);
-                let ends = b.ins().icmp(IntCC::UnsignedGreaterThanOrEqual, next, rows);
-                b.ins().brif(ends, clock_blk, &[], fast_clock, &[]);
-                b.switch_to_block(fast_clock);
-                let mut e = Emitter::new(&mut b, v, &constants, &stored, call_conv);
-                let changed = clock_in_order(&mut e, p, false, None);
-                b.def_var(changed_var, changed);
-                b.def_var(at_var, next);
-                let time = b.use_var(time_var);
-                let time = b.ins().iadd_imm_s(time, 1);
-                b.def_var(time_var, time);
-                b.ins().jump(enter, &[]);
+                emit_next_row(&mut b, &cx, None, clock_blk, enter);
             }
             if let Some(check) = steady_check {
                 emit_steady_loop(&mut b, &cx, &steady, [check, apply, clock_blk], &mut owned);
