@@ -15,10 +15,12 @@ use crate::error::Result;
 use crate::kernel::functional::Functional;
 use crate::kernel::{Backend, Options, Program, Stream};
 use crate::netlist::Netlist;
+use crate::output::atomic::AtomicFile;
 use crate::output::fst::FstTrace;
 use crate::output::offload::Offload;
 use crate::output::scope::WaveOptions;
 use crate::output::vcd::VcdTrace;
+use crate::output::wave::WaveFormat;
 use crate::sim::{self, NoTrace, Trace};
 use crate::stimulus;
 use plain::Plain;
@@ -138,6 +140,10 @@ pub struct Report {
     pub fst_cycles_per_s: Rate,
     /// Bytes of FST per cycle.
     pub fst_bytes_per_cycle: f64,
+    /// The VCD of every signal written to a file, as `glint sim` writes it: cycles per second.
+    pub vcd_file_cycles_per_s: Rate,
+    /// The FST of every signal written to a file: cycles per second.
+    pub fst_file_cycles_per_s: Rate,
     /// Functional evaluator (registers as wires), one thread: results per second.
     pub functional_results_per_s_one_thread: Option<Rate>,
     /// Functional evaluator, every thread: results per second.
@@ -315,6 +321,7 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
     let registers_only = WaveOptions {
         signals: Some(registers_pattern(net)),
     };
+    let files = WaveFiles::new(net)?;
     let (vcd_bytes, register_vcd_bytes, fst_bytes) = (Cell::new(0), Cell::new(0), Cell::new(0));
     // The functional evaluator and the hand-written function, on the same chunks of rows on
     // one thread and on every thread.
@@ -396,6 +403,19 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
         drop(trace);
         fst_bytes.set(sink.len);
     }));
+    // The same two waveforms written to a file in the system's temporary folder as `glint sim`
+    // writes them (through a temporary file beside the target, here never kept): the writing
+    // is part of a waveform's cost, and the VCD has six times the bytes to write.
+    let to_file = |format: WaveFormat| {
+        let files = &files;
+        timed(small_cycles, move || {
+            files
+                .write(format, &traced)
+                .expect("the waveform is written")
+        })
+    };
+    let vcd_file = rounds.add(to_file(WaveFormat::Vcd));
+    let fst_file = rounds.add(to_file(WaveFormat::Fst));
     let functional_at = functional_rows
         .as_ref()
         .map(|f| on_chunks(&mut rounds, &one, &stream.codes, width, chunk, f));
@@ -450,6 +470,8 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
         vcd_registers_bytes_per_cycle: register_vcd_bytes.get() as f64 / small_cycles,
         fst_cycles_per_s: rate(fst),
         fst_bytes_per_cycle: fst_bytes.get() as f64 / small_cycles,
+        vcd_file_cycles_per_s: rate(vcd_file),
+        fst_file_cycles_per_s: rate(fst_file),
         functional_results_per_s_one_thread: functional_one,
         functional_results_per_s: functional_all,
         plain_results_per_s_one_thread: plain_one,
@@ -475,6 +497,37 @@ fn vcd<'a>(
         drop(trace);
         bytes.set(sink.0);
     })
+}
+
+/// Where the bench writes waveform files: `glint-bench-<process>.vcd` (or `.fst`) in the
+/// system's temporary folder, each written to a temporary file beside it that is dropped, not
+/// kept.
+struct WaveFiles<'a> {
+    net: &'a Netlist,
+    stem: std::path::PathBuf,
+}
+
+impl<'a> WaveFiles<'a> {
+    /// Fails, before any measurement, where the temporary folder takes no file.
+    fn new(net: &'a Netlist) -> Result<WaveFiles<'a>> {
+        let stem = std::env::temp_dir().join(format!("glint-bench-{}", std::process::id()));
+        drop(AtomicFile::create(&stem.with_extension("vcd"))?);
+        Ok(WaveFiles { net, stem })
+    }
+
+    /// Writes the waveform of every signal in `format`, by `traced`.
+    fn write(&self, format: WaveFormat, traced: &impl Fn(&mut (dyn Trace + Send))) -> Result<()> {
+        let ext = match format {
+            WaveFormat::Vcd => "vcd",
+            WaveFormat::Fst => "fst",
+        };
+        let path = self.stem.with_extension(ext);
+        let mut file = AtomicFile::create(&path)?;
+        let name = path.display().to_string();
+        let mut trace = format.trace(&mut file, self.net, &name, &WaveOptions::default())?;
+        traced(&mut *trace);
+        Ok(())
+    }
 }
 
 /// Adds `f` on chunks of `chunk` rows of `codes` to the rounds, on the pool `one` (one thread)

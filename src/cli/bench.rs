@@ -231,6 +231,8 @@ struct BenchOutput<'a> {
     vcd_registers_bytes_per_cycle: f64,
     fst_cycles_per_s: f64,
     fst_bytes_per_cycle: f64,
+    vcd_file_cycles_per_s: f64,
+    fst_file_cycles_per_s: f64,
     functional_results_per_s: Option<f64>,
     functional_results_per_s_one_thread: Option<f64>,
     plain_results_per_s: Option<f64>,
@@ -267,6 +269,8 @@ struct Ratios {
     vcd_vs_no_vcd: f64,
     fst_vs_vcd: f64,
     fst_bytes_vs_vcd: f64,
+    /// Written to files.
+    fst_file_vs_vcd_file: f64,
     lanes_vs_ceiling: Option<f64>,
     lanes_vs_ceiling_one_thread: Option<f64>,
     /// Many streams each in native code, every thread, against the plain function's.
@@ -297,6 +301,8 @@ struct Measurements<'a> {
     vcd_cycles_per_s: &'a Rate,
     vcd_registers_cycles_per_s: &'a Rate,
     fst_cycles_per_s: &'a Rate,
+    vcd_file_cycles_per_s: &'a Rate,
+    fst_file_cycles_per_s: &'a Rate,
     functional_results_per_s: Option<&'a Rate>,
     plain_results_per_s: Option<&'a Rate>,
 }
@@ -314,6 +320,7 @@ impl<'a> BenchOutput<'a> {
             vcd_vs_no_vcd: r.vcd_cycles_per_s.paired(&r.cycles_per_s),
             fst_vs_vcd: r.fst_cycles_per_s.paired(&r.vcd_cycles_per_s),
             fst_bytes_vs_vcd: r.fst_bytes_per_cycle / r.vcd_bytes_per_cycle,
+            fst_file_vs_vcd_file: r.fst_file_cycles_per_s.paired(&r.vcd_file_cycles_per_s),
             lanes_vs_ceiling: ceiling.map(|c| r.lane_results_per_s.paired(c.1)),
             lanes_vs_ceiling_one_thread: ceiling
                 .map(|c| r.lane_results_per_s_one_thread.paired(c.2)),
@@ -353,6 +360,8 @@ impl<'a> BenchOutput<'a> {
             vcd_registers_bytes_per_cycle: r.vcd_registers_bytes_per_cycle,
             fst_cycles_per_s: r.fst_cycles_per_s.median,
             fst_bytes_per_cycle: r.fst_bytes_per_cycle,
+            vcd_file_cycles_per_s: r.vcd_file_cycles_per_s.median,
+            fst_file_cycles_per_s: r.fst_file_cycles_per_s.median,
             functional_results_per_s: opt(&r.functional_results_per_s),
             functional_results_per_s_one_thread: opt(&r.functional_results_per_s_one_thread),
             plain_results_per_s: opt(&r.plain_results_per_s),
@@ -383,6 +392,8 @@ impl<'a> BenchOutput<'a> {
                 vcd_cycles_per_s: &r.vcd_cycles_per_s,
                 vcd_registers_cycles_per_s: &r.vcd_registers_cycles_per_s,
                 fst_cycles_per_s: &r.fst_cycles_per_s,
+                vcd_file_cycles_per_s: &r.vcd_file_cycles_per_s,
+                fst_file_cycles_per_s: &r.fst_file_cycles_per_s,
                 functional_results_per_s: r.functional_results_per_s.as_ref(),
                 plain_results_per_s: r.plain_results_per_s.as_ref(),
             },
@@ -510,6 +521,16 @@ fn text(r: &BenchOutput) -> String {
             "{:.1} bytes/cycle ({:.3} of the VCD's), {:.2}× the VCD's speed",
             r.fst_bytes_per_cycle, ratios.fst_bytes_vs_vcd, ratios.fst_vs_vcd
         ),
+    );
+    row(
+        "kernel, one lane, VCD of every signal to a file".into(),
+        format!("{}cycles/s", si(r.vcd_file_cycles_per_s)),
+        String::new(),
+    );
+    row(
+        "kernel, one lane, FST of every signal to a file".into(),
+        format!("{}cycles/s", si(r.fst_file_cycles_per_s)),
+        format!("{:.2}× the VCD's speed", ratios.fst_file_vs_vcd_file),
     );
     if let Some(v) = &r.verilator {
         row(

@@ -59,11 +59,6 @@ impl Changes {
         }
     }
 
-    /// `signal`'s value at the last cycle scanned (or reset).
-    pub(super) fn last(&self, signal: usize) -> u64 {
-        self.previous[signal]
-    }
-
     /// Calls `changed` for every watched signal whose value differs from the last cycle's,
     /// in signal order, then takes `values` as the last cycle's. `changed(state, signal,
     /// value)` returns the state the next call is given (a writer's position, kept in a
@@ -204,7 +199,7 @@ mod tests {
                 let mut got = Vec::new();
                 changes.scan(&now, (), |(), s, v| got.push((s, v)));
                 assert_eq!(got, want);
-                assert!((0..signals).all(|s| changes.last(s) == now[s]));
+                assert!((0..signals).all(|s| changes.previous[s] == now[s]));
                 last = now;
             }
         }

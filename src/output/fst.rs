@@ -12,19 +12,26 @@
 //! that is shorter, the offsets, the zlib-compressed time table), and fills in the header's end
 //! time and counts at the end. The crate's own value-change writer took each change as ASCII
 //! digits, checked and packed them one character at a time into linked lists that it walked
-//! twice per section: 0.13 to 0.33 of the VCD's speed. Here the simulating thread compares
-//! each signal with its last value and appends a change as its code packed straight into
-//! bytes to that signal's own buffer; each time the changes pass [`SECTION_BYTES`] the section
-//! goes to a thread of its own that compresses it while the next is gathered, so memory stays
-//! bounded and the bytes are the same whatever the threads' timing. The output goes through
+//! twice per section: 0.13 to 0.33 of the VCD's speed. Here cycles are gathered a batch at a
+//! time (the batches [`Offload`] hands over): a [`Gatherer`] compares each signal with its
+//! last value and appends a change as its code packed straight into bytes to that signal's
+//! own run, keeping each run's first change apart, since where that one goes depends on the
+//! batches before. The trace places the runs in its section in order. The trace is [`Split`],
+//! so when the writer's thread falls behind, the simulating thread gathers batches too. Each
+//! time the changes pass [`SECTION_BYTES`] at the end of a batch, the section goes to a
+//! thread of its own that compresses it while the next is gathered, so memory stays bounded
+//! and the bytes are the same whatever the threads' timing. The output goes through
 //! [`Positioned`], which keeps its position and the recent bytes itself (the crate asks for
 //! the position often, and `std::io::BufWriter` answers by flushing and asking the OS).
 
 use super::changes::Changes;
+use super::offload::batch_cycles;
+#[cfg(doc)]
+use super::offload::Offload;
 use super::scope::{Scope, WaveOptions, BITS, PERIOD_NS};
 use crate::error::{Error, Result};
 use crate::netlist::Netlist;
-use crate::sim::Trace;
+use crate::sim::{Formatter, Split, Trace};
 use fst_writer::{
     FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
     FstVarDirection, FstVarType, FstWriteError,
@@ -55,8 +62,10 @@ const IN_FLIGHT: usize = 4;
 /// Bytes of a signal's changes tried before the whole is compressed ([`lz4`]).
 const SAMPLE: usize = 1024;
 
-/// zlib level of the time table (the crate's).
-const TIME_TABLE_LEVEL: u8 = 3;
+/// zlib level of the time table: the fastest. Nearly all its entries are the same half
+/// period; the crate's level 3 made `glint sim fig2_cosn --random 200000` 0.02 % smaller for
+/// 40 % more instructions on the compressing thread.
+const TIME_TABLE_LEVEL: u8 = 1;
 
 /// Where the header's end time is, and the scope count that the variable count, the signal
 /// count and the section count follow (big-endian u64s).
@@ -122,6 +131,179 @@ impl Changing {
     }
 }
 
+/// Gathers the changes of a batch of cycles apart from the trace (on either thread, see
+/// [`Split`]): each signal's run of changes packed as a section holds them, but for the first
+/// change, kept as its cycle in the batch and its value, since its index in the section (and
+/// so its bytes) depends on the batches before.
+///
+/// A gathered batch is bytes, in native order: its cycles (a `u32` count of bytes, then a
+/// `u64` each); a byte, 1 where the batch is the run's first, and then the first cycle's
+/// values (a `u64` per traced signal), which are not compared; the last cycle's values; a
+/// `u32` count of runs, then each run's signal, first change's cycle and last change's time
+/// entry (`u32`s, two entries a cycle), first change's value (`u64`), and the rest of its
+/// changes (counted bytes).
+#[derive(Clone)]
+struct Gatherer {
+    /// The traced signals, in signal order.
+    traced: Vec<usize>,
+    changes: Changes,
+    /// By signal: its run in the batch being gathered.
+    runs: Vec<Run>,
+    /// The signals with a run, in the order of their first changes.
+    changed: Vec<u32>,
+}
+
+/// One signal's changes in a batch.
+#[derive(Clone, Default)]
+struct Run {
+    /// The changes after the first, their indices the batch's time entries.
+    rest: Changing,
+    /// The first change's cycle in the batch and value.
+    first: Option<(u32, u64)>,
+}
+
+impl Gatherer {
+    fn new(netlist: &Netlist, vars: &[Var]) -> Gatherer {
+        let traced: Vec<usize> = vars.iter().map(|v| v.signal).collect();
+        let mut runs = vec![Run::default(); netlist.signals.len()];
+        for var in vars {
+            runs[var.signal].rest = Changing::new(var.width);
+        }
+        Gatherer {
+            changes: Changes::of_traced(netlist, traced.iter().copied()),
+            traced,
+            runs,
+            changed: Vec::new(),
+        }
+    }
+
+    /// Gathers `cycles` (whole cycles of `signals` values each in `values`), which follow a
+    /// cycle whose values were `before` (`None` for the run's first), into `out`.
+    fn gather(
+        &mut self,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        out: &mut Vec<u8>,
+    ) {
+        assert!(
+            !cycles.is_empty() && values.len() == cycles.len() * signals,
+            "a batch is whole cycles"
+        );
+        out.clear();
+        put_int(out, 8 * cycles.len());
+        for &cycle in cycles {
+            out.extend_from_slice(&cycle.to_ne_bytes());
+        }
+        let put_values = |out: &mut Vec<u8>, row: &[u64]| {
+            for &s in &self.traced {
+                out.extend_from_slice(&row[s].to_ne_bytes());
+            }
+        };
+        let compared = match before {
+            Some(before) => {
+                out.push(0);
+                self.changes.reset(before);
+                0
+            }
+            None => {
+                out.push(1);
+                put_values(out, &values[..signals]);
+                self.changes.reset(&values[..signals]);
+                1
+            }
+        };
+        put_values(out, &values[values.len() - signals..]);
+        let (runs, changed) = (&mut self.runs, &mut self.changed);
+        for (k, row) in values.chunks_exact(signals).enumerate().skip(compared) {
+            let k = k as u32;
+            self.changes.scan(row, (), |(), s, v| {
+                let run = &mut runs[s];
+                if run.first.is_some() {
+                    run.rest.record(2 * k, v);
+                } else {
+                    run.first = Some((k, v));
+                    run.rest.last = 2 * k;
+                    changed.push(s as u32);
+                }
+            });
+        }
+        put_int(out, changed.len());
+        for &s in changed.iter() {
+            let run = &mut runs[s as usize];
+            let (k, v) = run.first.take().expect("a run has its first change");
+            for int in [s, k, run.rest.last] {
+                put_int(out, int as usize);
+            }
+            out.extend_from_slice(&v.to_ne_bytes());
+            put_int(out, run.rest.changes.len());
+            out.extend_from_slice(&run.rest.changes);
+            run.rest.changes.clear();
+        }
+        changed.clear();
+    }
+}
+
+impl Formatter for Gatherer {
+    fn format(
+        &mut self,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        bytes: &mut Vec<u8>,
+    ) -> usize {
+        self.gather(before, cycles, values, signals, bytes);
+        bytes.len()
+    }
+}
+
+/// Appends `int` (below 2^32) as a `u32`.
+fn put_int(out: &mut Vec<u8>, int: usize) {
+    let int = u32::try_from(int).expect("a batch's counts fit 32 bits");
+    out.extend_from_slice(&int.to_ne_bytes());
+}
+
+/// The `u64` in 8 bytes.
+fn word(bytes: &[u8]) -> u64 {
+    u64::from_ne_bytes(bytes.try_into().expect("8 bytes"))
+}
+
+/// Reads a gathered batch ([`Gatherer`]) from the front.
+struct Reader<'a>(&'a [u8]);
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> &'a [u8] {
+        let (taken, rest) = self.0.split_at(n);
+        self.0 = rest;
+        taken
+    }
+
+    fn byte(&mut self) -> u8 {
+        self.take(1)[0]
+    }
+
+    fn int(&mut self) -> u32 {
+        u32::from_ne_bytes(self.take(4).try_into().expect("4 bytes"))
+    }
+
+    /// Bytes after their count.
+    fn bytes(&mut self) -> &'a [u8] {
+        let n = self.int() as usize;
+        self.take(n)
+    }
+}
+
+/// Cycles given one at a time and not yet gathered, and the values of the cycle before them
+/// (none before the first batch).
+#[derive(Default)]
+struct Batch {
+    before: Vec<u64>,
+    cycles: Vec<u64>,
+    values: Vec<u64>,
+}
+
 /// Writes a netlist's waveform as FST as it is simulated.
 pub struct FstTrace<W: Write + Seek> {
     out: Positioned<W>,
@@ -133,9 +315,19 @@ pub struct FstTrace<W: Write + Seek> {
     vars: Vec<Var>,
     /// Each signal's handle, width and last change (of those traced).
     changing: Vec<Changing>,
-    /// The traced signals that are not constants (written once, at the first cycle), compared
-    /// from one cycle to the next; their last values start each section's frame.
-    changes: Changes,
+    /// Each traced signal's value (in `vars`' order) at the last cycle placed: a section's
+    /// frame.
+    last_values: Vec<u64>,
+    /// Gathers the cycles given one at a time ([`Trace::cycle`]), a batch at a time.
+    gatherer: Gatherer,
+    /// Those cycles, not yet gathered.
+    batch: Batch,
+    /// Cycles in a batch (as [`Offload`] hands them over).
+    batch_cycles: usize,
+    /// Values in a cycle.
+    signals: usize,
+    /// A batch gathered, its buffer kept for the next.
+    gathered: Vec<u8>,
     started: bool,
     finished: bool,
     /// Scopes and variables declared, for the header.
@@ -208,7 +400,7 @@ impl<W: Write + Seek> FstTrace<W> {
         for var in &vars {
             changing[var.signal] = Changing::new(var.width);
         }
-        let changes = Changes::of_traced(netlist, vars.iter().map(|v| v.signal));
+        let gatherer = Gatherer::new(netlist, &vars);
         Ok(FstTrace {
             out,
             section: Section {
@@ -218,9 +410,14 @@ impl<W: Write + Seek> FstTrace<W> {
             },
             encoder: Encoder::new(),
             end_time: 0,
+            last_values: vec![0; vars.len()],
             vars,
             changing,
-            changes,
+            gatherer,
+            batch: Batch::default(),
+            batch_cycles: batch_cycles(signals),
+            signals,
+            gathered: Vec::new(),
             started: false,
             finished: false,
             scopes: declared.scopes,
@@ -441,15 +638,16 @@ impl Gathered {
     }
 }
 
-/// `data` compressed with LZ4, when that is shorter. Compressing takes more time than all
-/// the rest of the FST's writing, and most of it goes on changes that hardly shrink (a signal
-/// of random values), so a long run of changes is tried on its first [`SAMPLE`] bytes first:
-/// unless those shrink by an eighth the whole is stored as it is.
+/// `data` compressed with LZ4, when that is shorter. Most of the time compressing goes on
+/// changes that shrink little (a signal of random values), so a long run of changes is tried
+/// on its first [`SAMPLE`] bytes first: unless those shrink by a quarter the whole is stored
+/// as it is. (Against a threshold of an eighth, on `glint sim fig2_cosn --random 200000`, the
+/// file is 5 % larger and compressing takes 23 % fewer instructions.)
 fn lz4(data: &[u8]) -> Option<Vec<u8>> {
     if data.len() < MIN_COMPRESSED {
         return None;
     }
-    if data.len() >= 4 * SAMPLE && 8 * lz4_flex::compress(&data[..SAMPLE]).len() > 7 * SAMPLE {
+    if data.len() >= 4 * SAMPLE && 4 * lz4_flex::compress(&data[..SAMPLE]).len() > 3 * SAMPLE {
         return None;
     }
     Some(lz4_flex::compress(data)).filter(|c| c.len() < data.len())
@@ -481,7 +679,27 @@ impl Section {
     fn clock(&mut self, index: u32, level: u64) {
         self.pending += self.clk.record(index, level);
     }
+
+    /// Both times of the cycle after the last, and the clock's edges at them: half a period
+    /// after the time before each, the clock changing at the entry after its last change,
+    /// so every byte is known (as [`Section::time`] and [`Section::clock`] would write them).
+    #[inline]
+    fn next_cycle(&mut self) {
+        const HALF: u8 = (PERIOD_NS / 2) as u8;
+        // A change one entry after the last: (1 << 2) | (level << 1).
+        const EDGES: [u8; 2] = [0b110, 0b100];
+        let g = &mut self.gathered;
+        debug_assert!(g.entries > 0 && self.clk.last + 1 == g.entries);
+        g.times.extend_from_slice(&[HALF, HALF]);
+        g.end_time += PERIOD_NS;
+        g.entries += 2;
+        self.clk.changes.extend_from_slice(&EDGES);
+        self.clk.last += 2;
+        self.pending += 2;
+    }
 }
+
+const _: () = assert!(PERIOD_NS / 2 < 0x80, "half a period is a one-byte integer");
 
 /// Appends the first `n` (at most 16) of `word`'s bytes to `out`, as one store.
 #[inline(always)]
@@ -606,14 +824,19 @@ impl Encoder {
 
 impl<W: Write + Seek> Trace for FstTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
-        self.write_cycle(cycle, values)
-            .map_err(|e| write_error(&self.error_name, e.into()))
+        self.batch.cycles.push(cycle);
+        self.batch.values.extend_from_slice(&values[..self.signals]);
+        if self.batch.cycles.len() < self.batch_cycles {
+            return Ok(());
+        }
+        self.gather_batch()
     }
 
     fn finish(&mut self, cycles: u64) -> Result<()> {
         if self.finished {
             return Ok(());
         }
+        self.gather_batch()?;
         self.finished = true;
         let end = cycles * PERIOD_NS;
         if end > self.section.gathered.end_time {
@@ -628,48 +851,119 @@ impl<W: Write + Seek> Trace for FstTrace<W> {
             .and_then(|()| self.write_counts(last.changes.len()))
             .map_err(|e| write_error(&self.error_name, e.into()))
     }
+
+    fn as_split(&mut self) -> Option<&mut dyn Split> {
+        Some(self)
+    }
+}
+
+impl<W: Write + Seek> Split for FstTrace<W> {
+    fn formatter(&self) -> Box<dyn Formatter + Send> {
+        Box::new(self.gatherer.clone())
+    }
+
+    fn write_formatted(&mut self, bytes: &[u8]) -> Result<()> {
+        // Any cycles given here before come first.
+        self.gather_batch()?;
+        self.place(bytes)
+            .map_err(|e| write_error(&self.error_name, e.into()))
+    }
 }
 
 impl<W: Write + Seek> FstTrace<W> {
-    fn write_cycle(&mut self, cycle: u64, values: &[u64]) -> std::io::Result<()> {
-        let time = cycle * PERIOD_NS;
+    /// Gathers and places the cycles given one at a time, if any.
+    fn gather_batch(&mut self) -> Result<()> {
+        let batch = &mut self.batch;
+        if batch.cycles.is_empty() {
+            return Ok(());
+        }
+        let before = (!batch.before.is_empty()).then_some(&batch.before[..]);
+        let mut gathered = std::mem::take(&mut self.gathered);
+        self.gatherer.gather(
+            before,
+            &batch.cycles,
+            &batch.values,
+            self.signals,
+            &mut gathered,
+        );
+        let last = batch.values.len() - self.signals;
+        batch.before.clear();
+        batch.before.extend_from_slice(&batch.values[last..]);
+        batch.cycles.clear();
+        batch.values.clear();
+        let placed = self.place(&gathered);
+        self.gathered = gathered;
+        placed.map_err(|e| write_error(&self.error_name, e.into()))
+    }
+
+    /// Places a batch [`Gatherer::gather`] gathered in the section, after the cycles before
+    /// it: its times and clock edges, then each signal's run of changes, its first change
+    /// packed now that its index is known. A section ends only between batches.
+    fn place(&mut self, gathered: &[u8]) -> std::io::Result<()> {
+        let mut read = Reader(gathered);
+        let cycles = read.bytes();
+        let first_values = (read.byte() == 1).then(|| read.take(8 * self.vars.len()));
+        let last_values = read.take(8 * self.vars.len());
+        if self.started && self.section.pending >= SECTION_BYTES {
+            self.write_section()?;
+        }
         let section = &mut self.section;
-        if !self.started && time == section.gathered.start_time {
-            // The first values of the run are the first section's frame.
-            let frame = &mut section.gathered.frame;
-            frame[0] = b'1';
-            let mut digits = [0u8; 64];
-            for var in &self.vars {
-                let d = digits_of(values[var.signal], var.width, &mut digits);
-                frame[var.frame..var.frame + d.len()].copy_from_slice(d);
+        let base = section.gathered.entries;
+        // Time entries the batch's first cycle has not (the run's first cycle at the start of
+        // the first section has no rising edge: its values are the frame).
+        let mut missing = 0;
+        let mut last_cycle = None;
+        for (k, cycle) in cycles.chunks_exact(8).map(word).enumerate() {
+            if k > 0 && last_cycle == Some(cycle - 1) {
+                section.next_cycle();
+                last_cycle = Some(cycle);
+                continue;
             }
-        } else {
-            // A section ends only right before a new time.
-            if self.started && section.pending >= SECTION_BYTES {
-                self.write_section()?;
-            }
-            let section = &mut self.section;
-            let index = section.time(time);
-            section.clock(index, 1);
-            if self.started {
-                let changing = &mut self.changing[..];
-                section.pending = self.changes.scan(values, section.pending, |pending, s, v| {
-                    pending + changing[s].record(index, v)
-                });
-            } else {
-                // The run's first cycle past the section's start: every value is a change.
-                for var in &self.vars {
-                    section.pending += self.changing[var.signal].record(index, values[var.signal]);
+            last_cycle = Some(cycle);
+            let time = cycle * PERIOD_NS;
+            match first_values.filter(|_| k == 0) {
+                Some(values) if time == section.gathered.start_time => {
+                    // The first values of the run are the first section's frame.
+                    let frame = &mut section.gathered.frame;
+                    frame[0] = b'1';
+                    let mut digits = [0u8; 64];
+                    for (var, value) in self.vars.iter().zip(values.chunks_exact(8).map(word)) {
+                        let d = digits_of(value, var.width, &mut digits);
+                        frame[var.frame..var.frame + d.len()].copy_from_slice(d);
+                    }
+                    missing = 1;
+                }
+                Some(values) => {
+                    // The run's first cycle past the section's start: every value is a change.
+                    let index = section.time(time);
+                    section.clock(index, 1);
+                    for (var, value) in self.vars.iter().zip(values.chunks_exact(8).map(word)) {
+                        section.pending += self.changing[var.signal].record(index, value);
+                    }
+                }
+                None => {
+                    let index = section.time(time);
+                    section.clock(index, 1);
                 }
             }
+            let index = section.time(time + PERIOD_NS / 2);
+            section.clock(index, 0);
         }
-        if !self.started {
-            self.changes.reset(values);
+        for _ in 0..read.int() {
+            let signal = read.int() as usize;
+            let (first_cycle, last_entry) = (read.int(), read.int());
+            let first_value = word(read.take(8));
+            let rest = read.bytes();
+            let changing = &mut self.changing[signal];
+            section.pending += changing.record(base + 2 * first_cycle - missing, first_value);
+            changing.changes.extend_from_slice(rest);
+            section.pending += rest.len();
+            changing.last = base + last_entry - missing;
+        }
+        for (last, value) in self.last_values.iter_mut().zip(last_values.chunks_exact(8)) {
+            *last = word(value);
         }
         self.started = true;
-        let section = &mut self.section;
-        let index = section.time(time + PERIOD_NS / 2);
-        section.clock(index, 0);
         Ok(())
     }
 
@@ -694,9 +988,9 @@ impl<W: Write + Seek> FstTrace<W> {
         // The clock is low between cycles.
         frame[0] = b'0';
         let mut digits = [0u8; 64];
-        for var in &self.vars {
+        for (v, var) in self.vars.iter().enumerate() {
             self.changing[var.signal].last = 0;
-            let d = digits_of(self.changes.last(var.signal), var.width, &mut digits);
+            let d = digits_of(self.last_values[v], var.width, &mut digits);
             frame[var.frame..var.frame + d.len()].copy_from_slice(d);
         }
         Ok(())
@@ -706,9 +1000,14 @@ impl<W: Write + Seek> FstTrace<W> {
     /// section is gathered): the section takes the changes, the signal an empty list.
     fn hand_over_changes(&mut self) {
         let lists = &mut self.section.gathered.changes;
-        std::mem::swap(&mut self.section.clk.changes, &mut lists[0]);
+        let swap = |changes: &mut Vec<u8>, list: &mut Vec<u8>| {
+            std::mem::swap(changes, list);
+            // A new section's list grows at once to the last one's length, not by doubling.
+            changes.reserve(list.len());
+        };
+        swap(&mut self.section.clk.changes, &mut lists[0]);
         for var in &self.vars {
-            std::mem::swap(
+            swap(
                 &mut self.changing[var.signal].changes,
                 &mut lists[var.handle],
             );

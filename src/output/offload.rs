@@ -16,7 +16,7 @@ use std::thread::{Scope, ScopedJoinHandle};
 const BATCH_BYTES: usize = 2 << 20;
 
 /// Cycles in one batch of `signals` values each: [`BATCH_BYTES`]' worth, from 256 to 16,384.
-fn batch_cycles(signals: usize) -> usize {
+pub(super) fn batch_cycles(signals: usize) -> usize {
     (BATCH_BYTES / (8 * signals.max(1))).clamp(256, 1 << 14)
 }
 
@@ -383,6 +383,36 @@ mod tests {
     /// `help` says.
     fn vcd_bytes(cycles: u64, help: Option<Help>, fail_after: Option<usize>) -> Result<Vec<u8>> {
         let net = crate::netlist::load("fig2_cosn").expect("a built-in pipeline");
+        let mut out = Failing {
+            bytes: Vec::new(),
+            room: fail_after.unwrap_or(usize::MAX),
+        };
+        {
+            let mut vcd = super::super::vcd::VcdTrace::new(&mut out, &net, "test.vcd")?;
+            drive(&mut vcd, &net, cycles, help)?;
+        }
+        Ok(out.bytes)
+    }
+
+    /// The same as an FST.
+    fn fst_bytes(cycles: u64, help: Option<Help>) -> Result<Vec<u8>> {
+        let net = crate::netlist::load("fig2_cosn").expect("a built-in pipeline");
+        let mut out = std::io::Cursor::new(Vec::new());
+        {
+            let mut fst = super::super::fst::FstTrace::new(&mut out, &net, "test.fst")?;
+            drive(&mut fst, &net, cycles, help)?;
+        }
+        Ok(out.into_inner())
+    }
+
+    /// Runs `cycles` cycles of made-up values of `net`'s signals through `trace`, inline
+    /// or through an offload whose simulating thread formats as `help` says.
+    fn drive(
+        trace: &mut (dyn Trace + Send),
+        net: &crate::netlist::Netlist,
+        cycles: u64,
+        help: Option<Help>,
+    ) -> Result<()> {
         let signals = net.signals.len();
         let values = |c: u64| -> Vec<u64> {
             (0..signals as u64)
@@ -393,42 +423,32 @@ mod tests {
                 })
                 .collect()
         };
-        let mut out = Failing {
-            bytes: Vec::new(),
-            room: fail_after.unwrap_or(usize::MAX),
-        };
-        {
-            let mut vcd = super::super::vcd::VcdTrace::new(&mut out, &net, "test.vcd")?;
-            match help {
-                None => {
-                    for c in 0..cycles {
-                        vcd.cycle(c, &values(c))?;
-                    }
-                    vcd.finish(cycles)?;
-                }
-                Some(help) => std::thread::scope(|scope| -> Result<()> {
-                    let mut front = Offload::new(scope, &mut vcd, signals);
-                    front.help = help;
-                    let mut c = 0;
-                    // Single cycles and runs of them, across batches.
-                    for run in [1u64, 300, 7, 2 * fig2_batch() + 3].iter().cycle() {
-                        if c >= cycles {
-                            break;
-                        }
-                        let run = (*run).min(cycles - c);
-                        if run == 1 {
-                            front.cycle(c, &values(c))?;
-                        } else {
-                            let all: Vec<u64> = (c..c + run).flat_map(values).collect();
-                            front.cycles(c, &all, signals)?;
-                        }
-                        c += run;
-                    }
-                    front.finish(cycles)
-                })?,
+        let Some(help) = help else {
+            for c in 0..cycles {
+                trace.cycle(c, &values(c))?;
             }
-        }
-        Ok(out.bytes)
+            return trace.finish(cycles);
+        };
+        std::thread::scope(|scope| -> Result<()> {
+            let mut front = Offload::new(scope, trace, signals);
+            front.help = help;
+            let mut c = 0;
+            // Single cycles and runs of them, across batches.
+            for run in [1u64, 300, 7, 2 * fig2_batch() + 3].iter().cycle() {
+                if c >= cycles {
+                    break;
+                }
+                let run = (*run).min(cycles - c);
+                if run == 1 {
+                    front.cycle(c, &values(c))?;
+                } else {
+                    let all: Vec<u64> = (c..c + run).flat_map(values).collect();
+                    front.cycles(c, &all, signals)?;
+                }
+                c += run;
+            }
+            front.finish(cycles)
+        })
     }
 
     /// Cycles in a batch of fig2_cosn's signals.
@@ -472,6 +492,31 @@ mod tests {
             assert!(inline.len() > 500, "{} bytes", inline.len());
             for (k, help) in HELPS.into_iter().enumerate() {
                 let offloaded = vcd_bytes(cycles, Some(help), None).unwrap();
+                assert!(
+                    inline == offloaded,
+                    "{cycles} cycles, help {k}: {} bytes, inline {}",
+                    offloaded.len(),
+                    inline.len()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fst_batches_gathered_on_either_thread_are_the_bytes_written_inline() {
+        // Enough cycles for several sections (a section is 1 MiB of changes).
+        for cycles in [0, 1, 2, fig2_batch(), 30 * fig2_batch() + 41] {
+            let inline = fst_bytes(cycles, None).unwrap();
+            // The header's section count (a big-endian u64 after the scope, variable and
+            // signal counts, from byte 41).
+            let sections = u64::from_be_bytes(inline[65..73].try_into().unwrap());
+            assert_eq!(
+                sections > 2,
+                cycles > 30 * fig2_batch(),
+                "{sections} sections"
+            );
+            for (k, help) in HELPS.into_iter().enumerate() {
+                let offloaded = fst_bytes(cycles, Some(help)).unwrap();
                 assert!(
                     inline == offloaded,
                     "{cycles} cycles, help {k}: {} bytes, inline {}",
