@@ -195,26 +195,34 @@ fn glint_sim_and_render_choose_fst_by_the_extension() {
         &read(&dir.join("w.fst")),
         &read(&dir.join("w.vcd")),
     );
-    // A window of cycles: the FST's first values come at its first cycle, not at 0.
-    for wave in ["p.vcd", "p.fst"] {
+    // A window of cycles: the FST's first values come at its first cycle, not at 0. Short,
+    // and across several batches (4,369 cycles of fig2_cosn each) and two sections.
+    for (wave, from, to) in [
+        ("p.vcd", "40", "90"),
+        ("p.fst", "40", "90"),
+        ("q.vcd", "3000", "30000"),
+        ("q.fst", "3000", "30000"),
+    ] {
         let args = [
             "sim",
             "--random",
-            "300",
+            "32000",
             "--vcd",
             wave,
             "--from-cycle",
-            "40",
+            from,
             "--to-cycle",
-            "90",
+            to,
         ];
         ok(&glint(&dir, &args));
     }
-    same(
-        "glint sim --from-cycle",
-        &known(read(&dir.join("p.fst"))),
-        &read(&dir.join("p.vcd")),
-    );
+    for stem in ["p", "q"] {
+        same(
+            &format!("glint sim --from-cycle ({stem})"),
+            &known(read(&dir.join(format!("{stem}.fst")))),
+            &read(&dir.join(format!("{stem}.vcd"))),
+        );
+    }
     let view = std::fs::read_to_string(dir.join("w.gtkw")).unwrap();
     assert!(
         view.contains("w.fst"),
