@@ -1159,7 +1159,7 @@ fn emit_apply(b: &mut FunctionBuilder, cx: &Cx, pending: bool) {
     let row = times(e.b, at, 8 * width);
     let codes = field(e.b, Ctl::CODES);
     let row = e.b.ins().iadd(codes, row);
-    let mut diff = None;
+    let mut diff: Option<Value> = None;
     // Two ports a vector where their signals are adjacent words.
     let mut pairs = None;
     let mut port = 0;
@@ -1200,15 +1200,21 @@ fn emit_apply(b: &mut FunctionBuilder, cx: &Cx, pending: bool) {
         e.set_word(signal as usize, code);
         port += 1;
     }
-    if let Some(pairs) = pairs {
-        let d = e.either(pairs);
-        diff = Some(match diff {
-            Some(diff) => e.b.ins().bor(diff, d),
-            None => d,
-        });
-    }
-    if let Some(diff) = diff {
-        let moved = e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0);
+    let moved = match (diff, pairs) {
+        // Vectors alone: whether any lane differs, in one test of the vector.
+        (None, Some(pairs)) => Some(e.b.ins().vany_true(pairs)),
+        (diff, pairs) => {
+            let diff = match (diff, pairs) {
+                (Some(diff), Some(pairs)) => {
+                    let d = e.either(pairs);
+                    Some(e.b.ins().bor(diff, d))
+                }
+                (diff, _) => diff,
+            };
+            diff.map(|diff| e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0))
+        }
+    };
+    if let Some(moved) = moved {
         let moved = e.b.ins().uextend(I64, moved);
         let changed = e.b.use_var(changed_var);
         let changed = e.b.ins().bor(changed, moved);
