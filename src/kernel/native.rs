@@ -479,9 +479,9 @@ impl<'a, 'b> Emitter<'a, 'b> {
                         .ins()
                         .icmp_imm_s(IntCC::UnsignedGreaterThan, above, span as i64);
                 self.b.ins().brif(outside, out, &[], fall, &[]);
+                // The bound word is 0 exactly while the flag is set: a held misfit.
                 self.b.switch_to_block(out);
-                let held = self.held(l, c);
-                self.b.ins().brif(held, clamp, &[], rise, &[]);
+                self.b.ins().brif(bound, rise, &[], clamp, &[]);
                 self.b.switch_to_block(clamp);
                 let clamped = if !f.clamp {
                     t
