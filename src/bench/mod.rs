@@ -404,8 +404,8 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
         fst_bytes.set(sink.len);
     }));
     // The same two waveforms written to a file in the system's temporary folder as `glint sim`
-    // writes them (through a temporary file beside the target, here never kept): the writing
-    // is part of a waveform's cost, and the VCD has six times the bytes to write.
+    // writes them (through a temporary file beside the target, synced and renamed; removed
+    // after): the writing is part of a waveform's cost, and the VCD has six times the bytes.
     let to_file = |format: WaveFormat| {
         let files = &files;
         timed(small_cycles, move || {
@@ -500,8 +500,8 @@ fn vcd<'a>(
 }
 
 /// Where the bench writes waveform files: `glint-bench-<process>.vcd` (or `.fst`) in the
-/// system's temporary folder, each written to a temporary file beside it that is dropped, not
-/// kept.
+/// system's temporary folder, each written as `glint sim` writes one (to a temporary file
+/// beside it, synced and renamed), then removed.
 struct WaveFiles<'a> {
     net: &'a Netlist,
     stem: std::path::PathBuf,
@@ -524,9 +524,14 @@ impl<'a> WaveFiles<'a> {
         let path = self.stem.with_extension(ext);
         let mut file = AtomicFile::create(&path)?;
         let name = path.display().to_string();
-        let mut trace = format.trace(&mut file, self.net, &name, &WaveOptions::default())?;
-        traced(&mut *trace);
-        Ok(())
+        {
+            let mut trace = format.trace(&mut file, self.net, &name, &WaveOptions::default())?;
+            traced(&mut *trace);
+        }
+        // Synced and renamed into place as `glint sim` leaves it (so that no write-back is
+        // left over for the measurements after), then removed.
+        file.commit()?;
+        std::fs::remove_file(&path).map_err(|e| crate::Error::io(&path, "remove", e))
     }
 }
 
