@@ -176,17 +176,19 @@ impl Gatherer {
             changed: Vec::new(),
         }
     }
+}
 
-    /// Gathers `cycles` (whole cycles of `signals` values each in `values`), which follow a
-    /// cycle whose values were `before` (`None` for the run's first), into `out`.
-    fn gather(
+/// Gathers a batch (see [`Gatherer`]): `cycles` (whole cycles of `signals` values each in
+/// `values`), which follow a cycle whose values were `before` (`None` for the run's first).
+impl Formatter for Gatherer {
+    fn format(
         &mut self,
         before: Option<&[u64]>,
         cycles: &[u64],
         values: &[u64],
         signals: usize,
         out: &mut Vec<u8>,
-    ) {
+    ) -> usize {
         assert!(
             !cycles.is_empty() && values.len() == cycles.len() * signals,
             "a batch is whole cycles"
@@ -242,20 +244,7 @@ impl Gatherer {
             run.rest.changes.clear();
         }
         changed.clear();
-    }
-}
-
-impl Formatter for Gatherer {
-    fn format(
-        &mut self,
-        before: Option<&[u64]>,
-        cycles: &[u64],
-        values: &[u64],
-        signals: usize,
-        bytes: &mut Vec<u8>,
-    ) -> usize {
-        self.gather(before, cycles, values, signals, bytes);
-        bytes.len()
+        out.len()
     }
 }
 
@@ -879,7 +868,7 @@ impl<W: Write + Seek> FstTrace<W> {
         }
         let before = (!batch.before.is_empty()).then_some(&batch.before[..]);
         let mut gathered = std::mem::take(&mut self.gathered);
-        self.gatherer.gather(
+        self.gatherer.format(
             before,
             &batch.cycles,
             &batch.values,
@@ -896,7 +885,7 @@ impl<W: Write + Seek> FstTrace<W> {
         placed.map_err(|e| write_error(&self.error_name, e.into()))
     }
 
-    /// Places a batch [`Gatherer::gather`] gathered in the section, after the cycles before
+    /// Places a batch a [`Gatherer`] gathered in the section, after the cycles before
     /// it: its times and clock edges, then each signal's run of changes, its first change
     /// packed now that its index is known. A section ends only between batches.
     fn place(&mut self, gathered: &[u8]) -> std::io::Result<()> {
