@@ -1729,6 +1729,22 @@ impl State<'_> {
 /// Cycles a traced run of valid rows steps before their values go to the trace.
 const TRACE_ROWS: usize = 16;
 
+/// How many of `valid`'s first rows are valid (up to its first bubble): eight a compare
+/// (a row at a time, this was 4 % of a batch stream's instructions on Fig. 2).
+fn valid_run(valid: &[bool]) -> usize {
+    const ALL_VALID: u64 = u64::from_ne_bytes([1; 8]);
+    let (eights, _) = valid.as_chunks::<8>();
+    let whole = eights
+        .iter()
+        .position(|eight| u64::from_ne_bytes(eight.map(u8::from)) != ALL_VALID)
+        .unwrap_or(eights.len());
+    let from = 8 * whole;
+    from + valid[from..]
+        .iter()
+        .position(|&v| !v)
+        .unwrap_or(valid.len() - from)
+}
+
 /// Cycles between checks for an interrupt.
 const CHECK_EVERY: u64 = 1 << 16;
 
@@ -1828,8 +1844,7 @@ pub fn run(
                 end
             };
             // The valid rows up to the first bubble.
-            let valid = &chunk.valid[at..end as usize];
-            let end = at as u64 + valid.iter().position(|&v| !v).unwrap_or(valid.len()) as u64;
+            let end = at as u64 + valid_run(&chunk.valid[at..end as usize]) as u64;
             let room = (end - at as u64) as usize;
             out_cycles.reserve(room);
             out_codes.reserve(room * outputs);
@@ -2007,4 +2022,22 @@ fn skip_stretch(p: &Program, s: &mut State, stream: &Stream, at: usize, cycle: u
     }
     s.v[l.ops_evaluated] += k * plan.len() as u64;
     s.match_bounds();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::valid_run;
+
+    #[test]
+    fn a_valid_run_ends_at_the_first_bubble() {
+        for len in 0..40 {
+            for bubble in 0..=len {
+                // A bubble at `bubble` (none where it is `len`), then rows of either kind.
+                let valid: Vec<bool> = (0..len)
+                    .map(|i| i != bubble && (i < bubble || i % 3 == 0))
+                    .collect();
+                assert_eq!(valid_run(&valid), bubble, "{len} rows, bubble at {bubble}");
+            }
+        }
+    }
 }
