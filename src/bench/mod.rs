@@ -207,9 +207,17 @@ type Measure<'a> = Box<dyn FnMut() -> Result<f64> + 'a>;
 
 /// `f` timed by the clock: `work` over the seconds of one call.
 fn timed<'a>(work: f64, mut f: impl FnMut() + 'a) -> Measure<'a> {
+    timed_or_error(work, move || {
+        f();
+        Ok(())
+    })
+}
+
+/// [`timed`] of work that may fail (writing a file): its error ends the bench.
+fn timed_or_error<'a>(work: f64, mut f: impl FnMut() -> Result<()> + 'a) -> Measure<'a> {
     Box::new(move || {
         let start = Instant::now();
-        f();
+        f()?;
         Ok(work / start.elapsed().as_secs_f64())
     })
 }
@@ -408,11 +416,7 @@ pub fn run(net: &Netlist, plan: Plan, verilator: Option<&verilator::Bench>) -> R
     // after): the writing is part of a waveform's cost, and the VCD has six times the bytes.
     let to_file = |format: WaveFormat| {
         let files = &files;
-        timed(small_cycles, move || {
-            files
-                .write(format, &traced)
-                .expect("the waveform is written")
-        })
+        timed_or_error(small_cycles, move || files.write(format, &traced))
     };
     let vcd_file = rounds.add(to_file(WaveFormat::Vcd));
     let fst_file = rounds.add(to_file(WaveFormat::Fst));
@@ -517,11 +521,7 @@ impl<'a> WaveFiles<'a> {
 
     /// Writes the waveform of every signal in `format`, by `traced`.
     fn write(&self, format: WaveFormat, traced: &impl Fn(&mut (dyn Trace + Send))) -> Result<()> {
-        let ext = match format {
-            WaveFormat::Vcd => "vcd",
-            WaveFormat::Fst => "fst",
-        };
-        let path = self.stem.with_extension(ext);
+        let path = self.stem.with_extension(format.extension());
         let mut file = AtomicFile::create(&path)?;
         let name = path.display().to_string();
         {

@@ -1201,17 +1201,18 @@ fn emit_apply(b: &mut FunctionBuilder, cx: &Cx, pending: bool) {
         port += 1;
     }
     let moved = match (diff, pairs) {
+        (None, None) => None,
         // Vectors alone: whether any lane differs, in one test of the vector.
         (None, Some(pairs)) => Some(e.b.ins().vany_true(pairs)),
-        (diff, pairs) => {
-            let diff = match (diff, pairs) {
-                (Some(diff), Some(pairs)) => {
+        (Some(diff), pairs) => {
+            let diff = match pairs {
+                Some(pairs) => {
                     let d = e.either(pairs);
-                    Some(e.b.ins().bor(diff, d))
+                    e.b.ins().bor(diff, d)
                 }
-                (diff, _) => diff,
+                None => diff,
             };
-            diff.map(|diff| e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0))
+            Some(e.b.ins().icmp_imm_s(IntCC::NotEqual, diff, 0))
         }
     };
     if let Some(moved) = moved {

@@ -903,12 +903,12 @@ impl<W: Write + Seek> FstTrace<W> {
         let mut missing = 0;
         let mut last_cycle = None;
         for (k, cycle) in cycles.chunks_exact(8).map(word).enumerate() {
-            if k > 0 && last_cycle == Some(cycle - 1) {
+            let consecutive = last_cycle.is_some_and(|last| last + 1 == cycle);
+            last_cycle = Some(cycle);
+            if consecutive {
                 section.next_cycle();
-                last_cycle = Some(cycle);
                 continue;
             }
-            last_cycle = Some(cycle);
             let time = cycle * PERIOD_NS;
             match first_values.filter(|_| k == 0) {
                 Some(values) if time == section.gathered.start_time => {

@@ -39,6 +39,14 @@ impl WaveFormat {
         }
     }
 
+    /// The file extension of this format, without its dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            WaveFormat::Vcd => "vcd",
+            WaveFormat::Fst => "fst",
+        }
+    }
+
     /// Writes the header of `netlist`'s waveform in this format to `out` and returns the trace
     /// that writes its value changes (which may run on a thread of its own, see
     /// [`super::offload`]); `name` labels errors.
@@ -74,6 +82,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(bad.contains("w.ghw") && bad.contains("`.ghw`"), "{bad}");
+        for format in [WaveFormat::Vcd, WaveFormat::Fst] {
+            let path = Path::new("w").with_extension(format.extension());
+            assert_eq!(WaveFormat::of_path(&path).unwrap(), format);
+        }
         let none = WaveFormat::of_path(Path::new("wave"))
             .unwrap_err()
             .to_string();
