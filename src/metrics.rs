@@ -73,6 +73,31 @@ impl ErrorStats {
             }
         }
     }
+
+    /// Below 2^this, an exact value measured against an approximation of 0 is negligible:
+    /// [`ErrorStats::add`] would change only the count and the mean, and the mean exactly as
+    /// an error of 0 does. The limit is 2^-55 of the mean (the mean's half unit in its last
+    /// place, where the mean is a power of 2, is 2^-54 of it), and no more than [`VISIBLE`].
+    /// A finite mean is no more than the largest error (to within rounding, far less than
+    /// 2^55), so no worst case changes either. For a mean of 0 or below the normal range,
+    /// only 0 is below 2^this; for one not finite, nothing is.
+    #[inline(always)]
+    pub fn negligible_log2(&self) -> i64 {
+        // The biased exponent (and, for a NaN, perhaps the sign above it).
+        let biased = (self.mean_abs.to_bits() >> 52) as i64;
+        if biased >= 0x7ff {
+            return -1080;
+        }
+        (biased - 1023 - 55).min(-4)
+    }
+
+    /// Adds a result whose approximation is 0 and whose exact value is negligible
+    /// ([`ErrorStats::negligible_log2`]): the same figures as [`ErrorStats::add`] of it.
+    #[inline(always)]
+    pub fn add_negligible(&mut self) {
+        self.count += 1;
+        self.mean_abs += (0.0 - self.mean_abs) / (self.count as i64) as f64;
+    }
 }
 
 #[cfg(test)]
@@ -91,6 +116,83 @@ mod tests {
         assert_eq!(s.max_rel_visible.row, 0);
         assert_eq!(s.max_abs.row, 2);
         assert!((s.mean_abs - (0.03 + 0.01 + 0.04) / 3.0).abs() < 1e-12);
+    }
+
+    /// Statistics after results of errors `errors` (against an approximation of 0).
+    fn after(errors: &[f64]) -> ErrorStats {
+        let mut s = ErrorStats::default();
+        for (row, &e) in errors.iter().enumerate() {
+            s.add(row, e, 0.0);
+        }
+        s
+    }
+
+    /// The largest value below 2^`log2` (0 where that is below every positive value).
+    fn just_below(log2: i64) -> f64 {
+        let p = 2f64.powi(log2 as i32);
+        if p > 0.0 {
+            f64::from_bits(p.to_bits() - 1)
+        } else {
+            0.0
+        }
+    }
+
+    #[test]
+    fn a_negligible_result_adds_as_any_result_does() {
+        let tiny = f64::MIN_POSITIVE / 8.0;
+        let mut states = vec![
+            ErrorStats::default(),
+            after(&[0.0, 0.0]),
+            after(&[tiny]),
+            after(&[tiny, 1e-300]),
+            after(&[0.25]),
+            after(&[0.5, 0.5, 0.5, 0.5]),
+            after(&[1e-3, 0.7, 2e-5]),
+            after(&[0.03125, 1.0 / 1024.0]),
+        ];
+        // Means just at and off powers of 2, from many counts.
+        let mut rng = crate::stimulus::SplitMix64::new(7);
+        for _ in 0..300 {
+            let n = 1 + (rng.next_u64() % 40) as usize;
+            let scale = 2f64.powi(-((rng.next_u64() % 60) as i32));
+            let errors: Vec<f64> = (0..n).map(|_| rng.next_f64() * scale).collect();
+            states.push(after(&errors));
+        }
+        for s in states {
+            let limit = s.negligible_log2();
+            // Values up to the largest below 2^limit, and a few below that.
+            for exact in [0.0, just_below(limit), just_below(limit - 3), tiny] {
+                if exact >= 2f64.powi(limit as i32) && exact > 0.0 {
+                    continue;
+                }
+                let (mut added, mut negligible) = (s, s);
+                added.add(99, exact, 0.0);
+                negligible.add_negligible();
+                assert_eq!(added.count, negligible.count);
+                assert_eq!(
+                    added.mean_abs.to_bits(),
+                    negligible.mean_abs.to_bits(),
+                    "{s:?} + {exact:e}"
+                );
+                assert_eq!(added, negligible, "{s:?} + {exact:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_limit_follows_the_mean() {
+        // A mean of 0.375 (⌊log2⌋ −2) less 55 octaves.
+        assert_eq!(after(&[0.5, 0.25]).negligible_log2(), -57);
+        assert_eq!(after(&[1e-9]).negligible_log2(), -30 - 55);
+        // Never above the visible zone's start.
+        assert_eq!(after(&[2f64.powi(60)]).negligible_log2(), -4);
+        // With no error yet, only 0 is negligible; with an error not finite, nothing is.
+        assert_eq!(
+            2f64.powi(ErrorStats::default().negligible_log2() as i32),
+            0.0
+        );
+        assert_eq!(after(&[0.5, f64::NAN]).negligible_log2(), -1080);
+        assert_eq!(after(&[f64::INFINITY]).negligible_log2(), -1080);
     }
 }
 

@@ -306,7 +306,8 @@ struct Measure {
 
 /// What [`Measure::one_rows`] gathers, borrowed from the [`Measure`].
 struct OneAcc<'m> {
-    stats: &'m mut ErrorStats,
+    /// The statistics, copied out for the walk (so that they stay in registers) and back.
+    stats: ErrorStats,
     worst_highlight_inputs: &'m mut Vec<f64>,
     worst_abs_inputs: &'m mut Vec<f64>,
     latency: (u64, u64),
@@ -321,12 +322,22 @@ impl OneAcc<'_> {
         self.latency = (self.latency.0.min(took), self.latency.1.max(took));
         self.stats.add(row, exact, approx);
         keep_worst_inputs(
-            self.stats,
+            &self.stats,
             row,
             reals,
             self.worst_highlight_inputs,
             self.worst_abs_inputs,
         );
+    }
+
+    /// Adds one result as [`OneAcc::add`] does, for an approximation of 0 and a negligible
+    /// exact value ([`ErrorStats::add_negligible`]): no worst case changes, so neither do the
+    /// worst rows' inputs.
+    #[inline(always)]
+    fn add_negligible(&mut self, row: usize, out_cycle: u64) {
+        let took = out_cycle - row as u64;
+        self.latency = (self.latency.0.min(took), self.latency.1.max(took));
+        self.stats.add_negligible();
     }
 }
 
@@ -422,6 +433,7 @@ impl Measure {
         net: &Netlist,
         walk: Walk<'_>,
         exact: impl Fn(&[f64]) -> f64,
+        log2_bound: impl Fn(&[f64]) -> f64,
     ) -> (usize, usize) {
         let Measure {
             totals, latency, ..
@@ -433,8 +445,9 @@ impl Measure {
             worst_abs_inputs,
             ..
         } = totals;
+        let stats = (*errors).expect("a reference has its statistics");
         let mut acc = OneAcc {
-            stats: errors.as_mut().expect("a reference has its statistics"),
+            stats,
             worst_highlight_inputs,
             worst_abs_inputs,
             latency: *latency,
@@ -461,8 +474,18 @@ impl Measure {
                     }
                     if valid {
                         let (&out_cycle, outs) = results.next().expect("a result left");
-                        let (exact, approx) = (exact(reals), one.real_of(outs[one.out]));
-                        acc.add(chunk.first + next, out_cycle, exact, approx, reals);
+                        let (row, approx) = (chunk.first + next, one.real_of(outs[one.out]));
+                        // An approximation of 0 (beyond the highlight's fall-off) against an
+                        // exact value bounded below the negligible, with an octave left for
+                        // the exact function's rounding: the same figures, to the bit,
+                        // without the exact function.
+                        if approx == 0.0
+                            && log2_bound(reals) < (acc.stats.negligible_log2() - 1) as f64
+                        {
+                            acc.add_negligible(row, out_cycle);
+                        } else {
+                            acc.add(row, out_cycle, exact(reals), approx, reals);
+                        }
                         k += 1;
                     }
                     next += 1;
@@ -478,6 +501,7 @@ impl Measure {
             }),
         };
         *latency = acc.latency;
+        *errors = Some(acc.stats);
         *results += walked.1;
         walked
     }
@@ -860,16 +884,26 @@ fn measure_chunk(
                 args: [cos, n],
                 ..
             },
-        ) => measure.one_rows(one, net, walk, |reals| {
-            reference::cos_pow(reals[cos], reals[n])
-        }),
+        ) => measure.one_rows(
+            one,
+            net,
+            walk,
+            |reals| reference::cos_pow(reals[cos], reals[n]),
+            |reals| reference::cos_pow_log2_bound(reals[cos], reals[n]),
+        ),
         Some(
             one @ One {
                 function: Function::Exp2,
                 args: [x, _],
                 ..
             },
-        ) => measure.one_rows(one, net, walk, |reals| reals[x].exp2()),
+        ) => measure.one_rows(
+            one,
+            net,
+            walk,
+            |reals| reals[x].exp2(),
+            |reals| reference::exp2_log2_bound(reals[x]),
+        ),
         _ => walk.rows(net, |row, out_cycle, reals, outs, lines| {
             let exact = measure.add(net, row, row as u64, out_cycle, reals, outs);
             if let Some(lines) = lines {

@@ -115,6 +115,34 @@ fn streams_without_a_table_give_the_same_figures() {
 }
 
 #[test]
+fn dark_rows_skipped_give_the_same_figures() {
+    // Rows whose exact cos^n is negligible against an output of 0 are measured without it:
+    // first a run of them while the mean error is still 0 (where only an exact 0 may be
+    // skipped), then random rows, then the dark rows again, then a row whose exact value
+    // is in the visible zone.
+    let net = netlist::load("fig2_cosn").unwrap();
+    let program = Program::new(&net);
+    let dark = |count: u64| (0..count).map(|i| vec![i % 40, 1000 - i % 3]);
+    let mut s = stimulus::from_codes(&net, dark(3000).chain([vec![0, 1]]));
+    s.rows.extend(stimulus::random(&net, CHUNK_ROWS, 5).rows);
+    s.rows.extend(stimulus::from_codes(&net, dark(5000).chain([vec![32700, 2]])).rows);
+    let want = in_memory(&net, &s, false).2;
+    let got = streaming::run(
+        &program,
+        &net,
+        &mut StimulusRows::new(&s),
+        None,
+        None,
+        None,
+        Default::default(),
+    )
+    .unwrap();
+    assert_eq!(got, want);
+    let errors = want.errors.unwrap();
+    assert!(errors.mean_abs > 0.0 && errors.highlight_count > 0);
+}
+
+#[test]
 fn csv_read_line_by_line_matches_parse_csv() {
     let net = netlist::load("fig2_cosn").unwrap();
     let s = bursty(&net, CHUNK_ROWS + 999, 5);

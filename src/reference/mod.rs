@@ -180,6 +180,30 @@ pub fn cos_pow(cos: f64, n: f64) -> f64 {
     }
 }
 
+/// A cheap upper bound on log2 of [`cos_pow`], rounding included, for `cos` in [0, 1] and
+/// `n` ≥ 0 (+∞ elsewhere, where it bounds nothing): cos^n ≤ e^(n·(cos − 1)), as
+/// ln c ≤ c − 1. The constant is loosened by 2^-40 of itself, far more than the products'
+/// rounding.
+#[inline(always)]
+pub fn cos_pow_log2_bound(cos: f64, n: f64) -> f64 {
+    if (0.0..=1.0).contains(&cos) && n >= 0.0 {
+        n * (cos - 1.0) * LOOSE_LOG2_E
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// An upper bound on log2 of 2^`x`, rounding included: `x`, a negative one loosened by
+/// 2^-40 of itself.
+#[inline(always)]
+pub fn exp2_log2_bound(x: f64) -> f64 {
+    (x * LOOSE).max(x)
+}
+
+/// 1 − 2^-40: a negative bound times this is a little higher, whatever the rounding.
+const LOOSE: f64 = 1.0 - 1.0 / (1u64 << 40) as f64;
+const LOOSE_LOG2_E: f64 = std::f64::consts::LOG2_E * LOOSE;
+
 /// A pipeline's reference bound to its ports.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
@@ -208,5 +232,48 @@ mod tests {
         assert_eq!(cos_pow(0.5, 2.0), 0.25);
         assert_eq!(Function::Exp2.eval(&[-3.0]), 0.125);
         assert_eq!(Function::CosPow.eval(&[1.0, 1000.0]), 1.0);
+    }
+
+    #[test]
+    fn the_cheap_bounds_bound_the_exact_functions() {
+        let mut rng = crate::stimulus::SplitMix64::new(11);
+        let mut cases = vec![
+            (0.0, 0.0),
+            (0.0, 1.0),
+            (1.0, 1000.0),
+            (1e-300, 3.0),
+            (0.5, 1e6),
+        ];
+        for _ in 0..100_000 {
+            let cos = match rng.next_u64() % 4 {
+                0 => rng.next_f64(),
+                1 => 1.0 - rng.next_f64() * 1e-3,
+                2 => rng.next_f64() * 1e-6,
+                _ => (rng.next_u64() % 32769) as f64 / 32768.0,
+            };
+            let n = match rng.next_u64() % 3 {
+                0 => (rng.next_u64() % 1001) as f64,
+                1 => rng.next_f64() * 50.0,
+                _ => rng.next_f64() * 1e5,
+            };
+            cases.push((cos, n));
+        }
+        // A bound's own rounding is allowed for; 2^bound's is at most a unit in its last place.
+        let at_most = |exact: f64, bound: f64| exact <= bound.exp2() * (1.0 + 1e-15);
+        for (cos, n) in cases {
+            let bound = cos_pow_log2_bound(cos, n);
+            assert!(
+                at_most(cos_pow(cos, n), bound),
+                "cos {cos:e} n {n:e}: {bound}"
+            );
+        }
+        for x in [-1e4f64, -1074.5, -1022.0, -300.25, -1.0, -1e-9, 0.0, 3.5] {
+            assert!(at_most(x.exp2(), exp2_log2_bound(x)), "{x}");
+        }
+        // Outside [0, 1], or for a negative n, the cosine's bound bounds nothing.
+        for cos in [-0.5, 1.0 + f64::EPSILON, f64::NAN] {
+            assert!(cos_pow_log2_bound(cos, 7.0).is_infinite());
+        }
+        assert!(cos_pow_log2_bound(0.5, -3.0).is_infinite());
     }
 }
