@@ -8,8 +8,10 @@ use common::{glint, ok, temp_dir, Stimuli};
 use glint::kernel::{Options, Program};
 use glint::netlist::{self, Netlist};
 use glint::output::{csv, vcd::VcdTrace};
+use glint::reference::{cos_pow, cos_pow_log2_bound, exp2_log2_bound};
 use glint::stimulus::{self, Stimulus};
 use glint::streaming::{self, CsvRows, RandomRows, RowSource, StimulusRows, Totals, CHUNK_ROWS};
+use proptest::prelude::*;
 use std::path::Path;
 
 /// The in-memory path: the whole stimulus into the kernel, then the table and the figures.
@@ -125,7 +127,8 @@ fn dark_rows_skipped_give_the_same_figures() {
     let dark = |count: u64| (0..count).map(|i| vec![i % 40, 1000 - i % 3]);
     let mut s = stimulus::from_codes(&net, dark(3000).chain([vec![0, 1]]));
     s.rows.extend(stimulus::random(&net, CHUNK_ROWS, 5).rows);
-    s.rows.extend(stimulus::from_codes(&net, dark(5000).chain([vec![32700, 2]])).rows);
+    s.rows
+        .extend(stimulus::from_codes(&net, dark(5000).chain([vec![32700, 2]])).rows);
     let want = in_memory(&net, &s, false).2;
     let got = streaming::run(
         &program,
@@ -140,6 +143,58 @@ fn dark_rows_skipped_give_the_same_figures() {
     assert_eq!(got, want);
     let errors = want.errors.unwrap();
     assert!(errors.mean_abs > 0.0 && errors.highlight_count > 0);
+}
+
+/// `exact` is at most 2^`bound`: a bound's own rounding is allowed for, and 2^bound's is at
+/// most a unit in its last place.
+fn at_most(exact: f64, bound: f64) -> bool {
+    exact <= bound.exp2() * (1.0 + 1e-15)
+}
+
+fn cosine() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        0.0..=1.0f64,
+        (1.0 - 1e-3)..=1.0f64,
+        0.0..=1e-6f64,
+        (0u32..=32768).prop_map(|c| f64::from(c) / 32768.0),
+    ]
+}
+
+fn exponent() -> impl Strategy<Value = f64> {
+    prop_oneof![(0u32..=1000).prop_map(f64::from), 0.0..50.0f64, 0.0..1e5f64]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 20000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// The bounds that let dark rows skip the exact function bound it.
+    #[test]
+    fn the_cheap_bounds_bound_the_exact_functions(cos in cosine(), n in exponent(), x in -1100.0..4.0f64) {
+        let bound = cos_pow_log2_bound(cos, n);
+        prop_assert!(at_most(cos_pow(cos, n), bound), "cos {cos:e} n {n:e}: {bound}");
+        prop_assert!(at_most(x.exp2(), exp2_log2_bound(x)), "{x}");
+    }
+}
+
+#[test]
+fn the_cheap_bounds_hold_at_the_edges() {
+    for (cos, n) in [
+        (0.0, 0.0),
+        (0.0, 1.0),
+        (1.0, 1000.0),
+        (1e-300, 3.0),
+        (0.5, 1e6),
+    ] {
+        assert!(at_most(cos_pow(cos, n), cos_pow_log2_bound(cos, n)));
+    }
+    for x in [-1e4f64, -1074.5, -1022.0, -1.0, -1e-9, 0.0, 3.5] {
+        assert!(at_most(x.exp2(), exp2_log2_bound(x)), "{x}");
+    }
+    // Outside [0, 1], or for a negative n, the cosine's bound bounds nothing.
+    for cos in [-0.5, 1.0 + f64::EPSILON, f64::NAN] {
+        assert!(cos_pow_log2_bound(cos, 7.0).is_infinite());
+    }
+    assert!(cos_pow_log2_bound(0.5, -3.0).is_infinite());
 }
 
 #[test]

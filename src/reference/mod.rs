@@ -233,47 +233,4 @@ mod tests {
         assert_eq!(Function::Exp2.eval(&[-3.0]), 0.125);
         assert_eq!(Function::CosPow.eval(&[1.0, 1000.0]), 1.0);
     }
-
-    #[test]
-    fn the_cheap_bounds_bound_the_exact_functions() {
-        let mut rng = crate::stimulus::SplitMix64::new(11);
-        let mut cases = vec![
-            (0.0, 0.0),
-            (0.0, 1.0),
-            (1.0, 1000.0),
-            (1e-300, 3.0),
-            (0.5, 1e6),
-        ];
-        for _ in 0..100_000 {
-            let cos = match rng.next_u64() % 4 {
-                0 => rng.next_f64(),
-                1 => 1.0 - rng.next_f64() * 1e-3,
-                2 => rng.next_f64() * 1e-6,
-                _ => (rng.next_u64() % 32769) as f64 / 32768.0,
-            };
-            let n = match rng.next_u64() % 3 {
-                0 => (rng.next_u64() % 1001) as f64,
-                1 => rng.next_f64() * 50.0,
-                _ => rng.next_f64() * 1e5,
-            };
-            cases.push((cos, n));
-        }
-        // A bound's own rounding is allowed for; 2^bound's is at most a unit in its last place.
-        let at_most = |exact: f64, bound: f64| exact <= bound.exp2() * (1.0 + 1e-15);
-        for (cos, n) in cases {
-            let bound = cos_pow_log2_bound(cos, n);
-            assert!(
-                at_most(cos_pow(cos, n), bound),
-                "cos {cos:e} n {n:e}: {bound}"
-            );
-        }
-        for x in [-1e4f64, -1074.5, -1022.0, -300.25, -1.0, -1e-9, 0.0, 3.5] {
-            assert!(at_most(x.exp2(), exp2_log2_bound(x)), "{x}");
-        }
-        // Outside [0, 1], or for a negative n, the cosine's bound bounds nothing.
-        for cos in [-0.5, 1.0 + f64::EPSILON, f64::NAN] {
-            assert!(cos_pow_log2_bound(cos, 7.0).is_infinite());
-        }
-        assert!(cos_pow_log2_bound(0.5, -3.0).is_infinite());
-    }
 }
