@@ -463,18 +463,28 @@ impl Measure {
                 // No table: the rows and the results in step, nothing indexed. A reference
                 // has an argument and an output: neither width is 0.
                 let (width, n_out) = (net.inputs.len(), net.outputs.len());
-                let rows = chunk.stream.valid[at..]
+                let mut rows = chunk.stream.valid[at..]
                     .iter()
                     .zip(chunk.reals[at * width..].chunks_exact(width));
                 let mut results = out_cycles.iter().zip(outputs.chunks_exact(n_out));
                 let (mut next, mut k) = (at, 0);
-                for (&valid, reals) in rows {
-                    if k == out_cycles.len() {
-                        break;
-                    }
-                    if valid {
+                'rows: loop {
+                    // Rows up to the next that needs the exact function, in a loop of their
+                    // own (the few figures they change stay in registers).
+                    let (row, out_cycle, approx, reals) = loop {
+                        if k == out_cycles.len() {
+                            break 'rows;
+                        }
+                        let Some((&valid, reals)) = rows.next() else {
+                            break 'rows;
+                        };
+                        next += 1;
+                        if !valid {
+                            continue;
+                        }
                         let (&out_cycle, outs) = results.next().expect("a result left");
-                        let (row, approx) = (chunk.first + next, one.real_of(outs[one.out]));
+                        k += 1;
+                        let (row, approx) = (chunk.first + next - 1, one.real_of(outs[one.out]));
                         // An approximation of 0 (beyond the highlight's fall-off) against an
                         // exact value bounded below the negligible, with an octave left for
                         // the exact function's rounding: the same figures, to the bit,
@@ -484,11 +494,10 @@ impl Measure {
                         {
                             acc.add_negligible(row, out_cycle);
                         } else {
-                            acc.add(row, out_cycle, exact(reals), approx, reals);
+                            break (row, out_cycle, approx, reals);
                         }
-                        k += 1;
-                    }
-                    next += 1;
+                    };
+                    acc.add(row, out_cycle, exact(reals), approx, reals);
                 }
                 (next, k)
             }
