@@ -20,8 +20,10 @@ use std::io::{BufRead, Read, Write};
 use std::path::Path;
 use std::sync::mpsc::{channel, sync_channel, Receiver, Sender, SyncSender};
 
-/// Rows per chunk fed to the kernel.
-pub const CHUNK_ROWS: usize = 1 << 14;
+/// Rows per chunk fed to the kernel. Each chunk is one hand-over between the threads, and on a
+/// shared virtual machine a thread that waits for one may lose its CPU for a while: fewer,
+/// larger chunks keep them busy (about 2 MiB of codes and values a chunk of two ports).
+pub const CHUNK_ROWS: usize = 1 << 16;
 
 /// The longest stimulus line read (a row of numbers needs far less).
 pub const MAX_LINE_BYTES: usize = 1 << 16;
