@@ -306,7 +306,8 @@ struct Measure {
     one: Option<One>,
 }
 
-/// What [`Measure::one_rows`] gathers, borrowed from the [`Measure`].
+/// What [`Measure::one_rows`] gathers: the statistics copied out of the [`Measure`], the rest
+/// borrowed.
 struct OneAcc<'m> {
     /// The statistics, copied out for the walk (so that they stay in registers) and back.
     stats: ErrorStats,
@@ -320,8 +321,7 @@ impl OneAcc<'_> {
     /// approximate values, the row's reals.
     #[inline(always)]
     fn add(&mut self, row: usize, out_cycle: u64, exact: f64, approx: f64, reals: &[f64]) {
-        let took = out_cycle - row as u64;
-        self.latency = (self.latency.0.min(took), self.latency.1.max(took));
+        self.add_latency(row, out_cycle);
         self.stats.add(row, exact, approx);
         keep_worst_inputs(
             &self.stats,
@@ -337,9 +337,15 @@ impl OneAcc<'_> {
     /// worst rows' inputs.
     #[inline(always)]
     fn add_negligible(&mut self, row: usize, out_cycle: u64) {
+        self.add_latency(row, out_cycle);
+        self.stats.add_negligible();
+    }
+
+    /// Widens the latency range by row `row`'s, whose result came out at `out_cycle`.
+    #[inline(always)]
+    fn add_latency(&mut self, row: usize, out_cycle: u64) {
         let took = out_cycle - row as u64;
         self.latency = (self.latency.0.min(took), self.latency.1.max(took));
-        self.stats.add_negligible();
     }
 }
 
