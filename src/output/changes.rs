@@ -60,14 +60,40 @@ impl Changes {
     }
 
     /// Calls `changed` for every watched signal whose value differs from the last cycle's,
-    /// in signal order, then takes `values` as the last cycle's. `changed(state, signal,
+    /// in signal order (each below the `signals` it was made for), then takes `values` as
+    /// the last cycle's. `changed(state, signal,
     /// value)` returns the state the next call is given (a writer's position, kept in a
     /// register rather than written back on every change); the last is returned.
     #[inline]
     pub(super) fn scan<S>(
         &mut self,
         values: &[u64],
+        state: S,
+        changed: impl FnMut(S, usize, u64) -> S,
+    ) -> S {
+        self.scan_blocks(values, state, |_, _| {}, changed)
+    }
+
+    /// [`Changes::scan`], also setting the bits of the signals that changed in `marks` (bit
+    /// `s % 64` of `marks[s / 64]` for signal `s`).
+    #[inline]
+    pub(super) fn scan_marking<S>(
+        &mut self,
+        values: &[u64],
+        marks: &mut [u64],
+        state: S,
+        changed: impl FnMut(S, usize, u64) -> S,
+    ) -> S {
+        self.scan_blocks(values, state, |b, mask| marks[b] |= mask, changed)
+    }
+
+    /// [`Changes::scan`], giving `block(b, mask)` each block's mask of changed signals.
+    #[inline(always)]
+    fn scan_blocks<S>(
+        &mut self,
+        values: &[u64],
         mut state: S,
+        mut block: impl FnMut(usize, u64),
         mut changed: impl FnMut(S, usize, u64) -> S,
     ) -> S {
         let values = &values[..self.signals];
@@ -76,9 +102,14 @@ impl Changes {
             .zip(self.previous.chunks_exact_mut(BLOCK));
         for (b, ((now, before), &watched)) in blocks.zip(&self.watched).enumerate() {
             let mut mask = self.compare.exchange(now, before) & watched;
+            block(b, mask);
             while mask != 0 {
                 let k = mask.trailing_zeros() as usize;
-                state = changed(state, b * BLOCK + k, now[k]);
+                debug_assert!(k < now.len());
+                // SAFETY: a block's mask has bits only below its length (see
+                // `Compare::exchange`).
+                let value = unsafe { *now.get_unchecked(k) };
+                state = changed(state, b * BLOCK + k, value);
                 mask &= mask - 1;
             }
         }
@@ -197,8 +228,23 @@ mod tests {
                     .map(|&s| (s, now[s]))
                     .collect();
                 let mut got = Vec::new();
-                changes.scan(&now, (), |(), s, v| got.push((s, v)));
+                let mut marks = vec![1u64 << 63; signals.div_ceil(BLOCK)];
+                if seed.is_multiple_of(2) {
+                    changes.scan(&now, (), |(), s, v| got.push((s, v)));
+                    marks = want.iter().fold(marks, |mut m, &(s, _)| {
+                        m[s / BLOCK] |= 1 << (s % BLOCK);
+                        m
+                    });
+                } else {
+                    changes.scan_marking(&now, &mut marks, (), |(), s, v| got.push((s, v)));
+                }
                 assert_eq!(got, want);
+                // The marks are those already set and the changed signals'.
+                for (b, &m) in marks.iter().enumerate() {
+                    let changed = want.iter().filter(|&&(s, _)| s / BLOCK == b);
+                    let want_marks = changed.fold(1 << 63, |m, &(s, _)| m | 1 << (s % BLOCK));
+                    assert_eq!(m, want_marks, "block {b}");
+                }
                 assert!((0..signals).all(|s| changes.previous[s] == now[s]));
                 last = now;
             }

@@ -90,8 +90,10 @@ struct Changing {
     last: u32,
     /// 1 for a bit (its value goes in the integer), 0 for a vector.
     bit: u8,
-    /// Bytes of a vector's bits (none for a bit).
-    bytes: u8,
+    /// Where the index difference starts in the integer: past the value's bit for a bit.
+    index_shift: u8,
+    /// Bytes of a change whose integer takes one: it and a vector's bits (none for a bit).
+    short_len: u8,
     /// The shift that puts the value's most significant bit at the top of a word.
     shift: u8,
 }
@@ -103,7 +105,8 @@ impl Changing {
             changes: Vec::new(),
             last: 0,
             bit: u8::from(bit),
-            bytes: if bit { 0 } else { width.div_ceil(8) as u8 },
+            index_shift: 1 + u8::from(bit),
+            short_len: if bit { 1 } else { 1 + width.div_ceil(8) as u8 },
             shift: (64 - width) as u8,
         }
     }
@@ -115,19 +118,48 @@ impl Changing {
     fn record(&mut self, index: u32, value: u64) -> usize {
         let delta = u64::from(index - self.last);
         self.last = index;
-        let bit = u64::from(self.bit);
-        let head = (delta << (1 + bit)) | ((value & bit) << 1);
+        let head = (delta << self.index_shift) | ((value & u64::from(self.bit)) << 1);
         let top = value << self.shift;
         if head >= 0x80 {
-            return record_long(&mut self.changes, head, usize::from(self.bytes), top);
+            let bytes = self.vector_bytes();
+            return record_long(&mut self.changes, head, bytes, top);
         }
         // The integer is one byte (the signal changed within the last 63 times, 31 for a
-        // bit): it and the bits go in one 16-byte store, of which the bytes that count are
-        // kept.
-        let word = u128::from(head) | u128::from(top.swap_bytes()) << 8;
-        let n = 1 + usize::from(self.bytes);
-        append_word(&mut self.changes, word.to_le_bytes(), n);
+        // bit): it, then the bits as one 8-byte store, of which the bytes that count are kept.
+        let n = usize::from(self.short_len);
+        let out = &mut self.changes;
+        out.reserve(9);
+        let len = out.len();
+        // SAFETY: `reserve` left room for the 9 bytes past `len`; the first `n` are kept.
+        unsafe {
+            let at = out.as_mut_ptr().add(len);
+            at.write(head as u8);
+            at.add(1).cast::<u64>().write_unaligned(top.to_be());
+            out.set_len(len + n);
+        }
         n
+    }
+
+    /// Bytes of a vector's bits in a change (none for a bit).
+    fn vector_bytes(&self) -> usize {
+        usize::from(self.short_len - 1)
+    }
+
+    /// The first change of those recorded from index 0: its index, its value and the bytes
+    /// it takes.
+    fn first(&self) -> (u32, u64, usize) {
+        let (head, mut at) = read_varint(&self.changes);
+        let index = (head >> self.index_shift) as u32;
+        let value = if self.bit == 1 {
+            (head >> 1) & 1
+        } else {
+            let bytes = self.vector_bytes();
+            let mut top = [0u8; 8];
+            top[..bytes].copy_from_slice(&self.changes[at..at + bytes]);
+            at += bytes;
+            u64::from_be_bytes(top) >> self.shift
+        };
+        (index, value, at)
     }
 }
 
@@ -147,33 +179,25 @@ struct Gatherer {
     /// The traced signals, in signal order.
     traced: Vec<usize>,
     changes: Changes,
-    /// By signal: its run in the batch being gathered.
-    runs: Vec<Run>,
-    /// The signals with a run, in the order of their first changes.
-    changed: Vec<u32>,
-}
-
-/// One signal's changes in a batch.
-#[derive(Clone, Default)]
-struct Run {
-    /// The changes after the first, their indices the batch's time entries.
-    rest: Changing,
-    /// The first change's cycle in the batch and value.
-    first: Option<(u32, u64)>,
+    /// By signal: its changes in the batch being gathered, indexed by the batch's time
+    /// entries (the first recorded as if from entry 0, and unpacked when the batch ends).
+    runs: Vec<Changing>,
+    /// One bit per signal (by blocks of 64), set for those with a run.
+    changed: Vec<u64>,
 }
 
 impl Gatherer {
     fn new(netlist: &Netlist, vars: &[Var]) -> Gatherer {
         let traced: Vec<usize> = vars.iter().map(|v| v.signal).collect();
-        let mut runs = vec![Run::default(); netlist.signals.len()];
+        let mut runs = vec![Changing::default(); netlist.signals.len()];
         for var in vars {
-            runs[var.signal].rest = Changing::new(var.width);
+            runs[var.signal] = Changing::new(var.width);
         }
         Gatherer {
             changes: Changes::of_traced(netlist, traced.iter().copied()),
             traced,
             runs,
-            changed: Vec::new(),
+            changed: vec![0; netlist.signals.len().div_ceil(64)],
         }
     }
 }
@@ -219,31 +243,33 @@ impl Formatter for Gatherer {
         put_values(out, &values[values.len() - signals..]);
         let (runs, changed) = (&mut self.runs, &mut self.changed);
         for (k, row) in values.chunks_exact(signals).enumerate().skip(compared) {
-            let k = k as u32;
-            self.changes.scan(row, (), |(), s, v| {
-                let run = &mut runs[s];
-                if run.first.is_some() {
-                    run.rest.record(2 * k, v);
-                } else {
-                    run.first = Some((k, v));
-                    run.rest.last = 2 * k;
-                    changed.push(s as u32);
-                }
+            let k = 2 * k as u32;
+            self.changes.scan_marking(row, changed, (), |(), s, v| {
+                debug_assert!(s < runs.len());
+                // SAFETY: a changed signal is a signal of the netlist, and there is a run
+                // for each (see `Gatherer::new`).
+                unsafe { runs.get_unchecked_mut(s) }.record(k, v);
             });
         }
-        put_int(out, changed.len());
-        for &s in changed.iter() {
-            let run = &mut runs[s as usize];
-            let (k, v) = run.first.take().expect("a run has its first change");
-            for int in [s, k, run.rest.last] {
-                put_int(out, int as usize);
+        let count = changed.iter().map(|block| block.count_ones()).sum::<u32>();
+        put_int(out, count as usize);
+        for (b, block) in changed.iter_mut().enumerate() {
+            while *block != 0 {
+                let s = 64 * b + block.trailing_zeros() as usize;
+                *block &= *block - 1;
+                let run = &mut runs[s];
+                let (index, value, first_bytes) = run.first();
+                for int in [s as u32, index / 2, run.last] {
+                    put_int(out, int as usize);
+                }
+                out.extend_from_slice(&value.to_ne_bytes());
+                let rest = &run.changes[first_bytes..];
+                put_int(out, rest.len());
+                out.extend_from_slice(rest);
+                run.changes.clear();
+                run.last = 0;
             }
-            out.extend_from_slice(&v.to_ne_bytes());
-            put_int(out, run.rest.changes.len());
-            out.extend_from_slice(&run.rest.changes);
-            run.rest.changes.clear();
         }
-        changed.clear();
         out.len()
     }
 }
@@ -505,6 +531,19 @@ fn varint(out: &mut Vec<u8>, mut value: u64) {
     out.push(value as u8);
 }
 
+/// The variable-length integer at the start of `bytes` (as [`varint`] writes it) and the
+/// bytes it takes.
+fn read_varint(bytes: &[u8]) -> (u64, usize) {
+    let mut value = 0;
+    for (k, &byte) in bytes.iter().enumerate() {
+        value |= u64::from(byte & 0x7F) << (7 * k);
+        if byte < 0x80 {
+            return (value, k + 1);
+        }
+    }
+    panic!("a variable-length integer ends within its bytes")
+}
+
 /// Appends `value` as a signed variable-length integer (two's complement, 7 bits a byte).
 fn signed_varint(out: &mut Vec<u8>, mut value: i64) {
     loop {
@@ -689,22 +728,6 @@ impl Section {
 }
 
 const _: () = assert!(PERIOD_NS / 2 < 0x80, "half a period is a one-byte integer");
-
-/// Appends the first `n` (at most 16) of `word`'s bytes to `out`, as one store.
-#[inline(always)]
-fn append_word(out: &mut Vec<u8>, word: [u8; 16], n: usize) {
-    assert!(n <= word.len());
-    out.reserve(word.len());
-    let len = out.len();
-    // SAFETY: `reserve` left room for the 16 bytes past `len`; the first `n` are kept.
-    unsafe {
-        out.as_mut_ptr()
-            .add(len)
-            .cast::<[u8; 16]>()
-            .write_unaligned(word);
-        out.set_len(len + n);
-    }
-}
 
 /// [`Changing::record`] of a change whose integer takes more than one byte: `head`, then
 /// `bytes` of `top` (the value's bits at the top of a word).
@@ -1137,6 +1160,33 @@ mod tests {
     }
 
     #[test]
+    fn a_runs_first_change_is_read_back_as_recorded() {
+        // Bits, vectors of one to eight bytes, and first indices whose integer takes one
+        // byte and more.
+        for width in [1, 2, 7, 8, 9, 12, 31, 32, 33, 63, 64] {
+            let mask = u64::MAX >> (64 - width);
+            let firsts = [
+                (0, 0),
+                (2, 1),
+                (62, mask),
+                (64, 0x5A5A_5A5A_5A5A_5A5A & mask),
+                (40_000, mask >> 1),
+                (u32::MAX - 3, 0x8000_0001 & mask),
+            ];
+            for (index, value) in firsts {
+                let mut run = Changing::new(width);
+                let bytes = run.record(index, value);
+                run.record(index + 2, !value & mask);
+                assert_eq!(
+                    run.first(),
+                    (index, value, bytes),
+                    "width {width}, index {index}, value {value:#x}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn integers_are_written_as_the_crate_writes_them() {
         let mut out = Vec::new();
         for v in [0, 1, 127, 128, 300, u64::MAX] {
@@ -1149,6 +1199,14 @@ mod tests {
                 1
             ]
         );
+        // And read back.
+        let mut at = 0;
+        for v in [0, 1, 127, 128, 300, u64::MAX] {
+            let (read, len) = read_varint(&out[at..]);
+            assert_eq!(read, v);
+            at += len;
+        }
+        assert_eq!(at, out.len());
         out.clear();
         for v in [0, 63, 64, -1, -64, -65, 8191] {
             signed_varint(&mut out, v);
