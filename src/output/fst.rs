@@ -745,6 +745,9 @@ struct Encoder {
     sections: Option<Sender<Gathered>>,
     encoded: Receiver<Vec<u8>>,
     spare: Receiver<Gathered>,
+    /// Buffers of encoded sections already written, back to the thread for reuse (fresh
+    /// memory costs a page fault every 4 KiB).
+    written: Sender<Vec<u8>>,
     worker: Option<JoinHandle<()>>,
     /// Sections sent and not yet written.
     in_flight: usize,
@@ -755,9 +758,12 @@ impl Encoder {
         let (sections, to_encode) = channel::<Gathered>();
         let (done, encoded) = channel();
         let (give_back, spare) = channel();
+        let (written, reuse) = channel::<Vec<u8>>();
         let worker = std::thread::spawn(move || {
             for gathered in to_encode {
-                let mut bytes = Vec::with_capacity(SECTION_BYTES);
+                let mut bytes = reuse
+                    .try_recv()
+                    .unwrap_or_else(|_| Vec::with_capacity(SECTION_BYTES));
                 gathered.encode(&mut bytes);
                 if done.send(bytes).is_err() || give_back.send(gathered).is_err() {
                     return;
@@ -768,6 +774,7 @@ impl Encoder {
             sections: Some(sections),
             encoded,
             spare,
+            written,
             worker: Some(worker),
             in_flight: 0,
         }
@@ -783,7 +790,7 @@ impl Encoder {
     fn send(&mut self, gathered: Gathered, out: &mut impl Write) -> std::io::Result<()> {
         while let Ok(bytes) = self.encoded.try_recv() {
             self.in_flight -= 1;
-            out.write_all(&bytes)?;
+            self.write(bytes, out)?;
         }
         while self.in_flight >= IN_FLIGHT {
             self.write_next(out)?;
@@ -799,10 +806,18 @@ impl Encoder {
     /// Waits for the next section encoded and writes it to `out`.
     fn write_next(&mut self, out: &mut impl Write) -> std::io::Result<()> {
         match self.encoded.recv() {
-            Ok(bytes) => out.write_all(&bytes)?,
+            Ok(bytes) => self.write(bytes, out)?,
             Err(_) => self.stopped(),
         }
         self.in_flight -= 1;
+        Ok(())
+    }
+
+    /// Writes an encoded section to `out` and hands its buffer back.
+    fn write(&mut self, bytes: Vec<u8>, out: &mut impl Write) -> std::io::Result<()> {
+        out.write_all(&bytes)?;
+        // The thread may have ended (at the run's end).
+        let _ = self.written.send(bytes);
         Ok(())
     }
 
