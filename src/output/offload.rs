@@ -504,15 +504,16 @@ mod tests {
 
     #[test]
     fn fst_batches_gathered_on_either_thread_are_the_bytes_written_inline() {
-        // Enough cycles for several sections (a section is 1 MiB of changes).
-        for cycles in [0, 1, 2, fig2_batch(), 30 * fig2_batch() + 41] {
+        // Enough cycles for several sections: 30 batches take a little over 2 MiB of changes.
+        let batches = 30 * (super::super::fst::SECTION_BYTES >> 20) as u64;
+        for cycles in [0, 1, 2, fig2_batch(), batches * fig2_batch() + 41] {
             let inline = fst_bytes(cycles, None).unwrap();
             // The header's section count (a big-endian u64 after the scope, variable and
             // signal counts, from byte 41).
             let sections = u64::from_be_bytes(inline[65..73].try_into().unwrap());
             assert_eq!(
                 sections > 2,
-                cycles > 30 * fig2_batch(),
+                cycles > batches * fig2_batch(),
                 "{sections} sections"
             );
             for (k, help) in HELPS.into_iter().enumerate() {
