@@ -118,12 +118,19 @@ fn write_both(net: &Netlist, stim: &Stimulus, vcd: &Path, fst: &Path) -> u64 {
     cycles
 }
 
+/// The value-change sections an FST file holds: the header's count, a big-endian u64 after
+/// the scope, variable and signal counts (from byte 41).
+fn sections(fst: &Path) -> u64 {
+    let bytes = std::fs::read(fst).unwrap();
+    u64::from_be_bytes(bytes[65..73].try_into().unwrap())
+}
+
 #[test]
 fn fst_holds_every_value_of_the_vcd() {
     let dir = temp_dir("fst-values");
-    // fig2_cosn long enough for a second section (a section is 1 MiB of value changes).
+    // fig2_cosn long enough for a second section (a section is 4 MiB of value changes).
     for (name, rows) in [
-        ("fig2_cosn", 40_000),
+        ("fig2_cosn", 150_000),
         ("fig5_exp2", 400),
         ("shade_blinn", 400),
     ] {
@@ -140,6 +147,9 @@ fn fst_holds_every_value_of_the_vcd() {
         assert_eq!(clk.len() as u64, 2 * cycles, "{name}: clock edges");
         assert_eq!(want["(end)"].1[0].0, 10 * cycles, "{name}: the end");
         same(&format!("{name}: wellen on the FST"), &read(&fst), &want);
+        if name == "fig2_cosn" {
+            assert!(sections(&fst) >= 2, "{name}: {} sections", sections(&fst));
+        }
         let fst_len = std::fs::metadata(&fst).unwrap().len();
         let vcd_len = std::fs::metadata(&vcd).unwrap().len();
         assert!(
@@ -200,13 +210,13 @@ fn glint_sim_and_render_choose_fst_by_the_extension() {
     for (wave, from, to) in [
         ("p.vcd", "40", "90"),
         ("p.fst", "40", "90"),
-        ("q.vcd", "3000", "30000"),
-        ("q.fst", "3000", "30000"),
+        ("q.vcd", "3000", "123000"),
+        ("q.fst", "3000", "123000"),
     ] {
         let args = [
             "sim",
             "--random",
-            "32000",
+            "125000",
             "--vcd",
             wave,
             "--from-cycle",
@@ -216,6 +226,7 @@ fn glint_sim_and_render_choose_fst_by_the_extension() {
         ];
         ok(&glint(&dir, &args));
     }
+    assert!(sections(&dir.join("q.fst")) >= 2, "the window's sections");
     for stem in ["p", "q"] {
         same(
             &format!("glint sim --from-cycle ({stem})"),
