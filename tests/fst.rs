@@ -128,9 +128,9 @@ fn sections(fst: &Path) -> u64 {
 #[test]
 fn fst_holds_every_value_of_the_vcd() {
     let dir = temp_dir("fst-values");
-    // fig2_cosn long enough for a second section (a section is 4 MiB of value changes).
+    // fig2_cosn long enough for a second section (a section is 1 MiB of value changes).
     for (name, rows) in [
-        ("fig2_cosn", 150_000),
+        ("fig2_cosn", 40_000),
         ("fig5_exp2", 400),
         ("shade_blinn", 400),
     ] {
@@ -210,13 +210,13 @@ fn glint_sim_and_render_choose_fst_by_the_extension() {
     for (wave, from, to) in [
         ("p.vcd", "40", "90"),
         ("p.fst", "40", "90"),
-        ("q.vcd", "3000", "123000"),
-        ("q.fst", "3000", "123000"),
+        ("q.vcd", "3000", "30000"),
+        ("q.fst", "3000", "30000"),
     ] {
         let args = [
             "sim",
             "--random",
-            "125000",
+            "32000",
             "--vcd",
             wave,
             "--from-cycle",

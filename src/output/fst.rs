@@ -41,12 +41,12 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 
 /// Value-change bytes gathered before they are compressed and written as one section (each
-/// section also carries a frame of every value, under a kilobyte for fig2_cosn). LZ4 clears
-/// a table of 8 KiB or more for every signal's changes it compresses, so small sections cost
-/// time: against 1 MiB, sections of 4 MiB take 68 % fewer instructions to compress
-/// shade_blinn's changes (most of which are signals' runs of a few kilobytes) and 0.3 % more
-/// bytes; 256 KiB took 4 % more bytes than 1 MiB.
-pub const SECTION_BYTES: usize = 4 << 20;
+/// section also carries a frame of every value, under a kilobyte for fig2_cosn). Sections of
+/// 256 KiB take 4 % more bytes, and more time to compress (LZ4 clears its table each time).
+/// Sections of 4 MiB took shade_blinn's compressing thread 68 % fewer instructions, but
+/// each of the sections in flight is new memory to the run: in `glint bench` both
+/// pipelines' FSTs ran no faster, Fig. 2's slower (docs/sim.md, 2026-12-24).
+pub const SECTION_BYTES: usize = 1 << 20;
 
 /// Bytes [`Positioned`] holds before handing them to the output.
 const BUFFER: usize = 1 << 20;
