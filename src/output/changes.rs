@@ -7,7 +7,7 @@ use crate::component::Primitive;
 use crate::netlist::{Driver, Netlist};
 
 /// Signals compared in one block: one bit of a mask each.
-const BLOCK: usize = 64;
+pub(super) const BLOCK: usize = 64;
 
 /// The last cycle's values of the signals a waveform watches, and which those are.
 #[derive(Clone)]
@@ -61,9 +61,9 @@ impl Changes {
 
     /// Calls `changed` for every watched signal whose value differs from the last cycle's,
     /// in signal order (each below the `signals` it was made for), then takes `values` as
-    /// the last cycle's. `changed(state, signal,
-    /// value)` returns the state the next call is given (a writer's position, kept in a
-    /// register rather than written back on every change); the last is returned.
+    /// the last cycle's. `changed(state, signal, value)` returns the state the next call is
+    /// given (a writer's position, kept in a register rather than written back on every
+    /// change); the last is returned.
     #[inline]
     pub(super) fn scan<S>(
         &mut self,
@@ -75,7 +75,7 @@ impl Changes {
     }
 
     /// [`Changes::scan`], also setting the bits of the signals that changed in `marks` (bit
-    /// `s % 64` of `marks[s / 64]` for signal `s`).
+    /// `s % BLOCK` of `marks[s / BLOCK]` for signal `s`).
     #[inline]
     pub(super) fn scan_marking<S>(
         &mut self,

@@ -15,8 +15,8 @@
 //! twice per section: 0.13 to 0.33 of the VCD's speed. Here cycles are gathered a batch at a
 //! time (the batches [`Offload`] hands over): a [`Gatherer`] compares each signal with its
 //! last value and appends a change as its code packed straight into bytes to that signal's
-//! own run, keeping each run's first change apart, since where that one goes depends on the
-//! batches before. The trace places the runs in its section in order. The trace is [`Split`],
+//! own run, and at the batch's end reads each run's first change back apart, since where
+//! that one goes depends on the batches before. The trace places the runs in its section in order. The trace is [`Split`],
 //! so when the writer's thread falls behind, the simulating thread gathers batches too. Each
 //! time the changes pass [`SECTION_BYTES`] at the end of a batch, the section goes to a
 //! thread of its own that compresses it while the next is gathered, so memory stays bounded
@@ -24,7 +24,7 @@
 //! [`Positioned`], which keeps its position and the recent bytes itself (the crate asks for
 //! the position often, and `std::io::BufWriter` answers by flushing and asking the OS).
 
-use super::changes::Changes;
+use super::changes::{Changes, BLOCK};
 use super::offload::batch_cycles;
 #[cfg(doc)]
 use super::offload::Offload;
@@ -185,7 +185,7 @@ struct Gatherer {
     /// By signal: its changes in the batch being gathered, indexed by the batch's time
     /// entries (the first recorded as if from entry 0, and unpacked when the batch ends).
     runs: Vec<Changing>,
-    /// One bit per signal (by blocks of 64), set for those with a run.
+    /// One bit per signal (by blocks of [`BLOCK`]), set for those with a run.
     changed: Vec<u64>,
 }
 
@@ -200,7 +200,7 @@ impl Gatherer {
             changes: Changes::of_traced(netlist, traced.iter().copied()),
             traced,
             runs,
-            changed: vec![0; netlist.signals.len().div_ceil(64)],
+            changed: vec![0; netlist.signals.len().div_ceil(BLOCK)],
         }
     }
 }
@@ -258,7 +258,7 @@ impl Formatter for Gatherer {
         put_int(out, count as usize);
         for (b, block) in changed.iter_mut().enumerate() {
             while *block != 0 {
-                let s = 64 * b + block.trailing_zeros() as usize;
+                let s = BLOCK * b + block.trailing_zeros() as usize;
                 *block &= *block - 1;
                 let run = &mut runs[s];
                 let (index, value, first_bytes) = run.first();
