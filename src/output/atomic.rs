@@ -96,6 +96,14 @@ impl Write for AtomicFile {
         self.writer.as_mut().expect("not committed").write_all(buf)
     }
 
+    /// Many parts in one system call where they pass the buffer (an FST section's lists).
+    fn write_vectored(&mut self, parts: &[std::io::IoSlice<'_>]) -> std::io::Result<usize> {
+        self.writer
+            .as_mut()
+            .expect("not committed")
+            .write_vectored(parts)
+    }
+
     fn flush(&mut self) -> std::io::Result<()> {
         self.writer.as_mut().expect("not committed").flush()
     }

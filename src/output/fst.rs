@@ -12,17 +12,20 @@
 //! that is shorter, the offsets, the zlib-compressed time table), and fills in the header's end
 //! time and counts at the end. The crate's own value-change writer took each change as ASCII
 //! digits, checked and packed them one character at a time into linked lists that it walked
-//! twice per section: 0.13 to 0.33 of the VCD's speed. Here cycles are gathered a batch at a
-//! time (the batches [`Offload`] hands over): a [`Gatherer`] compares each signal with its
-//! last value and appends a change as its code packed straight into bytes to that signal's
-//! own run, and at the batch's end reads each run's first change back apart, since where
-//! that one goes depends on the batches before. The trace places the runs in its section in order. The trace is [`Split`],
-//! so when the writer's thread falls behind, the simulating thread gathers batches too. Each
-//! time the changes pass [`SECTION_BYTES`] at the end of a batch, the section goes to a
-//! thread of its own that compresses it while the next is gathered, so memory stays bounded
-//! and the bytes are the same whatever the threads' timing. The output goes through
-//! [`Positioned`], which keeps its position and the recent bytes itself (the crate asks for
-//! the position often, and `std::io::BufWriter` answers by flushing and asking the OS).
+//! twice per section: 0.13 to 0.33 of the VCD's speed. Here cycles are recorded a batch at a
+//! time (the batches [`Offload`] hands over): each signal is compared with its last value and
+//! a change appended, its code packed straight into bytes, to that signal's list in the
+//! section. The trace is [`Split`]: when the writer's thread falls behind, the simulating
+//! thread gathers batches too, apart from the section, with a [`Gatherer`], which keeps each
+//! signal's run of changes and reads its first change back apart at the batch's end (where
+//! that one goes depends on the batches before); the trace then places the runs in its
+//! section in order. Each time the changes pass [`SECTION_BYTES`] at the end of a batch, the
+//! section goes to a thread of its own that compresses what shrinks while the next is
+//! gathered ([`Compressor`]), so memory stays bounded and the bytes are the same whatever the
+//! threads' timing; the lists stored as they are then go out from where they were recorded,
+//! in one vectored write. The output goes through [`Positioned`], which keeps its position
+//! and the recent bytes itself (the crate asks for the position often, and
+//! `std::io::BufWriter` answers by flushing and asking the OS).
 
 use super::changes::{Changes, BLOCK};
 use super::offload::batch_cycles;
@@ -36,7 +39,7 @@ use fst_writer::{
     FstFileType, FstHeaderWriter, FstInfo, FstScopeType, FstSignalId, FstSignalType,
     FstVarDirection, FstVarType, FstWriteError,
 };
-use std::io::{Seek, SeekFrom, Write};
+use std::io::{IoSlice, Seek, SeekFrom, Write};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 
@@ -62,8 +65,12 @@ const MIN_COMPRESSED: usize = 32;
 /// only when the thread is that far behind.
 const IN_FLIGHT: usize = 4;
 
-/// Bytes of a signal's changes tried before the whole is compressed ([`lz4`]).
+/// Bytes of a signal's changes tried before the whole is compressed ([`Compressor`]).
 const SAMPLE: usize = 1024;
+
+/// Sections a signal's changes are stored as they are, untried, after they did not shrink
+/// ([`Compressor`]).
+const UNTRIED: u8 = 7;
 
 /// zlib level of the time table: the fastest. Nearly all its entries are the same half
 /// period; the crate's level 3 made `glint sim fig2_cosn --random 200000` 0.02 % smaller for
@@ -128,16 +135,20 @@ impl Changing {
             return record_long(&mut self.changes, head, bytes, top);
         }
         // The integer is one byte (the signal changed within the last 63 times, 31 for a
-        // bit): it, then the bits as one 8-byte store, of which the bytes that count are kept.
+        // bit): it and the bits as one 8-byte store (two past 7 bytes of bits), of which the
+        // bytes that count are kept.
         let n = usize::from(self.short_len);
         let out = &mut self.changes;
-        out.reserve(9);
+        out.reserve(16);
         let len = out.len();
-        // SAFETY: `reserve` left room for the 9 bytes past `len`; the first `n` are kept.
+        // SAFETY: `reserve` left room for the 16 bytes past `len`; the first `n` are kept.
         unsafe {
             let at = out.as_mut_ptr().add(len);
-            at.write(head as u8);
-            at.add(1).cast::<u64>().write_unaligned(top.to_be());
+            at.cast::<u64>()
+                .write_unaligned(((head << 56) | (top >> 8)).to_be());
+            if n > 8 {
+                at.add(1).cast::<u64>().write_unaligned(top.to_be());
+            }
             out.set_len(len + n);
         }
         n
@@ -336,16 +347,15 @@ pub struct FstTrace<W: Write + Seek> {
     /// Each traced signal's value (in `vars`' order) at the last cycle placed: a section's
     /// frame.
     last_values: Vec<u64>,
-    /// Gathers the cycles given one at a time ([`Trace::cycle`]), a batch at a time.
+    /// What gathers batches on other threads ([`Split::formatter`] gives copies); its
+    /// comparison of each cycle with the last serves [`FstTrace::record`].
     gatherer: Gatherer,
-    /// Those cycles, not yet gathered.
+    /// The cycles given one at a time ([`Trace::cycle`]), not yet recorded.
     batch: Batch,
     /// Cycles in a batch (as [`Offload`] hands them over).
     batch_cycles: usize,
     /// Values in a cycle.
     signals: usize,
-    /// A batch gathered, its buffer kept for the next.
-    gathered: Vec<u8>,
     started: bool,
     finished: bool,
     /// Scopes and variables declared, for the header.
@@ -435,7 +445,6 @@ impl<W: Write + Seek> FstTrace<W> {
             batch: Batch::default(),
             batch_cycles: batch_cycles(signals),
             signals,
-            gathered: Vec::new(),
             started: false,
             finished: false,
             scopes: declared.scopes,
@@ -599,89 +608,294 @@ impl Gathered {
             c.clear();
         }
     }
+}
 
-    /// The section as `fst-writer` writes it, in `b`.
-    fn encode(&self, b: &mut Vec<u8>) {
-        b.clear();
-        b.push(VALUE_CHANGE_BLOCK);
+/// Compresses the signals' changes section after section, with LZ4 where that is shorter.
+/// Most of the time compressing goes on changes that shrink little (a signal of random
+/// values), so a long run of changes is tried on its first [`SAMPLE`] bytes first: unless those
+/// shrink by a quarter the whole is stored as it is. (Against a threshold of an eighth, on
+/// `glint sim fig2_cosn --random 200000`, the file is 5 % larger and compressing takes 23 %
+/// fewer instructions.) A signal whose changes did not shrink is then not tried for the next
+/// [`UNTRIED`] sections: a signal's values tend to stay as random as they were. The sections
+/// go through one `Compressor` in order, so the bytes are the same whatever the threads'
+/// timing.
+#[derive(Default)]
+struct Compressor {
+    /// By handle, the sections still to be stored untried.
+    untried: Vec<u8>,
+}
+
+impl Compressor {
+    /// The changes `data` of signal `handle` compressed into `into`, when they are tried and
+    /// that is shorter: the compressed length (`into` is grown as needed and may end past it).
+    fn compress(&mut self, handle: usize, data: &[u8], into: &mut Vec<u8>) -> Option<usize> {
+        if data.len() < MIN_COMPRESSED {
+            return None;
+        }
+        if handle >= self.untried.len() {
+            self.untried.resize(handle + 1, 0);
+        }
+        let untried = &mut self.untried[handle];
+        if *untried > 0 {
+            *untried -= 1;
+            return None;
+        }
+        let sample_shrinks =
+            data.len() < 4 * SAMPLE || 4 * lz4_flex::compress(&data[..SAMPLE]).len() <= 3 * SAMPLE;
+        let compressed = sample_shrinks
+            .then(|| {
+                let room = lz4_flex::block::get_maximum_output_size(data.len());
+                if into.len() < room {
+                    into.resize(room, 0);
+                }
+                lz4_flex::compress_into(data, into).expect("room for the worst case")
+            })
+            .filter(|&len| len < data.len());
+        if compressed.is_none() {
+            *untried = UNTRIED;
+        }
+        compressed
+    }
+}
+
+/// What a section takes besides its lists of changes, as `fst-writer` writes it: what is
+/// compressed is compressed first, so that the section's length is known before its first
+/// byte, and the lists stored as they are go out from where they were gathered.
+#[derive(Default)]
+struct Encoded {
+    /// From the block type to the frame and the count of handles.
+    head: Vec<u8>,
+    /// The compressed changes, each after the varint of its length before compression.
+    packed: Vec<u8>,
+    /// By handle with changes, in order: where its compressed changes end in `packed`, or
+    /// `None` where they are stored as they are.
+    ends: Vec<Option<usize>>,
+    /// The offsets table and the time table.
+    tail: Vec<u8>,
+}
+
+/// A varint 0: the length before compression of changes stored as they are.
+const STORED: [u8; 1] = [0];
+
+impl Encoded {
+    /// Encodes `section`, compressing with `compressor`.
+    fn encode(&mut self, section: &Gathered, compressor: &mut Compressor, room: &mut Vec<u8>) {
+        let (head, tail) = (&mut self.head, &mut self.tail);
+        head.clear();
+        head.push(VALUE_CHANGE_BLOCK);
         // Section length (from here) and memory needed, filled in below.
-        b.extend_from_slice(&0u64.to_be_bytes());
-        b.extend_from_slice(&self.start_time.to_be_bytes());
-        b.extend_from_slice(&self.end_time.to_be_bytes());
-        b.extend_from_slice(&0u64.to_be_bytes());
+        head.extend_from_slice(&0u64.to_be_bytes());
+        head.extend_from_slice(&section.start_time.to_be_bytes());
+        head.extend_from_slice(&section.end_time.to_be_bytes());
+        head.extend_from_slice(&0u64.to_be_bytes());
         // The frame, uncompressed.
-        varint(b, self.frame.len() as u64);
-        varint(b, self.frame.len() as u64);
-        varint(b, self.changes.len() as u64);
-        b.extend_from_slice(&self.frame);
-        // Each signal's changes, LZ4 where that is shorter, and the offsets table: a run of
-        // signals without changes as a count, the others as the distance from the one before.
-        varint(b, self.changes.len() as u64);
-        b.push(b'4');
-        let mut previous = b.len() - 1;
-        let mut offsets = Vec::new();
+        varint(head, section.frame.len() as u64);
+        varint(head, section.frame.len() as u64);
+        varint(head, section.changes.len() as u64);
+        head.extend_from_slice(&section.frame);
+        varint(head, section.changes.len() as u64);
+        head.push(b'4');
+        // Each signal's changes, LZ4 where that is shorter, and the offsets table (in
+        // `tail`): a run of signals without changes as a count, the others as the distance
+        // from the one before.
+        self.packed.clear();
+        self.ends.clear();
+        tail.clear();
+        let mut at = head.len();
+        let mut previous = at - 1;
         let mut zeros = 0u64;
         let mut memory = 0u64;
-        for data in &self.changes {
+        for (handle, data) in section.changes.iter().enumerate() {
             if data.is_empty() {
                 zeros += 1;
                 continue;
             }
             if zeros > 0 {
-                varint(&mut offsets, zeros << 1);
+                varint(tail, zeros << 1);
                 zeros = 0;
             }
-            let start = b.len();
             memory += data.len() as u64;
-            let compressed = lz4(data);
-            match compressed {
-                Some(c) => {
-                    varint(b, data.len() as u64);
-                    b.extend_from_slice(&c);
+            let start = at;
+            match compressor.compress(handle, data, room) {
+                Some(len) => {
+                    let from = self.packed.len();
+                    varint(&mut self.packed, data.len() as u64);
+                    self.packed.extend_from_slice(&room[..len]);
+                    at += self.packed.len() - from;
+                    self.ends.push(Some(self.packed.len()));
                 }
                 None => {
-                    varint(b, 0);
-                    b.extend_from_slice(data);
+                    at += STORED.len() + data.len();
+                    self.ends.push(None);
                 }
             }
-            signed_varint(&mut offsets, (((start - previous) as i64) << 1) | 1);
+            signed_varint(tail, (((start - previous) as i64) << 1) | 1);
             previous = start;
         }
         if zeros > 0 {
-            varint(&mut offsets, zeros << 1);
+            varint(tail, zeros << 1);
         }
-        b.extend_from_slice(&offsets);
-        b.extend_from_slice(&(offsets.len() as u64).to_be_bytes());
+        let offsets = tail.len() as u64;
+        tail.extend_from_slice(&offsets.to_be_bytes());
         // The time table, compressed where that is shorter, then its lengths and entries.
-        let compressed = miniz_oxide::deflate::compress_to_vec_zlib(&self.times, TIME_TABLE_LEVEL);
-        let table = if compressed.len() < self.times.len() {
+        let compressed =
+            miniz_oxide::deflate::compress_to_vec_zlib(&section.times, TIME_TABLE_LEVEL);
+        let table = if compressed.len() < section.times.len() {
             &compressed
         } else {
-            &self.times
+            &section.times
         };
-        b.extend_from_slice(table);
-        b.extend_from_slice(&(self.times.len() as u64).to_be_bytes());
-        b.extend_from_slice(&(table.len() as u64).to_be_bytes());
-        b.extend_from_slice(&u64::from(self.entries).to_be_bytes());
-        let len = (b.len() - 1) as u64;
-        b[1..9].copy_from_slice(&len.to_be_bytes());
-        b[25..33].copy_from_slice(&memory.to_be_bytes());
+        tail.extend_from_slice(table);
+        tail.extend_from_slice(&(section.times.len() as u64).to_be_bytes());
+        tail.extend_from_slice(&(table.len() as u64).to_be_bytes());
+        tail.extend_from_slice(&u64::from(section.entries).to_be_bytes());
+        let len = (at + tail.len() - 1) as u64;
+        head[1..9].copy_from_slice(&len.to_be_bytes());
+        head[25..33].copy_from_slice(&memory.to_be_bytes());
+    }
+
+    /// The section's bytes in order: these parts, and `section`'s lists stored as they are.
+    fn parts<'a>(&'a self, section: &'a Gathered) -> Vec<IoSlice<'a>> {
+        let mut parts = Vec::with_capacity(2 * self.ends.len() + 2);
+        parts.push(IoSlice::new(&self.head));
+        let mut packed_from = 0;
+        let changed = section.changes.iter().filter(|data| !data.is_empty());
+        for (data, end) in changed.zip(&self.ends) {
+            match *end {
+                Some(end) => {
+                    parts.push(IoSlice::new(&self.packed[packed_from..end]));
+                    packed_from = end;
+                }
+                None => {
+                    parts.push(IoSlice::new(&STORED));
+                    parts.push(IoSlice::new(data));
+                }
+            }
+        }
+        parts.push(IoSlice::new(&self.tail));
+        parts
     }
 }
 
-/// `data` compressed with LZ4, when that is shorter. Most of the time compressing goes on
-/// changes that shrink little (a signal of random values), so a long run of changes is tried
-/// on its first [`SAMPLE`] bytes first: unless those shrink by a quarter the whole is stored
-/// as it is. (Against a threshold of an eighth, on `glint sim fig2_cosn --random 200000`, the
-/// file is 5 % larger and compressing takes 23 % fewer instructions.)
-fn lz4(data: &[u8]) -> Option<Vec<u8>> {
-    if data.len() < MIN_COMPRESSED {
-        return None;
+/// Encodes and compresses the sections on a thread of its own while the next is gathered,
+/// handing each back in order with what it takes besides its lists; the lists go out from
+/// where they were gathered, and the section's buffers are then reused.
+struct Encoder {
+    sections: Option<Sender<Gathered>>,
+    encoded: Receiver<(Gathered, Encoded)>,
+    /// What sections already written took, back to the thread for reuse.
+    written: Sender<Encoded>,
+    worker: Option<JoinHandle<()>>,
+    /// Sections sent and not yet written.
+    in_flight: usize,
+    /// Sections written, their buffers to gather the next in.
+    spare: Vec<Gathered>,
+}
+
+impl Encoder {
+    fn new() -> Encoder {
+        let (sections, to_encode) = channel::<Gathered>();
+        let (done, encoded) = channel();
+        let (written, reuse) = channel::<Encoded>();
+        let worker = std::thread::spawn(move || {
+            let mut compressor = Compressor::default();
+            let mut room = Vec::new();
+            for gathered in to_encode {
+                let mut encoded = reuse.try_recv().unwrap_or_default();
+                encoded.encode(&gathered, &mut compressor, &mut room);
+                if done.send((gathered, encoded)).is_err() {
+                    return;
+                }
+            }
+        });
+        Encoder {
+            sections: Some(sections),
+            encoded,
+            written,
+            worker: Some(worker),
+            in_flight: 0,
+            spare: Vec::new(),
+        }
     }
-    if data.len() >= 4 * SAMPLE && 4 * lz4_flex::compress(&data[..SAMPLE]).len() > 3 * SAMPLE {
-        return None;
+
+    /// The buffers of a section already written, if one is back.
+    fn spare(&mut self) -> Option<Gathered> {
+        self.spare.pop()
     }
-    Some(lz4_flex::compress(data)).filter(|c| c.len() < data.len())
+
+    /// Writes to `out` the sections already encoded (waiting while [`IN_FLIGHT`] are not) and
+    /// hands `gathered` over to be encoded.
+    fn send<W: Write + Seek>(
+        &mut self,
+        gathered: Gathered,
+        out: &mut Positioned<W>,
+    ) -> std::io::Result<()> {
+        while let Ok(encoded) = self.encoded.try_recv() {
+            self.in_flight -= 1;
+            self.write(encoded, out)?;
+        }
+        while self.in_flight >= IN_FLIGHT {
+            self.write_next(out)?;
+        }
+        let sent = self.sections.as_ref().map(|s| s.send(gathered));
+        if sent.is_none_or(|s| s.is_err()) {
+            self.stopped();
+        }
+        self.in_flight += 1;
+        Ok(())
+    }
+
+    /// Waits for the next section encoded and writes it to `out`.
+    fn write_next<W: Write + Seek>(&mut self, out: &mut Positioned<W>) -> std::io::Result<()> {
+        match self.encoded.recv() {
+            Ok(encoded) => self.write(encoded, out)?,
+            Err(_) => self.stopped(),
+        }
+        self.in_flight -= 1;
+        Ok(())
+    }
+
+    /// Writes an encoded section to `out` and keeps its buffers.
+    fn write<W: Write + Seek>(
+        &mut self,
+        (gathered, encoded): (Gathered, Encoded),
+        out: &mut Positioned<W>,
+    ) -> std::io::Result<()> {
+        out.write_parts(&mut encoded.parts(&gathered))?;
+        self.spare.push(gathered);
+        // The thread may have ended (at the run's end).
+        let _ = self.written.send(encoded);
+        Ok(())
+    }
+
+    /// Hands the `last` section over, writes every section still to be written to `out`,
+    /// and ends the thread.
+    fn finish<W: Write + Seek>(
+        &mut self,
+        last: Gathered,
+        out: &mut Positioned<W>,
+    ) -> std::io::Result<()> {
+        self.send(last, out)?;
+        self.sections = None;
+        while self.in_flight > 0 {
+            self.write_next(out)?;
+        }
+        if let Some(worker) = self.worker.take() {
+            worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        }
+        Ok(())
+    }
+
+    /// The thread stopped before its work was done: it panicked, and so does this.
+    fn stopped(&mut self) -> ! {
+        let worker = self.worker.take().expect("the encoder's thread");
+        match worker.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => panic!("the FST encoder's thread stopped early"),
+        }
+    }
 }
 
 /// The section being gathered, and what it needs that is not written.
@@ -742,116 +956,6 @@ fn record_long(out: &mut Vec<u8>, head: u64, bytes: usize, top: u64) -> usize {
     out.len() - len
 }
 
-/// Encodes and compresses the sections on a thread of its own while the next is gathered,
-/// handing back each one's bytes in order and its buffers for reuse.
-struct Encoder {
-    sections: Option<Sender<Gathered>>,
-    encoded: Receiver<Vec<u8>>,
-    spare: Receiver<Gathered>,
-    /// Buffers of encoded sections already written, back to the thread for reuse (fresh
-    /// memory costs a page fault every 4 KiB).
-    written: Sender<Vec<u8>>,
-    worker: Option<JoinHandle<()>>,
-    /// Sections sent and not yet written.
-    in_flight: usize,
-}
-
-impl Encoder {
-    fn new() -> Encoder {
-        let (sections, to_encode) = channel::<Gathered>();
-        let (done, encoded) = channel();
-        let (give_back, spare) = channel();
-        let (written, reuse) = channel::<Vec<u8>>();
-        let worker = std::thread::spawn(move || {
-            for gathered in to_encode {
-                let mut bytes = reuse
-                    .try_recv()
-                    .unwrap_or_else(|_| Vec::with_capacity(SECTION_BYTES));
-                gathered.encode(&mut bytes);
-                if done.send(bytes).is_err() || give_back.send(gathered).is_err() {
-                    return;
-                }
-            }
-        });
-        Encoder {
-            sections: Some(sections),
-            encoded,
-            spare,
-            written,
-            worker: Some(worker),
-            in_flight: 0,
-        }
-    }
-
-    /// The buffers of a section already encoded, if one is back.
-    fn spare(&mut self) -> Option<Gathered> {
-        self.spare.try_recv().ok()
-    }
-
-    /// Writes to `out` the sections already encoded (waiting while [`IN_FLIGHT`] are not) and
-    /// hands `gathered` over to be encoded.
-    fn send(&mut self, gathered: Gathered, out: &mut impl Write) -> std::io::Result<()> {
-        while let Ok(bytes) = self.encoded.try_recv() {
-            self.in_flight -= 1;
-            self.write(bytes, out)?;
-        }
-        while self.in_flight >= IN_FLIGHT {
-            self.write_next(out)?;
-        }
-        let sent = self.sections.as_ref().map(|s| s.send(gathered));
-        if sent.is_none_or(|s| s.is_err()) {
-            self.stopped();
-        }
-        self.in_flight += 1;
-        Ok(())
-    }
-
-    /// Waits for the next section encoded and writes it to `out`.
-    fn write_next(&mut self, out: &mut impl Write) -> std::io::Result<()> {
-        match self.encoded.recv() {
-            Ok(bytes) => self.write(bytes, out)?,
-            Err(_) => self.stopped(),
-        }
-        self.in_flight -= 1;
-        Ok(())
-    }
-
-    /// Writes an encoded section to `out` and hands its buffer back.
-    fn write(&mut self, bytes: Vec<u8>, out: &mut impl Write) -> std::io::Result<()> {
-        out.write_all(&bytes)?;
-        // The thread may have ended (at the run's end).
-        let _ = self.written.send(bytes);
-        Ok(())
-    }
-
-    /// Encodes the `last` section here while the thread ends its own, then writes every
-    /// section still to be written to `out`, and ends the thread.
-    fn finish(&mut self, last: &Gathered, out: &mut impl Write) -> std::io::Result<()> {
-        self.sections = None;
-        let mut bytes = Vec::with_capacity(SECTION_BYTES);
-        last.encode(&mut bytes);
-        while self.in_flight > 0 {
-            self.write_next(out)?;
-        }
-        out.write_all(&bytes)?;
-        if let Some(worker) = self.worker.take() {
-            worker
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        }
-        Ok(())
-    }
-
-    /// The thread stopped before its work was done: it panicked, and so does this.
-    fn stopped(&mut self) -> ! {
-        let worker = self.worker.take().expect("the encoder's thread");
-        match worker.join() {
-            Err(panic) => std::panic::resume_unwind(panic),
-            Ok(()) => panic!("the FST encoder's thread stopped early"),
-        }
-    }
-}
-
 impl<W: Write + Seek> Trace for FstTrace<W> {
     fn cycle(&mut self, cycle: u64, values: &[u64]) -> Result<()> {
         self.batch.cycles.push(cycle);
@@ -876,9 +980,10 @@ impl<W: Write + Seek> Trace for FstTrace<W> {
         let last = std::mem::replace(&mut self.section.gathered, Gathered::new(0, 0));
         self.sections += 1;
         self.end_time = last.end_time;
+        let handles = last.changes.len();
         self.encoder
-            .finish(&last, &mut self.out)
-            .and_then(|()| self.write_counts(last.changes.len()))
+            .finish(last, &mut self.out)
+            .and_then(|()| self.write_counts(handles))
             .map_err(|e| write_error(&self.error_name, e.into()))
     }
 
@@ -898,32 +1003,90 @@ impl<W: Write + Seek> Split for FstTrace<W> {
         self.place(bytes)
             .map_err(|e| write_error(&self.error_name, e.into()))
     }
+
+    fn write_cycles(
+        &mut self,
+        _: &mut dyn Formatter,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        _: &mut Vec<u8>,
+    ) -> Result<()> {
+        debug_assert_eq!(signals, self.signals);
+        self.gather_batch()?;
+        self.record(before, cycles, values)
+            .map_err(|e| write_error(&self.error_name, e.into()))
+    }
 }
 
 impl<W: Write + Seek> FstTrace<W> {
-    /// Gathers and places the cycles given one at a time, if any.
+    /// Records the cycles given one at a time, if any.
     fn gather_batch(&mut self) -> Result<()> {
-        let batch = &mut self.batch;
+        let mut batch = std::mem::take(&mut self.batch);
         if batch.cycles.is_empty() {
+            self.batch = batch;
             return Ok(());
         }
         let before = (!batch.before.is_empty()).then_some(&batch.before[..]);
-        let mut gathered = std::mem::take(&mut self.gathered);
-        self.gatherer.format(
-            before,
-            &batch.cycles,
-            &batch.values,
-            self.signals,
-            &mut gathered,
-        );
+        let recorded = self.record(before, &batch.cycles, &batch.values);
         let last = batch.values.len() - self.signals;
         batch.before.clear();
         batch.before.extend_from_slice(&batch.values[last..]);
         batch.cycles.clear();
         batch.values.clear();
-        let placed = self.place(&gathered);
-        self.gathered = gathered;
-        placed.map_err(|e| write_error(&self.error_name, e.into()))
+        self.batch = batch;
+        recorded.map_err(|e| write_error(&self.error_name, e.into()))
+    }
+
+    /// Records `cycles` (whole cycles of `signals` values each in `values`, after a cycle
+    /// whose values were `before`, `None` for the run's first) in the section, after the
+    /// cycles before them: the bytes placing what a [`Gatherer`] gathered of them gives,
+    /// each change recorded straight into its signal's list. A section ends only between
+    /// batches.
+    fn record(
+        &mut self,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+    ) -> std::io::Result<()> {
+        let signals = self.signals;
+        let first_values = before.is_none().then(|| {
+            self.vars
+                .iter()
+                .map(|var| values[var.signal])
+                .collect::<Vec<_>>()
+        });
+        let (base, missing) = self.place_cycles(cycles.iter().copied(), first_values.as_deref())?;
+        let changes = &mut self.gatherer.changes;
+        let compared = match before {
+            Some(before) => {
+                changes.reset(before);
+                0
+            }
+            None => {
+                changes.reset(&values[..signals]);
+                1
+            }
+        };
+        let changing = &mut self.changing;
+        let mut pending = 0;
+        for (k, row) in values.chunks_exact(signals).enumerate().skip(compared) {
+            let index = base + 2 * k as u32 - missing;
+            pending = changes.scan(row, pending, |pending, s, v| {
+                debug_assert!(s < changing.len());
+                // SAFETY: a changed signal is a signal of the netlist, and there is a
+                // `Changing` for each.
+                pending + unsafe { changing.get_unchecked_mut(s) }.record(index, v)
+            });
+        }
+        self.section.pending += pending;
+        let last = &values[values.len() - signals..];
+        for (value, var) in self.last_values.iter_mut().zip(&self.vars) {
+            *value = last[var.signal];
+        }
+        self.started = true;
+        Ok(())
     }
 
     /// Places a batch a [`Gatherer`] gathered in the section, after the cycles before
@@ -932,53 +1095,16 @@ impl<W: Write + Seek> FstTrace<W> {
     fn place(&mut self, gathered: &[u8]) -> std::io::Result<()> {
         let mut read = Reader(gathered);
         let cycles = read.bytes();
-        let first_values = (read.byte() == 1).then(|| read.take(8 * self.vars.len()));
+        let first_values = (read.byte() == 1).then(|| {
+            read.take(8 * self.vars.len())
+                .chunks_exact(8)
+                .map(word)
+                .collect::<Vec<_>>()
+        });
         let last_values = read.take(8 * self.vars.len());
-        if self.started && self.section.pending >= SECTION_BYTES {
-            self.write_section()?;
-        }
+        let (base, missing) =
+            self.place_cycles(cycles.chunks_exact(8).map(word), first_values.as_deref())?;
         let section = &mut self.section;
-        let base = section.gathered.entries;
-        // Time entries the batch's first cycle has not (the run's first cycle at the start of
-        // the first section has no rising edge: its values are the frame).
-        let mut missing = 0;
-        let mut last_cycle = None;
-        for (k, cycle) in cycles.chunks_exact(8).map(word).enumerate() {
-            let consecutive = last_cycle.is_some_and(|last| last + 1 == cycle);
-            last_cycle = Some(cycle);
-            if consecutive {
-                section.next_cycle();
-                continue;
-            }
-            let time = cycle * PERIOD_NS;
-            match first_values.filter(|_| k == 0) {
-                Some(values) if time == section.gathered.start_time => {
-                    // The first values of the run are the first section's frame.
-                    let frame = &mut section.gathered.frame;
-                    frame[0] = b'1';
-                    let mut digits = [0u8; 64];
-                    for (var, value) in self.vars.iter().zip(values.chunks_exact(8).map(word)) {
-                        let d = digits_of(value, var.width, &mut digits);
-                        frame[var.frame..var.frame + d.len()].copy_from_slice(d);
-                    }
-                    missing = 1;
-                }
-                Some(values) => {
-                    // The run's first cycle past the section's start: every value is a change.
-                    let index = section.time(time);
-                    section.clock(index, 1);
-                    for (var, value) in self.vars.iter().zip(values.chunks_exact(8).map(word)) {
-                        section.pending += self.changing[var.signal].record(index, value);
-                    }
-                }
-                None => {
-                    let index = section.time(time);
-                    section.clock(index, 1);
-                }
-            }
-            let index = section.time(time + PERIOD_NS / 2);
-            section.clock(index, 0);
-        }
         for _ in 0..read.int() {
             let signal = read.int() as usize;
             let (first_cycle, last_entry) = (read.int(), read.int());
@@ -995,6 +1121,63 @@ impl<W: Write + Seek> FstTrace<W> {
         }
         self.started = true;
         Ok(())
+    }
+
+    /// Ends the section if it is full, then places a batch's `cycles` in it: their times and
+    /// clock edges, and for the run's first batch its first cycle's `first_values` (of the
+    /// traced signals, in `vars`' order): the frame, or changes. The section's time entries
+    /// before the batch, and those its first cycle has not (1 where its values are the frame:
+    /// the run's first cycle at the start of the first section has no rising edge), so that
+    /// the `k`-th cycle rises at entry `base + 2·k - missing`.
+    fn place_cycles(
+        &mut self,
+        cycles: impl Iterator<Item = u64>,
+        first_values: Option<&[u64]>,
+    ) -> std::io::Result<(u32, u32)> {
+        if self.started && self.section.pending >= SECTION_BYTES {
+            self.write_section()?;
+        }
+        let section = &mut self.section;
+        let base = section.gathered.entries;
+        let mut missing = 0;
+        let mut last_cycle = None;
+        for (k, cycle) in cycles.enumerate() {
+            let consecutive = last_cycle.is_some_and(|last| last + 1 == cycle);
+            last_cycle = Some(cycle);
+            if consecutive {
+                section.next_cycle();
+                continue;
+            }
+            let time = cycle * PERIOD_NS;
+            match first_values.filter(|_| k == 0) {
+                Some(values) if time == section.gathered.start_time => {
+                    // The first values of the run are the first section's frame.
+                    let frame = &mut section.gathered.frame;
+                    frame[0] = b'1';
+                    let mut digits = [0u8; 64];
+                    for (var, &value) in self.vars.iter().zip(values) {
+                        let d = digits_of(value, var.width, &mut digits);
+                        frame[var.frame..var.frame + d.len()].copy_from_slice(d);
+                    }
+                    missing = 1;
+                }
+                Some(values) => {
+                    // The run's first cycle past the section's start: every value is a change.
+                    let index = section.time(time);
+                    section.clock(index, 1);
+                    for (var, &value) in self.vars.iter().zip(values) {
+                        section.pending += self.changing[var.signal].record(index, value);
+                    }
+                }
+                None => {
+                    let index = section.time(time);
+                    section.clock(index, 1);
+                }
+            }
+            let index = section.time(time + PERIOD_NS / 2);
+            section.clock(index, 0);
+        }
+        Ok((base, missing))
     }
 
     /// Hands the section gathered over to be written and starts the next from the values now.
@@ -1078,6 +1261,24 @@ impl<W: Write + Seek> Positioned<W> {
             base: 0,
             cursor: 0,
         }
+    }
+
+    /// Writes `parts` in order straight to the output, after the bytes held.
+    fn write_parts(&mut self, mut parts: &mut [IoSlice<'_>]) -> std::io::Result<()> {
+        debug_assert_eq!(self.cursor, self.buffer.len(), "parts go at the end");
+        self.write_out()?;
+        IoSlice::advance_slices(&mut parts, 0);
+        while !parts.is_empty() {
+            let n = match self.out.write_vectored(parts) {
+                Ok(0) => return Err(std::io::ErrorKind::WriteZero.into()),
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e),
+            };
+            self.base += n as u64;
+            IoSlice::advance_slices(&mut parts, n);
+        }
+        Ok(())
     }
 
     fn write_out(&mut self) -> std::io::Result<()> {
@@ -1181,7 +1382,7 @@ mod tests {
     fn a_runs_first_change_is_read_back_as_recorded() {
         // Bits, vectors of one to eight bytes, and first indices whose integer takes one
         // byte and more.
-        for width in [1, 2, 7, 8, 9, 12, 31, 32, 33, 63, 64] {
+        for width in [1, 2, 7, 8, 9, 12, 31, 32, 33, 48, 56, 57, 63, 64] {
             let mask = u64::MAX >> (64 - width);
             let firsts = [
                 (0, 0),
@@ -1266,6 +1467,90 @@ mod tests {
             w.flush().unwrap();
         }
         assert_eq!(held.out.into_inner(), plain.into_inner());
+    }
+
+    #[test]
+    fn parts_go_out_where_plain_writes_would() {
+        // Parts written straight out after bytes still held, then a seek back into them (as
+        // the header's counts are filled in).
+        let mut plain = Cursor::new(Vec::new());
+        let mut held = Positioned::new(Cursor::new(Vec::new()));
+        let big = vec![9u8; BUFFER + 3];
+        let parts: [&[u8]; 4] = [b"head", &[], &big, b"tail"];
+        for w in [&mut plain as &mut dyn WriteSeek, &mut held] {
+            w.write_all(b"pre-").unwrap();
+        }
+        for part in parts {
+            plain.write_all(part).unwrap();
+        }
+        let mut slices: Vec<IoSlice> = parts.iter().map(|p| IoSlice::new(p)).collect();
+        held.write_parts(&mut slices).unwrap();
+        for w in [&mut plain as &mut dyn WriteSeek, &mut held] {
+            assert_eq!(w.stream_position().unwrap(), (BUFFER + 15) as u64);
+            w.write_all(b"end").unwrap();
+            w.seek(SeekFrom::Start(1)).unwrap();
+            w.write_all(b"EA").unwrap();
+            w.flush().unwrap();
+        }
+        assert_eq!(held.out.into_inner(), plain.into_inner());
+    }
+
+    /// `len` bytes that LZ4 does not shrink.
+    fn random_bytes(len: usize, mut state: u64) -> Vec<u8> {
+        (0..len)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                state as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn changes_that_did_not_shrink_are_left_untried_for_a_while() {
+        let mut compressor = Compressor::default();
+        let mut room = Vec::new();
+        let random = random_bytes(6 * SAMPLE, 5);
+        let alike: Vec<u8> = (0..6 * SAMPLE).map(|i| (i % 3) as u8).collect();
+        let decisions: Vec<(Option<usize>, Option<usize>)> = (0..2 * (UNTRIED as usize + 1))
+            .map(|_| {
+                let kept = compressor.compress(1, &random, &mut room);
+                let shrunk = compressor.compress(2, &alike, &mut room);
+                if let Some(len) = shrunk {
+                    let back = lz4_flex::decompress(&room[..len], alike.len()).unwrap();
+                    assert_eq!(back, alike);
+                }
+                (kept, shrunk)
+            })
+            .collect();
+        // The random changes are tried (and kept as they are) once every UNTRIED + 1
+        // sections; those that shrink are compressed every time.
+        for (section, (kept, shrunk)) in decisions.iter().enumerate() {
+            assert_eq!(*kept, None, "section {section}");
+            assert!(
+                shrunk.is_some_and(|len| len < alike.len() / 4),
+                "section {section}"
+            );
+        }
+        let untried_after = |sections: usize| {
+            let mut compressor = Compressor::default();
+            for _ in 0..sections {
+                compressor.compress(0, &random, &mut room);
+            }
+            compressor.untried[0]
+        };
+        let counts: Vec<u8> = (1..=UNTRIED as usize + 2).map(untried_after).collect();
+        let mut expected: Vec<u8> = (0..=UNTRIED).rev().collect();
+        expected.push(UNTRIED);
+        assert_eq!(counts, expected);
+        // Short changes are never tried, and leave no count.
+        let mut short = Compressor::default();
+        assert_eq!(
+            short.compress(3, &alike[..MIN_COMPRESSED - 1], &mut room),
+            None
+        );
+        assert!(short.untried.is_empty());
     }
 
     trait WriteSeek: Write + Seek {}

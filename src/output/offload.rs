@@ -92,8 +92,15 @@ impl<'scope> Offload<'scope> {
                     Message::Cycles(mut batch) => {
                         match own.as_mut() {
                             Some(own) => {
-                                let len = batch.format(own.as_mut(), signals, &mut bytes);
-                                split(inner).write_formatted(&bytes[..len])?;
+                                let before = batch.before();
+                                split(inner).write_cycles(
+                                    own.as_mut(),
+                                    before,
+                                    &batch.cycles,
+                                    &batch.values,
+                                    signals,
+                                    &mut bytes,
+                                )?;
                             }
                             None => {
                                 let rows = batch.values.chunks_exact(signals);
@@ -227,8 +234,13 @@ impl Batch {
 
     /// This batch's bytes, formatted by `formatter` into `bytes`; how many were written.
     fn format(&self, formatter: &mut dyn Formatter, signals: usize, bytes: &mut Vec<u8>) -> usize {
-        let before = (!self.before.is_empty()).then_some(&self.before[..]);
-        formatter.format(before, &self.cycles, &self.values, signals, bytes)
+        formatter.format(self.before(), &self.cycles, &self.values, signals, bytes)
+    }
+
+    /// The values of the cycle before the first, for a split trace (none for the run's
+    /// first batch).
+    fn before(&self) -> Option<&[u64]> {
+        (!self.before.is_empty()).then_some(&self.before[..])
     }
 
     fn clear(&mut self) {

@@ -41,6 +41,21 @@ pub trait Split {
     fn formatter(&self) -> Box<dyn Formatter + Send>;
     /// Writes the bytes a formatter made of the cycles that follow those already written.
     fn write_formatted(&mut self, bytes: &[u8]) -> Result<()>;
+    /// Writes the cycles that follow those already written (as [`Formatter::format`] takes
+    /// them), as [`Split::write_formatted`] of their bytes from `formatter` (made in `bytes`)
+    /// would; a trace that can take them straight, without the bytes between, does.
+    fn write_cycles(
+        &mut self,
+        formatter: &mut dyn Formatter,
+        before: Option<&[u64]>,
+        cycles: &[u64],
+        values: &[u64],
+        signals: usize,
+        bytes: &mut Vec<u8>,
+    ) -> Result<()> {
+        let len = formatter.format(before, cycles, values, signals, bytes);
+        self.write_formatted(&bytes[..len])
+    }
 }
 
 /// Turns runs of cycles into a [`Split`] trace's bytes.
